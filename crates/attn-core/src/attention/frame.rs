@@ -1,0 +1,217 @@
+//! One frame's pass over the cloud: BVH culling, optional occlusion, per-point attention.
+//!
+//! These are the building blocks that [`AttentionMap`](crate::AttentionMap) and the trackers
+//! share: [`FrameWorkspace::prepare`] culls the leaves against the envelope (and fills the depth
+//! buffer), then each visible leaf is scored with [`score_leaf`], in parallel over leaves.
+
+use parry3d::partitioning::TraversalAction;
+
+use crate::attention::occlusion::{DepthBuffer, OcclusionParams};
+use crate::attention::point_cloud::{LEAF_SIZE, PointCloud};
+use crate::error::Result;
+use crate::fov::{FieldOfView, ViewFrame, Visibility};
+use crate::math::{Iso3, Real};
+
+/// Points in view and attention mass of part of a frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LeafStats {
+    /// Points inside the envelope (and not occluded).
+    pub in_view: u32,
+    /// Sum of their attention.
+    pub mass: f64,
+}
+
+impl std::ops::Add for LeafStats {
+    type Output = LeafStats;
+    fn add(self, o: LeafStats) -> LeafStats {
+        LeafStats { in_view: self.in_view + o.in_view, mass: self.mass + o.mass }
+    }
+}
+
+/// Scratch memory of a frame, allocated once for a cloud.
+///
+/// # Performance
+/// One byte per leaf for the visibility flags, four per leaf for the list of visible leaves, and
+/// the depth buffer when occlusion is on. Nothing is allocated per frame.
+#[derive(Debug)]
+pub struct FrameWorkspace {
+    flags: Vec<Visibility>,
+    visible: Vec<u32>,
+    depth: Option<DepthBuffer>,
+}
+
+impl FrameWorkspace {
+    /// Scratch for `cloud`, with a depth buffer when `occlusion` is given.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) for bad occlusion parameters.
+    pub fn new(cloud: &PointCloud, occlusion: Option<&OcclusionParams>) -> Result<Self> {
+        if let Some(o) = occlusion {
+            o.validate()?;
+        }
+        Ok(FrameWorkspace {
+            flags: vec![Visibility::Outside; cloud.leaf_count()],
+            visible: Vec::with_capacity(cloud.leaf_count()),
+            depth: occlusion.map(DepthBuffer::new),
+        })
+    }
+
+    /// The leaves that the last [`prepare`](Self::prepare) found (partly) in view.
+    pub fn visible_leaves(&self) -> &[u32] {
+        &self.visible
+    }
+
+    /// How leaf `leaf` lay in the last prepared frame.
+    pub fn visibility(&self, leaf: usize) -> Visibility {
+        self.flags[leaf]
+    }
+
+    /// Culls the cloud's leaves against the field of view at `world_from_head` and, with
+    /// occlusion on, fills the depth buffer. Returns the frame's geometry for [`score_leaf`].
+    pub fn prepare(
+        &mut self,
+        cloud: &PointCloud,
+        fov: &FieldOfView,
+        world_from_head: &Iso3,
+        parallel: bool,
+    ) -> ViewFrame {
+        let view = ViewFrame::new(fov, world_from_head);
+        for &leaf in &self.visible {
+            self.flags[leaf as usize] = Visibility::Outside;
+        }
+        self.visible.clear();
+        let (flags, visible) = (&mut self.flags, &mut self.visible);
+        cloud.bvh().traverse(|node| {
+            let vis = view.classify(fov, node.mins(), node.maxs());
+            if vis == Visibility::Outside {
+                return TraversalAction::Prune;
+            }
+            if let Some(leaf) = node.leaf_data() {
+                flags[leaf as usize] = vis;
+                visible.push(leaf);
+            }
+            TraversalAction::Continue
+        });
+        if let Some(depth) = &mut self.depth {
+            depth.clear();
+            let depth = &*depth;
+            let splat_leaf = |leaf: &u32| {
+                for &p in &cloud.points()[cloud.leaf_range(*leaf as usize)] {
+                    let q = view.to_head(p);
+                    if fov.contains(q) {
+                        depth.splat(fov, q);
+                    }
+                }
+            };
+            for_each_maybe_parallel(&self.visible, parallel, splat_leaf);
+        }
+        view
+    }
+
+    /// Forgets the last frame (every leaf becomes outside).
+    pub fn clear(&mut self) {
+        for &leaf in &self.visible {
+            self.flags[leaf as usize] = Visibility::Outside;
+        }
+        self.visible.clear();
+    }
+}
+
+/// Computes the attention of each point of `leaf` into `out` (length = the leaf's size), for a
+/// frame prepared by [`FrameWorkspace::prepare`].
+#[inline]
+pub fn score_leaf(
+    cloud: &PointCloud,
+    fov: &FieldOfView,
+    view: &ViewFrame,
+    ws: &FrameWorkspace,
+    leaf: usize,
+    out: &mut [Real],
+) -> LeafStats {
+    let pts = &cloud.points()[cloud.leaf_range(leaf)];
+    debug_assert_eq!(pts.len(), out.len());
+    let mut in_view = 0u32;
+    let mut mass = 0.0 as Real;
+    let vis = ws.flags[leaf];
+    match (vis, &ws.depth) {
+        (Visibility::Outside, _) => out.fill(0.0),
+        (Visibility::Inside, None) => {
+            for (o, &p) in out.iter_mut().zip(pts) {
+                let v = fov.kernel_inside(view.to_head(p));
+                *o = v;
+                mass += v;
+            }
+            in_view = pts.len() as u32;
+        }
+        (Visibility::Partial, None) => {
+            for (o, &p) in out.iter_mut().zip(pts) {
+                let q = view.to_head(p);
+                let inside = fov.contains(q);
+                let v = if inside { fov.kernel_inside(q) } else { 0.0 };
+                *o = v;
+                mass += v;
+                in_view += u32::from(inside);
+            }
+        }
+        (_, Some(depth)) => {
+            for (o, &p) in out.iter_mut().zip(pts) {
+                let q = view.to_head(p);
+                let seen = fov.contains(q) && depth.is_visible(fov, q);
+                let v = if seen { fov.kernel_inside(q) } else { 0.0 };
+                *o = v;
+                mass += v;
+                in_view += u32::from(seen);
+            }
+        }
+    }
+    LeafStats { in_view, mass: f64::from(mass) }
+}
+
+/// Runs `f(leaf, chunk)` for every leaf of a per-point buffer in leaf order (`chunk` = the leaf's
+/// slice), in parallel when asked, and sums the returned statistics.
+pub(crate) fn map_leaf_chunks<C, F>(cells: &mut [C], parallel: bool, f: F) -> LeafStats
+where
+    C: Send,
+    F: Fn(usize, &mut [C]) -> LeafStats + Sync + Send,
+{
+    #[cfg(feature = "rayon")]
+    if parallel {
+        use rayon::prelude::*;
+        return cells
+            .par_chunks_mut(LEAF_SIZE)
+            .enumerate()
+            .map(|(k, c)| f(k, c))
+            .reduce(LeafStats::default, |a, b| a + b);
+    }
+    let _ = parallel;
+    cells.chunks_mut(LEAF_SIZE).enumerate().fold(LeafStats::default(), |acc, (k, c)| acc + f(k, c))
+}
+
+/// Runs `f` on each item, in parallel when asked.
+pub(crate) fn for_each_maybe_parallel<T: Sync, F: Fn(&T) + Sync + Send>(items: &[T], parallel: bool, f: F) {
+    #[cfg(feature = "rayon")]
+    if parallel {
+        use rayon::prelude::*;
+        items.par_iter().for_each(f);
+        return;
+    }
+    let _ = parallel;
+    items.iter().for_each(f);
+}
+
+/// Maps each item to an accumulator and combines them, in parallel when asked.
+pub(crate) fn map_reduce_maybe_parallel<T, A, M, R>(items: &[T], parallel: bool, identity: A, map: M, reduce: R) -> A
+where
+    T: Sync,
+    A: Copy + Send + Sync,
+    M: Fn(&T) -> A + Sync + Send,
+    R: Fn(A, A) -> A + Sync + Send,
+{
+    #[cfg(feature = "rayon")]
+    if parallel {
+        use rayon::prelude::*;
+        return items.par_iter().map(&map).reduce(|| identity, &reduce);
+    }
+    let _ = parallel;
+    items.iter().map(map).fold(identity, reduce)
+}
