@@ -94,16 +94,17 @@ impl FrameWorkspace {
         });
         if let Some(depth) = &mut self.depth {
             depth.clear();
-            let depth = &*depth;
+            let shared = &*depth;
             let splat_leaf = |leaf: &u32| {
                 for &p in &cloud.points()[cloud.leaf_range(*leaf as usize)] {
                     let q = view.to_head(p);
                     if fov.contains(q) {
-                        depth.splat(fov, q);
+                        shared.splat(fov, q);
                     }
                 }
             };
             for_each_maybe_parallel(&self.visible, parallel, splat_leaf);
+            depth.finish();
         }
         view
     }

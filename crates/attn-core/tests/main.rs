@@ -1,0 +1,13 @@
+//! Integration tests of attn-core, in one binary (the allocation test has its own, because it
+//! installs a global allocator).
+//!
+//! - `oracle`: the BVH path against a plain loop over every point (property tests).
+//! - `modes`: the temporal accumulation modes on hand-worked sequences.
+//! - `occlusion`: the depth-buffer test on a wall.
+//! - `parallel`: serial and parallel frames agree.
+
+mod modes;
+mod occlusion;
+mod oracle;
+mod parallel;
+mod util;

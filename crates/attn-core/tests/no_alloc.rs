@@ -1,0 +1,99 @@
+//! After construction, a frame allocates nothing: counted process-wide (rayon's workers
+//! included) by a counting global allocator. One test function, so that no other test
+//! allocates at the same time.
+
+use std::alloc::System;
+use std::sync::Arc;
+
+use attn_core::math::{Iso3, UnitQuat, Vec3};
+use attn_core::{Accumulation, AttentionMap, FovParams, HeadPose, MapParams, OcclusionParams, PointCloud};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
+
+#[global_allocator]
+static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
+
+const FRAMES: usize = 1000;
+
+fn poses(n: usize, seed: u64) -> Vec<HeadPose> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..n)
+        .map(|k| {
+            let eye = Vec3::new(rng.random_range(-1.0..1.0), -3.0, rng.random_range(0.5..1.5));
+            let yaw = rng.random_range(-0.6..0.6);
+            let pitch = rng.random_range(-0.3..0.3);
+            // optical head axes: look along +y (into the box), yawed and pitched
+            let base = UnitQuat::from_euler_angles(-std::f32::consts::FRAC_PI_2, 0.0, 0.0);
+            let rot = UnitQuat::from_euler_angles(pitch, 0.0, yaw) * base;
+            if k % 50 == 7 {
+                HeadPose::no_pose(k as u64 * 33_333_333)
+            } else {
+                HeadPose::new(k as u64 * 33_333_333, Iso3::from_parts(eye.into(), rot))
+            }
+        })
+        .collect()
+}
+
+fn cloud() -> Arc<PointCloud> {
+    let mut rng = Pcg64::seed_from_u64(1);
+    let pts: Vec<[f32; 3]> = (0..20_000)
+        .map(|_| [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0), rng.random_range(0.0..2.0)])
+        .collect();
+    Arc::new(PointCloud::new(&pts).unwrap())
+}
+
+fn maps(cloud: &Arc<PointCloud>, parallel: bool) -> Vec<AttentionMap> {
+    let fov = FovParams::default().check().unwrap();
+    let modes = [
+        MapParams::new(Accumulation::Cumulative),
+        MapParams::new(Accumulation::Immediate),
+        MapParams::new(Accumulation::Decay { half_life: 2.0 }),
+        MapParams::new(Accumulation::Window { width: 1.0 }),
+        MapParams::new(Accumulation::Cumulative).occlusion(OcclusionParams::default()),
+    ];
+    modes.into_iter().map(|p| AttentionMap::new(cloud.clone(), fov, p.parallel(parallel)).unwrap()).collect()
+}
+
+fn run(map: &mut AttentionMap, frames: &[HeadPose]) {
+    for f in frames {
+        map.update(f).unwrap();
+    }
+}
+
+#[test]
+fn frames_allocate_nothing() {
+    let cloud = cloud();
+    let frames = poses(FRAMES + 1, 3);
+    let (warm_up, frames) = frames.split_at(1);
+
+    for mut map in maps(&cloud, false) {
+        run(&mut map, warm_up);
+        let region = Region::new(GLOBAL);
+        run(&mut map, frames);
+        let change = region.change();
+        assert_eq!(change.allocations + change.reallocations, 0, "serial {:?}", map.params());
+    }
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        for mut map in maps(&cloud, true) {
+            // The frame loop runs inside the pool: every job goes to a worker's own deque.
+            pool.install(|| run(&mut map, warm_up));
+            let region = Region::new(GLOBAL);
+            pool.install(|| run(&mut map, frames));
+            let change = region.change();
+            assert_eq!(change.allocations + change.reallocations, 0, "{threads} threads {:?}", map.params());
+        }
+    }
+
+    // Called from a thread outside the pool, each parallel pass injects one job into rayon's
+    // global queue (crossbeam's `Injector`), which allocates one block of 63 slots every 63
+    // jobs (and frees the old one). This is the documented exception (docs/performance.md).
+    let mut outside = maps(&cloud, true).remove(0);
+    run(&mut outside, warm_up);
+    let region = Region::new(GLOBAL);
+    run(&mut outside, frames);
+    let change = region.change();
+    println!("called from outside the pool: {} allocations over {FRAMES} frames", change.allocations);
+    assert!(change.allocations <= FRAMES.div_ceil(63) + 1, "{change:?}");
+}
