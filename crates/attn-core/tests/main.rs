@@ -6,6 +6,8 @@
 //! - `occlusion`: the depth-buffer test on a wall.
 //! - `parallel`: serial and parallel frames agree.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod modes;
 mod occlusion;
 mod oracle;

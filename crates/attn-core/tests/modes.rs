@@ -2,8 +2,8 @@
 
 use std::sync::Arc;
 
-use attn_core::{Accumulation, AttentionMap, Error, FovParams, HeadPose, Kernel, MapParams, PointCloud};
 use approx::assert_relative_eq;
+use attn_core::{Accumulation, AttentionMap, Error, FovParams, HeadPose, Kernel, MapParams, PointCloud};
 
 use crate::util::{at, looking};
 

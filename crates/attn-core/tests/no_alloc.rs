@@ -2,6 +2,8 @@
 //! included) by a counting global allocator. One test function, so that no other test
 //! allocates at the same time.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::alloc::System;
 use std::sync::Arc;
 
@@ -74,8 +76,15 @@ fn frames_allocate_nothing() {
         let change = region.change();
         assert_eq!(change.allocations + change.reallocations, 0, "serial {:?}", map.params());
     }
-    for threads in [1, 2] {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    // Both pools live to the end: a dropped pool's exiting workers run thread-local destructors
+    // (crossbeam-epoch pushes its garbage bag), which would be counted against the frames.
+    // Workers start asynchronously (and allocate as they start): run a job on every one first.
+    let pools: Vec<_> = [1, 2].map(|n| (n, rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap())).into();
+    for (_, pool) in &pools {
+        pool.broadcast(|_| ());
+    }
+    rayon::broadcast(|_| ());
+    for (threads, pool) in &pools {
         for mut map in maps(&cloud, true) {
             // The frame loop runs inside the pool: every job goes to a worker's own deque.
             pool.install(|| run(&mut map, warm_up));

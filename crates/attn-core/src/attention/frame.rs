@@ -9,8 +9,10 @@ use parry3d::partitioning::TraversalAction;
 use crate::attention::occlusion::{DepthBuffer, OcclusionParams};
 use crate::attention::point_cloud::{LEAF_SIZE, PointCloud};
 use crate::error::Result;
+use crate::fov::params::with_shape_and_kernel;
+use crate::fov::pointwise::{HeadTransform, lane_sum, score_points};
 use crate::fov::{FieldOfView, ViewFrame, Visibility};
-use crate::math::{Iso3, Real};
+use crate::math::{GVec3, Iso3, Real};
 
 /// Points in view and attention mass of part of a frame.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -81,22 +83,35 @@ impl FrameWorkspace {
         }
         self.visible.clear();
         let (flags, visible) = (&mut self.flags, &mut self.visible);
-        cloud.bvh().traverse(|node| {
+        let bvh = cloud.bvh();
+        bvh.traverse_indexed(None, |node, index| {
             let vis = view.classify(fov, node.mins(), node.maxs());
-            if vis == Visibility::Outside {
-                return TraversalAction::Prune;
+            match (vis, node.leaf_data()) {
+                (Visibility::Outside, _) => TraversalAction::Prune,
+                (_, Some(leaf)) => {
+                    flags[leaf as usize] = vis;
+                    visible.push(leaf);
+                    TraversalAction::Continue
+                }
+                (Visibility::Inside, None) => {
+                    // Everything below is inside too: collect its leaves without testing them.
+                    bvh.traverse_indexed(Some(index), |n, _| {
+                        if let Some(leaf) = n.leaf_data() {
+                            flags[leaf as usize] = Visibility::Inside;
+                            visible.push(leaf);
+                        }
+                        TraversalAction::Continue
+                    });
+                    TraversalAction::Prune
+                }
+                (Visibility::Partial, None) => TraversalAction::Continue,
             }
-            if let Some(leaf) = node.leaf_data() {
-                flags[leaf as usize] = vis;
-                visible.push(leaf);
-            }
-            TraversalAction::Continue
         });
         if let Some(depth) = &mut self.depth {
             depth.clear();
             let shared = &*depth;
             let splat_leaf = |leaf: &u32| {
-                for &p in &cloud.points()[cloud.leaf_range(*leaf as usize)] {
+                for p in cloud.leaf_range(*leaf as usize).map(|i| cloud.point(i)) {
                     let q = view.to_head(p);
                     if fov.contains(q) {
                         shared.splat(fov, q);
@@ -129,43 +144,50 @@ pub fn score_leaf(
     leaf: usize,
     out: &mut [Real],
 ) -> LeafStats {
-    let pts = &cloud.points()[cloud.leaf_range(leaf)];
-    debug_assert_eq!(pts.len(), out.len());
-    let mut in_view = 0u32;
-    let mut mass = 0.0 as Real;
-    let vis = ws.flags[leaf];
-    match (vis, &ws.depth) {
-        (Visibility::Outside, _) => out.fill(0.0),
-        (Visibility::Inside, None) => {
-            for (o, &p) in out.iter_mut().zip(pts) {
-                let v = fov.kernel_inside(view.to_head(p));
-                *o = v;
-                mass += v;
-            }
-            in_view = pts.len() as u32;
+    let (xs, ys, zs) = cloud.leaf_coords(leaf);
+    debug_assert_eq!(xs.len(), out.len());
+    let m = &view.transform;
+    let in_view = match (ws.flags[leaf], &ws.depth) {
+        (Visibility::Outside, _) => {
+            out.fill(0.0);
+            0
         }
-        (Visibility::Partial, None) => {
-            for (o, &p) in out.iter_mut().zip(pts) {
-                let q = view.to_head(p);
-                let inside = fov.contains(q);
-                let v = if inside { fov.kernel_inside(q) } else { 0.0 };
-                *o = v;
-                mass += v;
-                in_view += u32::from(inside);
-            }
-        }
+        (Visibility::Inside, None) => score_points_simd(fov, m, false, xs, ys, zs, out),
+        (Visibility::Partial, None) => score_points_simd(fov, m, true, xs, ys, zs, out),
         (_, Some(depth)) => {
-            for (o, &p) in out.iter_mut().zip(pts) {
-                let q = view.to_head(p);
+            let mut n = 0u32;
+            for (i, o) in out.iter_mut().enumerate() {
+                let q = view.to_head(GVec3::new(xs[i], ys[i], zs[i]));
                 let seen = fov.contains(q) && depth.is_visible(fov, q);
-                let v = if seen { fov.kernel_inside(q) } else { 0.0 };
-                *o = v;
-                mass += v;
-                in_view += u32::from(seen);
+                *o = if seen { fov.kernel_inside(q) } else { 0.0 };
+                n += u32::from(seen);
             }
+            n
         }
-    }
+    };
+    let mass = if in_view == 0 { 0.0 } else { lane_sum(out) };
     LeafStats { in_view, mass: f64::from(mass) }
+}
+
+/// [`score_points`] for the field of view's envelope and kernel, compiled for several SIMD
+/// levels (SSE2, AVX2, AVX-512) and chosen at run time (multiversion). The results are
+/// bit-identical across levels: only IEEE add, mul, div, sqrt, min and max are used, never a
+/// fused multiply-add.
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+avx512dq+avx512bw", "x86_64+avx2+avx"))]
+fn score_points_simd(
+    fov: &FieldOfView,
+    m: &HeadTransform,
+    test: bool,
+    xs: &[Real],
+    ys: &[Real],
+    zs: &[Real],
+    out: &mut [Real],
+) -> u32 {
+    if test {
+        with_shape_and_kernel!(fov, |s, k| score_points::<_, _, true>(m, s, k, xs, ys, zs, out))
+    } else {
+        with_shape_and_kernel!(fov, |s, k| score_points::<_, _, false>(m, s, k, xs, ys, zs, out))
+    }
 }
 
 /// Runs `f(leaf, chunk)` for every leaf of a per-point buffer in leaf order (`chunk` = the leaf's

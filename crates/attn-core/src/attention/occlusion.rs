@@ -108,7 +108,10 @@ impl DepthBuffer {
             let row = &self.cells[j * n..(j + 1) * n];
             for i in 0..n {
                 let (lo, hi) = (i.saturating_sub(r), (i + r).min(n - 1));
-                let m = row[lo..=hi].iter().map(|c| Real::from_bits(c.load(Ordering::Relaxed))).fold(Real::INFINITY, Real::min);
+                let m = row[lo..=hi]
+                    .iter()
+                    .map(|c| Real::from_bits(c.load(Ordering::Relaxed)))
+                    .fold(Real::INFINITY, Real::min);
                 self.rows[j * n + i] = m;
             }
         }

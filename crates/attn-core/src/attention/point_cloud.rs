@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::math::{GVec3, Real};
 
 /// Points per BVH leaf. Each leaf is one contiguous range of the reordered points.
-pub const LEAF_SIZE: usize = 64;
+pub const LEAF_SIZE: usize = 256;
 
 /// Bits per axis of the Morton code (3 × 21 = 63 bits).
 const MORTON_BITS: u32 = 21;
@@ -17,7 +17,8 @@ const MORTON_BITS: u32 = 21;
 /// A static point cloud (the scan of the scene), indexed for fast field-of-view queries.
 ///
 /// At construction the finite points are sorted in Morton (Z-order) order and cut into leaves
-/// of [`LEAF_SIZE`] consecutive points; a parry3d [`Bvh`] is built over the leaves' bounding
+/// of [`LEAF_SIZE`] consecutive points, stored as three coordinate arrays (so that a frame's
+/// per-point loop vectorises); a parry3d [`Bvh`] is built over the leaves' bounding
 /// boxes. Each point's index in the input is kept, so results can be returned in input order.
 /// Non-finite points are dropped and counted ([`dropped_non_finite`](Self::dropped_non_finite));
 /// they read back as zero attention.
@@ -36,7 +37,9 @@ const MORTON_BITS: u32 = 21;
 /// ```
 #[derive(Debug, Clone)]
 pub struct PointCloud {
-    points: Vec<GVec3>,
+    xs: Vec<Real>,
+    ys: Vec<Real>,
+    zs: Vec<Real>,
     original_index: Vec<u32>,
     input_len: usize,
     leaf_aabbs: Vec<Aabb>,
@@ -51,14 +54,14 @@ impl PointCloud {
     /// [`Error::EmptyCloud`] when no point is finite; [`Error::CloudTooLarge`] beyond `u32::MAX`
     /// points.
     pub fn new(points: &[[Real; 3]]) -> Result<Self> {
-        Self::from_iter(points.iter().copied())
+        Self::from_points_iter(points.iter().copied())
     }
 
     /// Builds the cloud from an iterator of points.
     ///
     /// # Errors
     /// As [`new`](Self::new).
-    pub fn from_iter(points: impl IntoIterator<Item = [Real; 3]>) -> Result<Self> {
+    pub fn from_points_iter(points: impl IntoIterator<Item = [Real; 3]>) -> Result<Self> {
         let mut finite = Vec::new();
         let mut index = Vec::new();
         let mut input_len = 0usize;
@@ -77,21 +80,27 @@ impl PointCloud {
         }
         let bounds = Aabb::from_points(finite.iter().copied());
         let order = morton_order(&finite, &bounds);
-        let points: Vec<GVec3> = order.iter().map(|&k| finite[k as usize]).collect();
+        let sorted: Vec<GVec3> = order.iter().map(|&k| finite[k as usize]).collect();
+        drop(finite);
         let original_index: Vec<u32> = order.iter().map(|&k| index[k as usize] as u32).collect();
-        let leaf_aabbs: Vec<Aabb> = points.chunks(LEAF_SIZE).map(|c| Aabb::from_points(c.iter().copied())).collect();
+        let leaf_aabbs: Vec<Aabb> = sorted.chunks(LEAF_SIZE).map(|c| Aabb::from_points(c.iter().copied())).collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &leaf_aabbs);
-        Ok(PointCloud { points, original_index, input_len, leaf_aabbs, bvh, bounds })
+        let (xs, ys, zs) = (
+            sorted.iter().map(|p| p.x).collect(),
+            sorted.iter().map(|p| p.y).collect(),
+            sorted.iter().map(|p| p.z).collect(),
+        );
+        Ok(PointCloud { xs, ys, zs, original_index, input_len, leaf_aabbs, bvh, bounds })
     }
 
     /// Number of (finite) points.
     pub fn len(&self) -> usize {
-        self.points.len()
+        self.xs.len()
     }
 
     /// Always `false`: an empty cloud is rejected at construction.
     pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
+        self.xs.is_empty()
     }
 
     /// Number of points given at construction, including the dropped non-finite ones.
@@ -101,12 +110,29 @@ impl PointCloud {
 
     /// Number of non-finite points dropped at construction.
     pub fn dropped_non_finite(&self) -> usize {
-        self.input_len - self.points.len()
+        self.input_len - self.len()
+    }
+
+    /// Point `i` in leaf (Morton) order.
+    pub fn point(&self, i: usize) -> GVec3 {
+        GVec3::new(self.xs[i], self.ys[i], self.zs[i])
     }
 
     /// The points in leaf (Morton) order.
-    pub fn points(&self) -> &[GVec3] {
-        &self.points
+    pub fn points(&self) -> impl ExactSizeIterator<Item = GVec3> + '_ {
+        (0..self.len()).map(|i| self.point(i))
+    }
+
+    /// The x, y and z coordinates of the points in leaf order.
+    pub fn coords(&self) -> (&[Real], &[Real], &[Real]) {
+        (&self.xs, &self.ys, &self.zs)
+    }
+
+    /// The coordinates of the points of leaf `leaf`.
+    #[inline]
+    pub fn leaf_coords(&self, leaf: usize) -> (&[Real], &[Real], &[Real]) {
+        let r = self.leaf_range(leaf);
+        (&self.xs[r.clone()], &self.ys[r.clone()], &self.zs[r])
     }
 
     /// For each point in leaf order, its index in the input.
@@ -121,7 +147,7 @@ impl PointCloud {
 
     /// The range of [`points`](Self::points) that leaf `leaf` holds.
     pub fn leaf_range(&self, leaf: usize) -> Range<usize> {
-        leaf * LEAF_SIZE..((leaf + 1) * LEAF_SIZE).min(self.points.len())
+        leaf * LEAF_SIZE..((leaf + 1) * LEAF_SIZE).min(self.len())
     }
 
     /// The bounding box of leaf `leaf`.
@@ -246,11 +272,11 @@ mod tests {
         for (k, &i) in cloud.original_index().iter().enumerate() {
             assert!(!seen[i as usize]);
             seen[i as usize] = true;
-            assert_eq!(cloud.points()[k].to_array(), pts[i as usize]);
+            assert_eq!(cloud.point(k).to_array(), pts[i as usize]);
         }
         for leaf in 0..cloud.leaf_count() {
             let aabb = cloud.leaf_aabb(leaf);
-            for p in &cloud.points()[cloud.leaf_range(leaf)] {
+            for p in cloud.leaf_range(leaf).map(|i| cloud.point(i)) {
                 assert!(p.cmpge(aabb.mins).all() && p.cmple(aabb.maxs).all());
             }
         }

@@ -7,11 +7,13 @@
 mod envelope;
 mod head_pose;
 mod kernel;
-mod params;
+pub(crate) mod params;
+pub(crate) mod pointwise;
 mod view_frame;
 
 pub use envelope::Envelope;
 pub use head_pose::{HeadAxes, HeadPose, QUATERNION_NORM_TOLERANCE, UnknownHeadAxes, look_at};
 pub use kernel::Kernel;
 pub use params::{FieldOfView, FovParams};
+pub use pointwise::fast_exp;
 pub use view_frame::{ViewFrame, Visibility};

@@ -3,6 +3,10 @@
 use std::f64::consts::PI;
 
 use crate::error::{Error, Result, check_positive};
+use crate::fov::pointwise::{
+    ConeTest, CylinderTest, GaussAngular, GaussFixed, KernelFn, PyramidTest, ShapeTest, TaperAngular, TaperFixed,
+    Uniform,
+};
 use crate::fov::{Envelope, Kernel};
 use crate::math::{GVec3, Real};
 
@@ -94,36 +98,44 @@ impl FovParams {
                 (Shape::Cylinder { r, r2: r * r }, (0.0, 0.0))
             }
         };
+        let (near, far) = (self.near as Real, self.far as Real);
         let kernel = match self.kernel {
             Kernel::Gaussian { tau } => {
                 check_positive("tau", tau)?;
                 match shape {
                     Shape::Cylinder { r, .. } => {
                         let sigma = f64::from(r) / tau;
-                        KernelConsts::GaussianFixed {
+                        KernelKind::GaussFixed(GaussFixed {
                             a: (0.5 / (sigma * sigma)) as Real,
                             c: (1.0 / (2.0 * PI * sigma * sigma)) as Real,
-                        }
+                        })
                     }
                     _ => {
                         let (ah, av) = half_widths;
                         let (gx, gy) = ((ah / (2.0 * tau)).tan(), (av / (2.0 * tau)).tan());
-                        KernelConsts::GaussianAngular {
+                        KernelKind::GaussAngular(GaussAngular {
                             a: (0.5 / (gx * gx)) as Real,
                             b: (0.5 / (gy * gy)) as Real,
                             c: (1.0 / (2.0 * PI * gx * gy)) as Real,
-                        }
+                        })
                     }
                 }
             }
-            Kernel::Uniform => KernelConsts::Uniform,
+            Kernel::Uniform => KernelKind::Uniform(Uniform),
             Kernel::Taper => match shape {
-                Shape::Pyramid { tx, ty } => KernelConsts::TaperAngular { ix: 1.0 / (tx * tx), iy: 1.0 / (ty * ty) },
-                Shape::Cone { t2, .. } => KernelConsts::TaperAngular { ix: 1.0 / t2, iy: 1.0 / t2 },
-                Shape::Cylinder { r2, .. } => KernelConsts::TaperFixed { i: 1.0 / r2 },
+                Shape::Pyramid { tx, ty } => {
+                    KernelKind::TaperAngular(TaperAngular { ix: 1.0 / (tx * tx), iy: 1.0 / (ty * ty) })
+                }
+                Shape::Cone { t2, .. } => KernelKind::TaperAngular(TaperAngular { ix: 1.0 / t2, iy: 1.0 / t2 }),
+                Shape::Cylinder { r2, .. } => KernelKind::TaperFixed(TaperFixed { i: 1.0 / r2 }),
             },
         };
-        Ok(FieldOfView { params: *self, shape, kernel, near: self.near as Real, far: self.far as Real })
+        let test = match shape {
+            Shape::Pyramid { tx, ty } => ShapeKind::Pyramid(PyramidTest { near, far, tx, ty }),
+            Shape::Cone { t2, .. } => ShapeKind::Cone(ConeTest { near, far, t2 }),
+            Shape::Cylinder { r2, .. } => ShapeKind::Cylinder(CylinderTest { near, far, r2 }),
+        };
+        Ok(FieldOfView { params: *self, shape, test, kernel, near, far })
     }
 }
 
@@ -141,31 +153,49 @@ pub(crate) enum Shape {
     Cylinder { r: Real, r2: Real },
 }
 
-/// The kernel's constants, so that a point costs a few multiplications and one `exp`.
+/// The exact envelope test.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum KernelConsts {
-    /// `c/z² · exp(−(a(x/z)² + b(y/z)²))`
-    GaussianAngular {
-        a: Real,
-        b: Real,
-        c: Real,
-    },
-    /// `c · exp(−a(x² + y²))`
-    GaussianFixed {
-        a: Real,
-        c: Real,
-    },
-    Uniform,
-    /// `max(0, 1 − √(ix(x/z)² + iy(y/z)²))`
-    TaperAngular {
-        ix: Real,
-        iy: Real,
-    },
-    /// `max(0, 1 − √(i(x² + y²)))`
-    TaperFixed {
-        i: Real,
-    },
+pub(crate) enum ShapeKind {
+    Pyramid(PyramidTest),
+    Cone(ConeTest),
+    Cylinder(CylinderTest),
 }
+
+/// The kernel, with its constants, so that a point costs a few multiplications and one `exp`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum KernelKind {
+    GaussAngular(GaussAngular),
+    GaussFixed(GaussFixed),
+    Uniform(Uniform),
+    TaperAngular(TaperAngular),
+    TaperFixed(TaperFixed),
+}
+
+/// Calls `$body` with `$s` bound to the envelope test and `$k` to the kernel, each as its
+/// concrete type, so that the body is compiled once per combination.
+macro_rules! with_shape_and_kernel {
+    ($fov:expr, |$s:ident, $k:ident| $body:expr) => {{
+        use $crate::fov::params::{KernelKind, ShapeKind};
+        macro_rules! with_kernel {
+            ($shape:expr) => {{
+                let $s = $shape;
+                match $fov.kernel {
+                    KernelKind::GaussAngular($k) => $body,
+                    KernelKind::GaussFixed($k) => $body,
+                    KernelKind::Uniform($k) => $body,
+                    KernelKind::TaperAngular($k) => $body,
+                    KernelKind::TaperFixed($k) => $body,
+                }
+            }};
+        }
+        match $fov.test {
+            ShapeKind::Pyramid(s) => with_kernel!(s),
+            ShapeKind::Cone(s) => with_kernel!(s),
+            ShapeKind::Cylinder(s) => with_kernel!(s),
+        }
+    }};
+}
+pub(crate) use with_shape_and_kernel;
 
 /// A checked field of view: envelope + kernel + planes, with precomputed constants.
 ///
@@ -176,7 +206,8 @@ enum KernelConsts {
 pub struct FieldOfView {
     params: FovParams,
     pub(crate) shape: Shape,
-    kernel: KernelConsts,
+    pub(crate) test: ShapeKind,
+    pub(crate) kernel: KernelKind,
     pub(crate) near: Real,
     pub(crate) far: Real,
 }
@@ -190,13 +221,10 @@ impl FieldOfView {
     /// Whether the head-frame point `q` lies inside the envelope (boundaries included).
     #[inline]
     pub fn contains(&self, q: GVec3) -> bool {
-        if !(q.z >= self.near && q.z <= self.far) {
-            return false;
-        }
-        match self.shape {
-            Shape::Pyramid { tx, ty } => q.x.abs() <= q.z * tx && q.y.abs() <= q.z * ty,
-            Shape::Cone { t2, .. } => q.x * q.x + q.y * q.y <= q.z * q.z * t2,
-            Shape::Cylinder { r2, .. } => q.x * q.x + q.y * q.y <= r2,
+        match self.test {
+            ShapeKind::Pyramid(s) => s.inside(q.x, q.y, q.z),
+            ShapeKind::Cone(s) => s.inside(q.x, q.y, q.z),
+            ShapeKind::Cylinder(s) => s.inside(q.x, q.y, q.z),
         }
     }
 
@@ -217,19 +245,11 @@ impl FieldOfView {
     #[inline]
     pub(crate) fn kernel_inside(&self, q: GVec3) -> Real {
         match self.kernel {
-            KernelConsts::GaussianAngular { a, b, c } => {
-                let iz = 1.0 / q.z;
-                let (u, v) = (q.x * iz, q.y * iz);
-                c * iz * iz * (-(a * u * u + b * v * v)).exp()
-            }
-            KernelConsts::GaussianFixed { a, c } => c * (-(a * (q.x * q.x + q.y * q.y))).exp(),
-            KernelConsts::Uniform => 1.0,
-            KernelConsts::TaperAngular { ix, iy } => {
-                let iz = 1.0 / q.z;
-                let (u, v) = (q.x * iz, q.y * iz);
-                (1.0 - (ix * u * u + iy * v * v).sqrt()).max(0.0)
-            }
-            KernelConsts::TaperFixed { i } => (1.0 - (i * (q.x * q.x + q.y * q.y)).sqrt()).max(0.0),
+            KernelKind::GaussAngular(k) => k.eval(q.x, q.y, q.z),
+            KernelKind::GaussFixed(k) => k.eval(q.x, q.y, q.z),
+            KernelKind::Uniform(k) => k.eval(q.x, q.y, q.z),
+            KernelKind::TaperAngular(k) => k.eval(q.x, q.y, q.z),
+            KernelKind::TaperFixed(k) => k.eval(q.x, q.y, q.z),
         }
     }
 
