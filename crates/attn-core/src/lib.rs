@@ -37,6 +37,7 @@
 pub mod attention;
 mod error;
 pub mod fov;
+pub mod gmm;
 pub mod math;
 
 pub use attention::{

@@ -2,12 +2,14 @@
 //! installs a global allocator).
 //!
 //! - `oracle`: the BVH path against a plain loop over every point (property tests).
+//! - `gmm`: the weighted GMM against scikit-learn, its invariants and bad input.
 //! - `modes`: the temporal accumulation modes on hand-worked sequences.
 //! - `occlusion`: the depth-buffer test on a wall.
 //! - `parallel`: serial and parallel frames agree.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod gmm;
 mod modes;
 mod occlusion;
 mod oracle;

@@ -1,0 +1,112 @@
+//! Weighted k-means initialisation: k-means++ seeding ∝ w·D², then Lloyd iterations.
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+
+use crate::gmm::data::WeightedPoints;
+
+fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+}
+
+/// Draws an index with probability ∝ `mass[i]` (or the largest one when every mass is 0).
+fn draw(mass: &[f64], rng: &mut Pcg64) -> usize {
+    let total: f64 = mass.iter().sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return mass.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map_or(0, |(i, _)| i);
+    }
+    let mut u = rng.random::<f64>() * total;
+    for (i, &m) in mass.iter().enumerate() {
+        if u < m {
+            return i;
+        }
+        u -= m;
+    }
+    mass.iter().rposition(|&m| m > 0.0).unwrap_or(0)
+}
+
+/// The result of the weighted k-means: centres and each point's cluster.
+pub(crate) struct KMeans {
+    pub(crate) centers: Vec<[f64; 3]>,
+    pub(crate) labels: Vec<u32>,
+    pub(crate) iterations: usize,
+}
+
+/// k-means++ seeding (first centre ∝ w, each next ∝ w·D²) and weighted Lloyd iterations,
+/// deterministic for a seed.
+pub(crate) fn weighted_kmeans(data: &WeightedPoints, k: usize, max_iter: usize, seed: u64, parallel: bool) -> KMeans {
+    let (x, w) = (&data.x, &data.w);
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut centers = Vec::with_capacity(k);
+    centers.push(x[draw(w, &mut rng)]);
+    let mut d2: Vec<f64> = x.iter().map(|p| dist2(p, &centers[0])).collect();
+    let mut mass = vec![0.0; x.len()];
+    while centers.len() < k {
+        for ((m, d), wi) in mass.iter_mut().zip(&d2).zip(w) {
+            *m = wi * d;
+        }
+        let c = x[draw(&mass, &mut rng)];
+        for (d, p) in d2.iter_mut().zip(x) {
+            *d = d.min(dist2(p, &c));
+        }
+        centers.push(c);
+    }
+    let mut labels = vec![u32::MAX; x.len()];
+    let mut iterations = 0;
+    for _ in 0..max_iter {
+        iterations += 1;
+        let changed = assign(x, &centers, &mut labels, &mut d2, parallel);
+        // weighted means
+        let mut sum = vec![[0.0f64; 4]; k];
+        for ((p, &wi), &l) in x.iter().zip(w).zip(&labels) {
+            let s = &mut sum[l as usize];
+            s[0] += wi * p[0];
+            s[1] += wi * p[1];
+            s[2] += wi * p[2];
+            s[3] += wi;
+        }
+        for (j, s) in sum.iter().enumerate() {
+            if s[3] > 0.0 {
+                centers[j] = [s[0] / s[3], s[1] / s[3], s[2] / s[3]];
+            } else {
+                // An empty cluster moves to the point worst served by its centre.
+                let far = (0..x.len()).max_by(|&a, &b| (w[a] * d2[a]).total_cmp(&(w[b] * d2[b]))).unwrap_or(0);
+                centers[j] = x[far];
+                d2[far] = 0.0;
+            }
+        }
+        if changed == 0 && iterations > 1 {
+            break;
+        }
+    }
+    assign(x, &centers, &mut labels, &mut d2, parallel);
+    KMeans { centers, labels, iterations }
+}
+
+/// Assigns each point to its nearest centre; returns how many labels changed.
+fn assign(x: &[[f64; 3]], centers: &[[f64; 3]], labels: &mut [u32], d2: &mut [f64], parallel: bool) -> usize {
+    let nearest = |p: &[f64; 3]| {
+        let mut best = (0u32, f64::INFINITY);
+        for (j, c) in centers.iter().enumerate() {
+            let d = dist2(p, c);
+            if d < best.1 {
+                best = (j as u32, d);
+            }
+        }
+        best
+    };
+    let step = |((p, l), d): ((&[f64; 3], &mut u32), &mut f64)| {
+        let (j, dj) = nearest(p);
+        *d = dj;
+        let changed = usize::from(*l != j);
+        *l = j;
+        changed
+    };
+    #[cfg(feature = "rayon")]
+    if parallel {
+        use rayon::prelude::*;
+        return x.par_iter().zip(labels.par_iter_mut()).zip(d2.par_iter_mut()).map(step).sum();
+    }
+    let _ = parallel;
+    x.iter().zip(labels.iter_mut()).zip(d2.iter_mut()).map(step).sum()
+}
