@@ -39,6 +39,9 @@ mod error;
 pub mod fov;
 pub mod gmm;
 pub mod math;
+pub mod protocol;
+pub mod targets;
+pub mod tracker;
 
 pub use attention::{
     Accumulation, AttentionMap, FrameStats, FrameStatus, FrameWorkspace, LEAF_SIZE, MapParams, MapTotals,
@@ -46,3 +49,7 @@ pub use attention::{
 };
 pub use error::{Error, Result};
 pub use fov::{Envelope, FieldOfView, FovParams, HeadAxes, HeadPose, Kernel, look_at};
+pub use gmm::{Components, GaussianMixture, GmmParams, fit_gmm};
+pub use protocol::{ProtocolParams, ProtocolResult, Refit, run_protocol};
+pub use targets::{NamedTarget, TargetShape};
+pub use tracker::{AttentionLedger, Evidence, HmmParams, TrackFrame, Tracker, TrackerParams};

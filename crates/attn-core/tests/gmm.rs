@@ -75,7 +75,12 @@ fn check_against(case: &Case, start: &Start, label: &str) {
     let rel = 1e-4;
     for (j, &ours) in perm.iter().enumerate() {
         let c = &model.components[ours];
-        assert!(close(c.weight, case.fit.weights[j], rel, 0.0), "{label}: weight {j}: {} vs {}", c.weight, case.fit.weights[j]);
+        assert!(
+            close(c.weight, case.fit.weights[j], rel, 0.0),
+            "{label}: weight {j}: {} vs {}",
+            c.weight,
+            case.fit.weights[j]
+        );
         for a in 0..3 {
             // absolute floor: the coordinates are O(1) m, the points were rounded to f32
             assert!(close(c.mean[a], case.fit.means[j][a], rel, 1e-6), "{label}: mean {j}[{a}]");
@@ -89,7 +94,11 @@ fn check_against(case: &Case, start: &Start, label: &str) {
     }
     let ours = model.report.log_likelihood / model.report.n_points as f64;
     // sklearn's score is the mean over the (repeated) samples; ours over the rescaled weights
-    assert!(close(ours, case.fit.mean_log_likelihood, rel, 0.0), "{label}: mean LL {ours} vs {}", case.fit.mean_log_likelihood);
+    assert!(
+        close(ours, case.fit.mean_log_likelihood, rel, 0.0),
+        "{label}: mean LL {ours} vs {}",
+        case.fit.mean_log_likelihood
+    );
     assert!(model.report.converged);
 }
 

@@ -6,6 +6,7 @@
 //! - `modes`: the temporal accumulation modes on hand-worked sequences.
 //! - `occlusion`: the depth-buffer test on a wall.
 //! - `parallel`: serial and parallel frames agree.
+//! - `tracker`: the trackers (GMM, named targets, HMM) and the online protocol.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -14,4 +15,5 @@ mod modes;
 mod occlusion;
 mod oracle;
 mod parallel;
+mod tracker;
 mod util;

@@ -8,7 +8,10 @@ use std::alloc::System;
 use std::sync::Arc;
 
 use attn_core::math::{Iso3, UnitQuat, Vec3};
-use attn_core::{Accumulation, AttentionMap, FovParams, HeadPose, MapParams, OcclusionParams, PointCloud};
+use attn_core::{
+    Accumulation, AttentionMap, Components, Evidence, FovParams, GmmParams, HeadPose, HmmParams, MapParams,
+    NamedTarget, OcclusionParams, PointCloud, TargetShape, Tracker, TrackerParams, fit_gmm,
+};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
@@ -57,6 +60,35 @@ fn maps(cloud: &Arc<PointCloud>, parallel: bool) -> Vec<AttentionMap> {
     modes.into_iter().map(|p| AttentionMap::new(cloud.clone(), fov, p.parallel(parallel)).unwrap()).collect()
 }
 
+fn trackers(cloud: &Arc<PointCloud>, parallel: bool) -> Vec<Tracker> {
+    let fov = FovParams::default().check().unwrap();
+    let points: Vec<[f32; 3]> = cloud.points().map(|p| p.to_array()).collect();
+    let weights: Vec<f32> = points.iter().map(|p| (p[0] + 2.0) * (p[2] + 0.1)).collect();
+    let model = fit_gmm(
+        &points,
+        &weights,
+        &GmmParams::new(Components::Fixed(4)).background([-2.0, -2.0, 0.0], [2.0, 2.0, 2.0]),
+    )
+    .unwrap();
+    let target = NamedTarget {
+        name: "box".into(),
+        shape: TargetShape::Sphere { center: [0.0, 0.0, 1.0], radius: 0.5 },
+        action: None,
+    };
+    let hmm = TrackerParams::paper().evidence(Evidence::Normalized).background(true).hmm(Some(HmmParams::default()));
+    vec![
+        Tracker::new(cloud.clone(), fov, &model, TrackerParams::paper().parallel(parallel)).unwrap(),
+        Tracker::new(cloud.clone(), fov, &model, hmm.parallel(parallel)).unwrap(),
+        Tracker::named(cloud.clone(), fov, &[target], TrackerParams::paper().parallel(parallel)).unwrap(),
+    ]
+}
+
+fn track(tracker: &mut Tracker, frames: &[HeadPose]) {
+    for f in frames {
+        tracker.update(f).unwrap();
+    }
+}
+
 fn run(map: &mut AttentionMap, frames: &[HeadPose]) {
     for f in frames {
         map.update(f).unwrap();
@@ -92,6 +124,28 @@ fn frames_allocate_nothing() {
             pool.install(|| run(&mut map, frames));
             let change = region.change();
             assert_eq!(change.allocations + change.reallocations, 0, "{threads} threads {:?}", map.params());
+        }
+    }
+
+    for mut tracker in trackers(&cloud, false) {
+        track(&mut tracker, warm_up);
+        let region = Region::new(GLOBAL);
+        track(&mut tracker, frames);
+        let change = region.change();
+        assert_eq!(change.allocations + change.reallocations, 0, "serial tracker {:?}", tracker.params());
+    }
+    for (threads, pool) in &pools {
+        for mut tracker in trackers(&cloud, true) {
+            pool.install(|| track(&mut tracker, warm_up));
+            let region = Region::new(GLOBAL);
+            pool.install(|| track(&mut tracker, frames));
+            let change = region.change();
+            assert_eq!(
+                change.allocations + change.reallocations,
+                0,
+                "{threads} threads tracker {:?}",
+                tracker.params()
+            );
         }
     }
 

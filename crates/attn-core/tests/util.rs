@@ -36,3 +36,35 @@ pub fn immediate_map(cloud: &Arc<PointCloud>, fov: FovParams, parallel: bool) ->
 pub fn at(t_s: f64, pose: Iso3) -> HeadPose {
     HeadPose::new((t_s * 1e9).round() as u64, pose)
 }
+
+/// Points on the surface of a sphere (a Fibonacci lattice).
+pub fn sphere_points(center: [f32; 3], radius: f32, n: usize) -> Vec<[f32; 3]> {
+    let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
+    (0..n)
+        .map(|i| {
+            let y = 1.0 - 2.0 * (i as f32 + 0.5) / n as f32;
+            let r = (1.0 - y * y).sqrt();
+            let phi = golden * i as f32;
+            [center[0] + radius * r * phi.cos(), center[1] + radius * y, center[2] + radius * r * phi.sin()]
+        })
+        .collect()
+}
+
+/// Three objects on a desk in front of a person at the origin (eye height 1.2 m, facing +y),
+/// plus a back wall 3 m away. Returns the points and the objects' centres.
+pub fn desk_scene() -> (Vec<[f32; 3]>, [[f32; 3]; 3]) {
+    let centers = [[-0.6, 1.0, 0.9], [0.0, 1.2, 0.8], [0.6, 1.0, 0.9]];
+    let mut pts = Vec::new();
+    for c in centers {
+        pts.extend(sphere_points(c, 0.1, 3000));
+    }
+    for i in 0..120 {
+        for j in 0..60 {
+            pts.push([-3.0 + i as f32 * 0.05, 3.0, j as f32 * 0.05]);
+        }
+    }
+    (pts, centers)
+}
+
+/// The eye of [`desk_scene`]'s person.
+pub const DESK_EYE: [f32; 3] = [0.0, 0.0, 1.2];

@@ -6,11 +6,13 @@ mod map;
 mod occlusion;
 mod params;
 mod point_cloud;
+mod slicing;
 
+pub(crate) use frame::map_reduce_maybe_parallel;
 pub use frame::{FrameWorkspace, LeafStats, score_leaf};
-pub(crate) use frame::{for_each_maybe_parallel, map_leaf_chunks, map_reduce_maybe_parallel};
 pub use map::{AttentionMap, FrameStats, FrameStatus, MapTotals};
 pub use occlusion::OcclusionParams;
 pub use params::{Accumulation, MapParams};
 pub(crate) use point_cloud::check_len;
 pub use point_cloud::{LEAF_SIZE, PointCloud};
+pub use slicing::{SLICE_LEVELS, Slice, gradient_slices};

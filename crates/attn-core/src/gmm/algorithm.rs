@@ -95,7 +95,8 @@ fn prepare(state: &mut EmState, reg_covar: f64, warnings: &mut Vec<String>) -> R
                     for a in 0..3 {
                         state.covs[j][(a, a)] += extra;
                     }
-                    warnings.push(format!("component {j}: covariance not positive definite, regularised by {extra:e} m²"));
+                    warnings
+                        .push(format!("component {j}: covariance not positive definite, regularised by {extra:e} m²"));
                     extra *= 10.0;
                 }
             }
@@ -124,7 +125,7 @@ fn initial_state(data: &WeightedPoints, k: usize, params: &GmmParams) -> EmState
             let covs = if matches!(init, GmmInit::KMeansIdentity) {
                 vec![Matrix3::identity(); k]
             } else {
-                cluster_covariances(data, &km.labels, &km.centers) .into_iter().map(|c| c + reg).collect()
+                cluster_covariances(data, &km.labels, &km.centers).into_iter().map(|c| c + reg).collect()
             };
             (vec![1.0 / slots as f64; k], km.centers.iter().map(|c| Vector3::from(*c)).collect(), covs)
         }
@@ -198,7 +199,8 @@ fn fit_k(data: &WeightedPoints, k: usize, params: &GmmParams) -> Result<Gaussian
             }
         })
         .collect();
-    let background = params.background.map(|(mins, maxs)| Background { weight: state.background_weight.unwrap_or(0.0), mins, maxs });
+    let background =
+        params.background.map(|(mins, maxs)| Background { weight: state.background_weight.unwrap_or(0.0), mins, maxs });
     Ok(GaussianMixture {
         components,
         background,

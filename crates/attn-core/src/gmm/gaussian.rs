@@ -31,6 +31,11 @@ impl Gauss3 {
         Ok(Gauss3 { m, b: [b.x, b.y, b.z], c: -HALF_LOG_2PI_3 - log_det_half })
     }
 
+    /// The log-density at the mean: `−½·3 ln 2π − ½ ln |Σ|`.
+    pub(crate) fn log_peak(&self) -> f64 {
+        self.c
+    }
+
     /// `log N(x | μ, Σ)`.
     #[inline(always)]
     pub(crate) fn log_pdf(&self, x: &[f64; 3]) -> f64 {
@@ -65,8 +70,8 @@ mod tests {
         let x = [0.3, -1.1, 1.4];
         let d = Vector3::from(x) - mean;
         let inv = cov.try_inverse().unwrap();
-        let expected = -0.5 * (d.transpose() * inv * d)[0]
-            - 0.5 * (cov.determinant() * (2.0 * std::f64::consts::PI).powi(3)).ln();
+        let expected =
+            -0.5 * (d.transpose() * inv * d)[0] - 0.5 * (cov.determinant() * (2.0 * std::f64::consts::PI).powi(3)).ln();
         assert!((g.log_pdf(&x) - expected).abs() < 1e-12, "{} vs {expected}", g.log_pdf(&x));
     }
 

@@ -29,7 +29,6 @@ fn draw(mass: &[f64], rng: &mut Pcg64) -> usize {
 pub(crate) struct KMeans {
     pub(crate) centers: Vec<[f64; 3]>,
     pub(crate) labels: Vec<u32>,
-    pub(crate) iterations: usize,
 }
 
 /// k-means++ seeding (first centre ∝ w, each next ∝ w·D²) and weighted Lloyd iterations,
@@ -52,9 +51,7 @@ pub(crate) fn weighted_kmeans(data: &WeightedPoints, k: usize, max_iter: usize, 
         centers.push(c);
     }
     let mut labels = vec![u32::MAX; x.len()];
-    let mut iterations = 0;
-    for _ in 0..max_iter {
-        iterations += 1;
+    for iteration in 0..max_iter {
         let changed = assign(x, &centers, &mut labels, &mut d2, parallel);
         // weighted means
         let mut sum = vec![[0.0f64; 4]; k];
@@ -75,12 +72,12 @@ pub(crate) fn weighted_kmeans(data: &WeightedPoints, k: usize, max_iter: usize, 
                 d2[far] = 0.0;
             }
         }
-        if changed == 0 && iterations > 1 {
+        if changed == 0 && iteration > 0 {
             break;
         }
     }
     assign(x, &centers, &mut labels, &mut d2, parallel);
-    KMeans { centers, labels, iterations }
+    KMeans { centers, labels }
 }
 
 /// Assigns each point to its nearest centre; returns how many labels changed.

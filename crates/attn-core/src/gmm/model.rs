@@ -114,7 +114,8 @@ impl GaussianMixture {
     /// # Errors
     /// As [`validate`](Self::validate).
     pub fn new(mut components: Vec<Component>, mut background: Option<Background>) -> Result<Self> {
-        let total: f64 = components.iter().map(|c| c.weight).sum::<f64>() + background.as_ref().map_or(0.0, |b| b.weight);
+        let total: f64 =
+            components.iter().map(|c| c.weight).sum::<f64>() + background.as_ref().map_or(0.0, |b| b.weight);
         if total > 0.0 && total.is_finite() {
             components.iter_mut().for_each(|c| c.weight /= total);
             if let Some(b) = &mut background {
@@ -139,12 +140,21 @@ impl GaussianMixture {
     pub fn validate(&self) -> Result<()> {
         let k = self.k();
         if k == 0 || k > MAX_COMPONENTS {
-            return Err(Error::InvalidParameter { name: "components", value: k as f64, expected: "1 to 32 components" });
+            return Err(Error::InvalidParameter {
+                name: "components",
+                value: k as f64,
+                expected: "1 to 32 components",
+            });
         }
-        let total: f64 = self.components.iter().map(|c| c.weight).sum::<f64>() + self.background.as_ref().map_or(0.0, |b| b.weight);
+        let total: f64 =
+            self.components.iter().map(|c| c.weight).sum::<f64>() + self.background.as_ref().map_or(0.0, |b| b.weight);
         let weights_ok = self.components.iter().all(|c| c.weight.is_finite() && c.weight >= 0.0);
         if !weights_ok || (total - 1.0).abs() > 1e-6 {
-            return Err(Error::InvalidParameter { name: "weights", value: total, expected: "non-negative, summing to 1" });
+            return Err(Error::InvalidParameter {
+                name: "weights",
+                value: total,
+                expected: "non-negative, summing to 1",
+            });
         }
         for (j, c) in self.components.iter().enumerate() {
             if c.mean.iter().any(|v| !v.is_finite()) {
@@ -155,7 +165,11 @@ impl GaussianMixture {
         if let Some(b) = &self.background
             && !(b.log_density().is_finite() && (0..3).all(|a| b.maxs[a] > b.mins[a]))
         {
-            return Err(Error::InvalidParameter { name: "background", value: b.log_density(), expected: "a box with positive volume" });
+            return Err(Error::InvalidParameter {
+                name: "background",
+                value: b.log_density(),
+                expected: "a box with positive volume",
+            });
         }
         Ok(())
     }

@@ -1,0 +1,297 @@
+//! The paper's online protocol as one function: accumulate a cumulative attention map over the
+//! first T seconds, fit the weighted GMM, name its components, then track every frame — with
+//! optional periodic refitting so that targets first attended after the training window are
+//! not lost.
+
+use std::sync::Arc;
+
+use crate::attention::{Accumulation, AttentionMap, MapParams, PointCloud, SLICE_LEVELS, Slice, gradient_slices};
+use crate::error::{Error, Result};
+use crate::fov::{FieldOfView, HeadPose};
+use crate::gmm::{Component, Components, GaussianMixture, GmmInit, GmmParams, fit_gmm};
+use crate::targets::{NamedTarget, name_components, validate_targets};
+use crate::tracker::{AttentionLedger, LedgerSummary, TrackFrame, Tracker, TrackerParams};
+
+/// When the model is (re)fitted.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "refit", rename_all = "snake_case")]
+pub enum Refit {
+    /// Fit once on the training window (the paper).
+    Once,
+    /// After the training window, refit every `seconds` on the cumulative map so far, warm-started
+    /// from the current model (components keep their identity) and, when K is chosen by BIC,
+    /// trying one more component seeded where attention is worst explained.
+    Every {
+        /// Seconds between refits.
+        seconds: f64,
+    },
+}
+
+/// Parameters of [`run_protocol`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ProtocolParams {
+    /// Length of the training window T, seconds (default 60).
+    pub train_seconds: f64,
+    /// The GMM fit.
+    pub gmm: GmmParams,
+    /// The tracker.
+    pub tracker: TrackerParams,
+    /// Fit once or refit periodically.
+    pub refit: Refit,
+    /// The training map (its accumulation is forced to cumulative; occlusion is honoured).
+    pub map: MapParams,
+}
+
+impl ProtocolParams {
+    /// Default training window, seconds.
+    pub const DEFAULT_TRAIN_SECONDS: f64 = 60.0;
+
+    /// The paper's protocol: 60 s of training, BIC over K = 2..=8, eq. 15, fit once.
+    pub fn paper() -> Self {
+        ProtocolParams {
+            train_seconds: Self::DEFAULT_TRAIN_SECONDS,
+            gmm: GmmParams::new(Components::Bic { min: 2, max: 8 }),
+            tracker: TrackerParams::paper(),
+            refit: Refit::Once,
+            map: MapParams::new(Accumulation::Cumulative),
+        }
+    }
+}
+
+/// One refit.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RefitRecord {
+    /// When it happened (the frame that triggered it), ns.
+    pub timestamp_ns: u64,
+    /// Components after it.
+    pub k: usize,
+}
+
+/// Everything the protocol produced.
+#[derive(Debug, Clone)]
+pub struct ProtocolResult {
+    /// The final model (names included).
+    pub model: GaussianMixture,
+    /// The model fitted on the training window.
+    pub initial_model: GaussianMixture,
+    /// Output names: the targets found, in order of first appearance, then `none` last.
+    pub names: Vec<String>,
+    /// One entry per input frame.
+    pub frames: Vec<TrackFrame>,
+    /// Per frame, the index into `names` of the tracked target (`none` when nothing won).
+    pub target_names: Vec<usize>,
+    /// Per frame, the posterior summed by name (`frames × names`, row-major).
+    pub posteriors: Vec<f64>,
+    /// STAM bookkeeping over the named outputs (`none` excluded).
+    pub ledger: LedgerSummary,
+    /// The cumulative attention map of the training window, in the cloud's input order.
+    pub training_map: Vec<f32>,
+    /// The cumulative map over the whole log (input order).
+    pub full_map: Vec<f32>,
+    /// Gradient slices of the whole-log map.
+    pub slices: Vec<Slice>,
+    /// Refits after the first fit.
+    pub refits: Vec<RefitRecord>,
+}
+
+/// Runs the protocol over time-ordered frames.
+///
+/// # Errors
+/// [`Error::ZeroWeights`] when nothing was in view during the training window, and the errors of
+/// the map, the fit and the tracker.
+pub fn run_protocol(
+    cloud: Arc<PointCloud>,
+    fov: FieldOfView,
+    poses: &[HeadPose],
+    targets: &[NamedTarget],
+    params: &ProtocolParams,
+) -> Result<ProtocolResult> {
+    validate_targets(targets)?;
+    crate::error::check_positive("train_seconds", params.train_seconds)?;
+    if let Refit::Every { seconds } = params.refit {
+        crate::error::check_positive("refit.seconds", seconds)?;
+    }
+    let first = poses.first().ok_or(Error::LengthMismatch { what: "poses", expected: 1, found: 0 })?.timestamp_ns;
+    let train_end = first.saturating_add((params.train_seconds * 1e9) as u64);
+    let map_params = MapParams { accumulation: Accumulation::Cumulative, ..params.map };
+    let mut map = AttentionMap::new(cloud.clone(), fov, map_params)?;
+    let mut trained = 0usize;
+    for pose in poses.iter().take_while(|p| p.timestamp_ns < train_end) {
+        map.update(pose)?;
+        trained += 1;
+    }
+    let training_leaf = map.values_leaf_order();
+    let training_map = map.values();
+    let points: Vec<[f32; 3]> = cloud.points().map(|p| p.to_array()).collect();
+    let mut model = fit_gmm(&points, &training_leaf, &params.gmm)?;
+    name_components(&mut model, &cloud, &training_leaf, targets)?;
+    let initial_model = model.clone();
+    let new_tracker = |model: &GaussianMixture| -> Result<Tracker> {
+        let mut t = Tracker::new(cloud.clone(), fov, model, params.tracker)?;
+        if !targets.is_empty() {
+            t.set_regions(targets)?;
+        }
+        Ok(t)
+    };
+    let mut tracker = new_tracker(&model)?;
+
+    // Output names: named targets first (in the file's order), then discovered components.
+    let mut names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
+    let register = |names: &mut Vec<String>, model: &GaussianMixture| {
+        for c in &model.components {
+            if c.name != "none" && !names.contains(&c.name) {
+                names.push(c.name.clone());
+            }
+        }
+    };
+    register(&mut names, &model);
+
+    let mut rows: Vec<Vec<f64>> = Vec::with_capacity(poses.len());
+    let mut frames = Vec::with_capacity(poses.len());
+    let mut chosen: Vec<Option<usize>> = Vec::with_capacity(poses.len());
+    let mut in_view_rows: Vec<Vec<bool>> = Vec::with_capacity(poses.len());
+    let mut refits = Vec::new();
+    let mut next_refit = match params.refit {
+        Refit::Once => u64::MAX,
+        Refit::Every { seconds } => train_end.saturating_add((seconds * 1e9) as u64),
+    };
+    for (i, pose) in poses.iter().enumerate() {
+        if i >= trained {
+            map.update(pose)?;
+        }
+        if pose.timestamp_ns >= next_refit
+            && let Refit::Every { seconds } = params.refit
+        {
+            next_refit = pose.timestamp_ns.saturating_add((seconds * 1e9) as u64);
+            let values = map.values_leaf_order();
+            if let Some(refitted) = refit(&points, &values, &model, &params.gmm)? {
+                model = refitted;
+                name_components(&mut model, &cloud, &values, targets)?;
+                register(&mut names, &model);
+                tracker = new_tracker(&model)?;
+                refits.push(RefitRecord { timestamp_ns: pose.timestamp_ns, k: model.k() });
+            }
+        }
+        let frame = tracker.update(pose)?;
+        let state_names = tracker.state_names();
+        let mut row = vec![0.0; names.len() + 1];
+        let index = |name: &str| names.iter().position(|n| n == name).unwrap_or(names.len());
+        for (p, name) in tracker.posterior().iter().zip(state_names) {
+            row[index(name)] += p;
+        }
+        let mut seen = vec![false; names.len()];
+        for (flag, name) in tracker.in_view().iter().zip(tracker.region_names()) {
+            let k = index(name);
+            if *flag && k < names.len() {
+                seen[k] = true;
+            }
+        }
+        chosen.push(frame.target.map(|j| index(&state_names[j])).filter(|&k| k < names.len()));
+        rows.push(row);
+        in_view_rows.push(seen);
+        frames.push(frame);
+    }
+    // `none` goes last; rows made before later names appeared are padded.
+    let width = names.len() + 1;
+    let mut posteriors = Vec::with_capacity(rows.len() * width);
+    for row in &rows {
+        let (body, none) = row.split_at(row.len() - 1);
+        posteriors.extend_from_slice(body);
+        posteriors.extend(std::iter::repeat_n(0.0, width - 1 - body.len()));
+        posteriors.push(none[0]);
+    }
+    let mut ledger = AttentionLedger::new(names.clone());
+    for ((frame, target), seen) in frames.iter().zip(&chosen).zip(&in_view_rows) {
+        ledger.record(&TrackFrame { target: *target, ..*frame }, seen);
+    }
+    let target_names = chosen.iter().map(|c| c.unwrap_or(names.len())).collect();
+    let full_leaf = map.values_leaf_order();
+    let slices = gradient_slices(&cloud, &full_leaf, &SLICE_LEVELS)?;
+    let full_map = map.values();
+    names.push("none".to_owned());
+    Ok(ProtocolResult {
+        model,
+        initial_model,
+        names,
+        frames,
+        target_names,
+        posteriors,
+        ledger: ledger.summary(),
+        training_map,
+        full_map,
+        slices,
+        refits,
+    })
+}
+
+/// Warm-started refit; with BIC, also tries one more component. `None` when no fit is possible
+/// (for example no new attention).
+fn refit(
+    points: &[[f32; 3]],
+    values: &[f32],
+    model: &GaussianMixture,
+    gmm: &GmmParams,
+) -> Result<Option<GaussianMixture>> {
+    let given = |components: &[Component]| GmmInit::Given {
+        weights: components.iter().map(|c| c.weight.max(1e-6)).collect(),
+        means: components.iter().map(|c| c.mean).collect(),
+        covariances: components.iter().map(|c| c.covariance).collect(),
+    };
+    let k = model.k();
+    let warm = GmmParams { components: Components::Fixed(k), init: given(&model.components), ..gmm.clone() };
+    let mut best = match fit_gmm(points, values, &warm) {
+        Ok(m) => m,
+        Err(Error::ZeroWeights | Error::TooFewPoints { .. }) => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let bic = |m: &GaussianMixture| {
+        let p = 10 * m.k() - 1 + usize::from(m.background.is_some());
+        -2.0 * m.report.log_likelihood + p as f64 * (m.report.n_points as f64).ln()
+    };
+    if let Components::Bic { max, .. } = gmm.components
+        && k < max
+    {
+        // seed the new component at the attended point worst explained by the current model
+        let mut worst = (f64::NEG_INFINITY, None);
+        let mut r = vec![0.0; best.k()];
+        for (p, &w) in points.iter().zip(values) {
+            if w <= 0.0 {
+                continue;
+            }
+            let x = p.map(f64::from);
+            best.log_densities_into(x, &mut r)?;
+            let mix = crate::gmm::gaussian::logsumexp(
+                &r.iter().zip(&best.components).map(|(l, c)| l + c.weight.max(1e-300).ln()).collect::<Vec<_>>(),
+            );
+            let score = f64::from(w) * -mix;
+            if score > worst.0 {
+                worst = (score, Some(x));
+            }
+        }
+        if let Some(seed) = worst.1 {
+            let spread = best.components.iter().map(|c| c.covariance).fold([[0.0; 3]; 3], |mut acc, c| {
+                for a in 0..3 {
+                    for b in 0..3 {
+                        acc[a][b] += c[a][b] / k as f64;
+                    }
+                }
+                acc
+            });
+            let mut grown = best.components.clone();
+            grown.push(Component {
+                name: format!("target_{k}"),
+                weight: 1.0 / (k + 1) as f64,
+                mean: seed,
+                covariance: spread,
+            });
+            let params = GmmParams { components: Components::Fixed(k + 1), init: given(&grown), ..gmm.clone() };
+            if let Ok(candidate) = fit_gmm(points, values, &params)
+                && bic(&candidate) < bic(&best)
+            {
+                best = candidate;
+            }
+        }
+    }
+    best.report.bic = bic(&best);
+    Ok(Some(best))
+}

@@ -1,0 +1,233 @@
+//! Named targets: objects of the scene given by the user (DESIGN §5).
+//!
+//! A scene file may name objects as boxes or spheres. They name GMM components, serve as ground
+//! truth for evaluation, and allow tracking known targets without a GMM.
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+use crate::attention::PointCloud;
+use crate::error::{Error, Result};
+use crate::gmm::GaussianMixture;
+
+/// Label of a point that lies in no named target.
+pub const NO_TARGET: u16 = u16::MAX;
+
+/// The volume of a named target (world coordinates, metres).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TargetShape {
+    /// An oriented box.
+    Box {
+        /// Centre.
+        center: [f64; 3],
+        /// Full edge lengths along the box's own axes.
+        size: [f64; 3],
+        /// Orientation `[x, y, z, w]` (world from box).
+        rotation_xyzw: [f64; 4],
+    },
+    /// A sphere.
+    Sphere {
+        /// Centre.
+        center: [f64; 3],
+        /// Radius.
+        radius: f64,
+    },
+}
+
+impl TargetShape {
+    /// A box turned by `yaw_deg` about the world z axis.
+    pub fn box_with_yaw(center: [f64; 3], size: [f64; 3], yaw_deg: f64) -> Self {
+        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_deg.to_radians());
+        TargetShape::Box { center, size, rotation_xyzw: [q.i, q.j, q.k, q.w] }
+    }
+
+    /// The centre.
+    pub fn center(&self) -> [f64; 3] {
+        match self {
+            TargetShape::Box { center, .. } | TargetShape::Sphere { center, .. } => *center,
+        }
+    }
+
+    /// The volume (m³).
+    pub fn volume(&self) -> f64 {
+        match self {
+            TargetShape::Box { size, .. } => size[0] * size[1] * size[2],
+            TargetShape::Sphere { radius, .. } => 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
+        }
+    }
+
+    /// Checks sizes and the quaternion.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a non-positive size or radius or a quaternion far from
+    /// unit norm.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name, value: f64, expected| Err(Error::InvalidParameter { name, value, expected });
+        match self {
+            TargetShape::Box { center, size, rotation_xyzw } => {
+                if let Some(&s) = size.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+                    return bad("box.size", s, "finite and > 0");
+                }
+                let norm = rotation_xyzw.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if !((norm - 1.0).abs() <= crate::fov::QUATERNION_NORM_TOLERANCE) {
+                    return bad("box.rotation_xyzw", norm, "a unit quaternion");
+                }
+                if center.iter().any(|c| !c.is_finite()) {
+                    return bad("box.center", f64::NAN, "finite");
+                }
+            }
+            TargetShape::Sphere { center, radius } => {
+                if !(radius.is_finite() && *radius > 0.0) {
+                    return bad("sphere.radius", *radius, "finite and > 0");
+                }
+                if center.iter().any(|c| !c.is_finite()) {
+                    return bad("sphere.center", f64::NAN, "finite");
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `p` lies inside (boundary included).
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        match self {
+            TargetShape::Box { center, size, rotation_xyzw: [x, y, z, w] } => {
+                let q = UnitQuaternion::from_quaternion(Quaternion::new(*w, *x, *y, *z));
+                let local = q.inverse_transform_vector(&(Vector3::from(p) - Vector3::from(*center)));
+                (0..3).all(|a| local[a].abs() <= size[a] / 2.0)
+            }
+            TargetShape::Sphere { center, radius } => {
+                (Vector3::from(p) - Vector3::from(*center)).norm_squared() <= radius * radius
+            }
+        }
+    }
+}
+
+/// An object of the scene, by name.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NamedTarget {
+    /// Its name (`none` is reserved).
+    pub name: String,
+    /// Its volume.
+    pub shape: TargetShape,
+    /// What the person does with it, if known (for example `reading`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub action: Option<String>,
+}
+
+/// Validates a list of targets: shapes, and unique names other than `none`.
+///
+/// # Errors
+/// [`Error::InvalidParameter`].
+pub fn validate_targets(targets: &[NamedTarget]) -> Result<()> {
+    if targets.len() >= usize::from(NO_TARGET) {
+        return Err(Error::InvalidParameter {
+            name: "targets",
+            value: targets.len() as f64,
+            expected: "fewer than 65535",
+        });
+    }
+    for (i, t) in targets.iter().enumerate() {
+        t.shape.validate()?;
+        if t.name.is_empty() || t.name == "none" || targets[..i].iter().any(|o| o.name == t.name) {
+            return Err(Error::InvalidParameter {
+                name: "target.name",
+                value: i as f64,
+                expected: "unique, not empty, not `none`",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// For each point of the cloud (leaf order), the index of the named target containing it, or
+/// [`NO_TARGET`]. Where targets overlap, the smallest one wins.
+pub fn label_points(cloud: &PointCloud, targets: &[NamedTarget]) -> Vec<u16> {
+    let mut order: Vec<usize> = (0..targets.len()).collect();
+    order.sort_by(|&a, &b| targets[a].shape.volume().total_cmp(&targets[b].shape.volume()));
+    cloud
+        .points()
+        .map(|p| {
+            let p = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
+            order.iter().find(|&&t| targets[t].shape.contains(p)).map_or(NO_TARGET, |&t| t as u16)
+        })
+        .collect()
+}
+
+/// Names the GMM's components after the named targets (DESIGN §5): a component takes the name
+/// of the target holding most of its weighted mass, or `none` when most of its mass lies outside
+/// every named target (attention on a wall, the desk). Without targets components keep their
+/// `target_<j>` names.
+///
+/// `weights` are the attention values in leaf order (for example the training map). Returns, per
+/// component, the share of its mass inside the target it was named after.
+///
+/// # Errors
+/// [`Error::BufferLength`] when `weights` does not match the cloud.
+pub fn name_components(
+    model: &mut GaussianMixture,
+    cloud: &PointCloud,
+    weights: &[f32],
+    targets: &[NamedTarget],
+) -> Result<Vec<f64>> {
+    crate::attention::check_len(cloud.len(), weights.len())?;
+    if targets.is_empty() {
+        return Ok(vec![0.0; model.k()]);
+    }
+    let labels = label_points(cloud, targets);
+    let k = model.k();
+    let m = k + usize::from(model.background.is_some());
+    let mut mass = vec![vec![0.0f64; targets.len() + 1]; k];
+    let mut r = vec![0.0; m];
+    for (i, p) in cloud.points().enumerate() {
+        let w = f64::from(weights[i]);
+        if w <= 0.0 {
+            continue;
+        }
+        model.predict_proba_into([f64::from(p.x), f64::from(p.y), f64::from(p.z)], &mut r)?;
+        let slot = if labels[i] == NO_TARGET { targets.len() } else { usize::from(labels[i]) };
+        for j in 0..k {
+            mass[j][slot] += w * r[j];
+        }
+    }
+    let mut shares = Vec::with_capacity(k);
+    for (j, c) in model.components.iter_mut().enumerate() {
+        let total: f64 = mass[j].iter().sum();
+        let (best, best_mass) = mass[j][..targets.len()]
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map_or((0, 0.0), |(t, m)| (t, *m));
+        let share = if total > 0.0 { best_mass / total } else { 0.0 };
+        c.name = if share > 0.5 { targets[best].name.clone() } else { "none".to_owned() };
+        shares.push(share);
+    }
+    Ok(shares)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotated_box_contains_what_its_yaw_says() {
+        // a 2 m × 0.2 m box turned 90°: it now extends along world y
+        let b = TargetShape::box_with_yaw([0.0, 0.0, 0.0], [2.0, 0.2, 0.2], 90.0);
+        assert!(b.contains([0.0, 0.9, 0.0]));
+        assert!(!b.contains([0.9, 0.0, 0.0]));
+        let s = TargetShape::Sphere { center: [1.0, 1.0, 1.0], radius: 0.5 };
+        assert!(s.contains([1.0, 1.5, 1.0]) && !s.contains([1.0, 1.51, 1.0]));
+    }
+
+    #[test]
+    fn names_must_be_unique_and_not_none() {
+        let t = |name: &str| NamedTarget {
+            name: name.into(),
+            shape: TargetShape::Sphere { center: [0.0; 3], radius: 1.0 },
+            action: None,
+        };
+        assert!(validate_targets(&[t("a"), t("b")]).is_ok());
+        assert!(validate_targets(&[t("a"), t("a")]).is_err());
+        assert!(validate_targets(&[t("none")]).is_err());
+    }
+}

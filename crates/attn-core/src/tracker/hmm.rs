@@ -1,0 +1,54 @@
+//! The sticky HMM forward filter.
+
+use crate::tracker::params::HmmParams;
+
+/// Forward probabilities α over the states, updated per frame without allocating.
+#[derive(Debug, Clone)]
+pub(crate) struct HmmFilter {
+    params: HmmParams,
+    alpha: Vec<f64>,
+    last_ns: Option<u64>,
+}
+
+impl HmmFilter {
+    pub(crate) fn new(params: HmmParams, states: usize) -> Self {
+        HmmFilter { params, alpha: vec![1.0 / states as f64; states], last_ns: None }
+    }
+
+    /// Moves α forward to time `t`: stay with `exp(−Δt/dwell)`, otherwise jump uniformly.
+    pub(crate) fn predict(&mut self, t: u64) {
+        if let Some(last) = self.last_ns {
+            let dt = t.saturating_sub(last) as f64 * 1e-9;
+            let stay = (-dt / self.params.dwell).exp();
+            let jump = (1.0 - stay) / self.alpha.len() as f64;
+            self.alpha.iter_mut().for_each(|a| *a = stay * *a + jump);
+        }
+        self.last_ns = Some(t);
+    }
+
+    /// Folds in a frame's log-evidence per state and returns α (normalised).
+    pub(crate) fn update(&mut self, log_evidence: &[f64]) -> &[f64] {
+        let best = log_evidence.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let floor = -self.params.max_evidence;
+        let mut total = 0.0;
+        for (a, &e) in self.alpha.iter_mut().zip(log_evidence) {
+            let rel = if best.is_finite() { (e - best).max(floor) } else { 0.0 };
+            *a *= rel.exp();
+            total += *a;
+        }
+        if total > 0.0 && total.is_finite() {
+            self.alpha.iter_mut().for_each(|a| *a /= total);
+        }
+        &self.alpha
+    }
+
+    pub(crate) fn alpha(&self) -> &[f64] {
+        &self.alpha
+    }
+
+    pub(crate) fn reset(&mut self) {
+        let n = self.alpha.len() as f64;
+        self.alpha.iter_mut().for_each(|a| *a = 1.0 / n);
+        self.last_ns = None;
+    }
+}

@@ -1,0 +1,228 @@
+//! STAM-style bookkeeping per target: discovery state, time to first view, dwell, visits and the
+//! transitions between targets (Johnson & Parker).
+
+use crate::attention::FrameStatus;
+use crate::tracker::algorithm::TrackFrame;
+
+/// Where a target stands (STAM's discovery states).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetState {
+    /// Never in view so far.
+    Undiscovered,
+    /// In view in the latest frame.
+    InView,
+    /// Seen before, not in view now.
+    Discovered,
+}
+
+/// What the ledger knows of one target.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TargetSummary {
+    /// The target's name.
+    pub name: String,
+    /// Its state after the last frame.
+    pub state: TargetState,
+    /// Seconds from the first frame until it was first in view.
+    pub first_view_s: Option<f64>,
+    /// Seconds from the first frame until it was first the tracked target.
+    pub first_attended_s: Option<f64>,
+    /// Total time it was the tracked target, seconds.
+    pub dwell_s: f64,
+    /// Number of separate visits (runs of frames with it as the tracked target).
+    pub visits: u32,
+    /// `dwell_s` over the whole duration.
+    pub share: f64,
+}
+
+/// The ledger's totals.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LedgerSummary {
+    /// One entry per target, in the tracker's order.
+    pub targets: Vec<TargetSummary>,
+    /// Time with attention on none of the targets (the `none` state), seconds.
+    pub none_s: f64,
+    /// Time without evidence (no pose, nothing in view), seconds.
+    pub unknown_s: f64,
+    /// From the first frame to the end of the last, seconds.
+    pub duration_s: f64,
+    /// `transitions[a][b]`: how often the tracked target changed from `a` to `b`; indices are
+    /// the targets, then `none` (frames without evidence are skipped over).
+    pub transitions: Vec<Vec<u32>>,
+    /// Row and column names of `transitions`.
+    pub transition_names: Vec<String>,
+    /// Frames recorded.
+    pub frames: u64,
+    /// Frames with a pose.
+    pub frames_with_pose: u64,
+    /// Frames without a pose.
+    pub frames_no_pose: u64,
+    /// Frames with a pose but nothing in view.
+    pub frames_empty_view: u64,
+}
+
+/// Accumulates, frame by frame, what a person attended to.
+///
+/// # Example
+/// ```
+/// use attn_core::FrameStatus;
+/// use attn_core::tracker::{AttentionLedger, TrackFrame};
+/// let frame = |t: u64, target| TrackFrame { timestamp_ns: t * 100_000_000, status: FrameStatus::Ok, target, confidence: 1.0, points_in_view: 1, attention_mass: 1.0 };
+/// let mut ledger = AttentionLedger::new(vec!["screen".into(), "sheet".into()]);
+/// for (t, target) in [(0, Some(0)), (1, Some(0)), (2, Some(1)), (3, Some(0))] {
+///     ledger.record(&frame(t, target), &[target == Some(0), target == Some(1)]);
+/// }
+/// let s = ledger.summary();
+/// assert_eq!(s.targets[0].visits, 2);
+/// assert!((s.targets[0].dwell_s - 0.3).abs() < 1e-9); // 0–0.2 s, and the last frame's 0.1 s
+/// assert_eq!(s.transitions[0][1], 1);
+/// # Ok::<(), attn_core::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct AttentionLedger {
+    names: Vec<String>,
+    first_ns: Option<u64>,
+    last: Option<(u64, Slot)>,
+    last_known: Option<usize>,
+    /// dwell per slot: targets, none, unknown
+    dwell_ns: Vec<u64>,
+    visits: Vec<u32>,
+    first_view_ns: Vec<Option<u64>>,
+    first_attended_ns: Vec<Option<u64>>,
+    in_view_now: Vec<bool>,
+    transitions: Vec<u32>,
+    frames: u64,
+    no_pose: u64,
+    empty_view: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Slot {
+    Target(usize),
+    None,
+    Unknown,
+}
+
+impl AttentionLedger {
+    /// A ledger for targets with these names.
+    pub fn new(names: Vec<String>) -> Self {
+        let n = names.len();
+        AttentionLedger {
+            names,
+            first_ns: None,
+            last: None,
+            last_known: None,
+            dwell_ns: vec![0; n + 2],
+            visits: vec![0; n],
+            first_view_ns: vec![None; n],
+            first_attended_ns: vec![None; n],
+            in_view_now: vec![false; n],
+            transitions: vec![0; (n + 1) * (n + 1)],
+            frames: 0,
+            no_pose: 0,
+            empty_view: 0,
+        }
+    }
+
+    fn index(&self, slot: Slot) -> usize {
+        let n = self.names.len();
+        match slot {
+            Slot::Target(t) => t,
+            Slot::None => n,
+            Slot::Unknown => n + 1,
+        }
+    }
+
+    /// Records a tracked frame and which targets were in view (`in_view[t]`; missing entries
+    /// count as not in view). Frames must come in time order.
+    pub fn record(&mut self, frame: &TrackFrame, in_view: &[bool]) {
+        let n = self.names.len();
+        let t = frame.timestamp_ns;
+        self.first_ns.get_or_insert(t);
+        self.frames += 1;
+        match frame.status {
+            FrameStatus::NoPose => self.no_pose += 1,
+            FrameStatus::EmptyView => self.empty_view += 1,
+            FrameStatus::Ok => {}
+        }
+        let slot = match (frame.status, frame.target) {
+            (FrameStatus::Ok, Some(j)) if j < n => Slot::Target(j),
+            (FrameStatus::Ok, _) => Slot::None,
+            _ => Slot::Unknown,
+        };
+        if let Some((prev_t, prev_slot)) = self.last {
+            let i = self.index(prev_slot);
+            self.dwell_ns[i] += t.saturating_sub(prev_t);
+        }
+        let prev_slot = self.last.map(|(_, s)| s);
+        if let Slot::Target(j) = slot {
+            if prev_slot != Some(slot) {
+                self.visits[j] += 1;
+            }
+            self.first_attended_ns[j].get_or_insert(t);
+        }
+        if slot != Slot::Unknown {
+            let now = self.index(slot);
+            if let Some(before) = self.last_known
+                && before != now
+            {
+                self.transitions[before * (n + 1) + now] += 1;
+            }
+            self.last_known = Some(now);
+        }
+        for j in 0..n {
+            let seen = in_view.get(j).copied().unwrap_or(false);
+            self.in_view_now[j] = seen;
+            if seen {
+                self.first_view_ns[j].get_or_insert(t);
+            }
+        }
+        self.last = Some((t, slot));
+    }
+
+    /// The totals so far. The last frame is credited with the mean frame interval.
+    pub fn summary(&self) -> LedgerSummary {
+        let n = self.names.len();
+        let first = self.first_ns.unwrap_or(0);
+        let mut dwell = self.dwell_ns.clone();
+        let mut end = first;
+        if let Some((t, slot)) = self.last {
+            let mean = if self.frames > 1 { (t - first) / (self.frames - 1) } else { 0 };
+            dwell[self.index(slot)] += mean;
+            end = t + mean;
+        }
+        let duration_s = (end - first) as f64 * 1e-9;
+        let secs = |ns: u64| ns as f64 * 1e-9;
+        let targets = (0..n)
+            .map(|j| TargetSummary {
+                name: self.names[j].clone(),
+                state: if self.in_view_now[j] {
+                    TargetState::InView
+                } else if self.first_view_ns[j].is_some() {
+                    TargetState::Discovered
+                } else {
+                    TargetState::Undiscovered
+                },
+                first_view_s: self.first_view_ns[j].map(|t| secs(t - first)),
+                first_attended_s: self.first_attended_ns[j].map(|t| secs(t - first)),
+                dwell_s: secs(dwell[j]),
+                visits: self.visits[j],
+                share: if duration_s > 0.0 { secs(dwell[j]) / duration_s } else { 0.0 },
+            })
+            .collect();
+        let mut transition_names = self.names.clone();
+        transition_names.push("none".to_owned());
+        LedgerSummary {
+            targets,
+            none_s: secs(dwell[n]),
+            unknown_s: secs(dwell[n + 1]),
+            duration_s,
+            transitions: self.transitions.chunks(n + 1).map(<[u32]>::to_vec).collect(),
+            transition_names,
+            frames: self.frames,
+            frames_with_pose: self.frames - self.no_pose,
+            frames_no_pose: self.no_pose,
+            frames_empty_view: self.empty_view,
+        }
+    }
+}

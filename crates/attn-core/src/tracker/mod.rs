@@ -1,0 +1,11 @@
+//! Tracking the target of attention frame by frame (DESIGN §5, Veronese et al. §3.3), and the
+//! STAM-style bookkeeping of what was seen, when and for how long.
+
+mod algorithm;
+mod hmm;
+mod ledger;
+mod params;
+
+pub use algorithm::{MAX_TRACKED_TARGETS, TrackFrame, Tracker};
+pub use ledger::{AttentionLedger, LedgerSummary, TargetState, TargetSummary};
+pub use params::{Evidence, HmmParams, TrackerParams};

@@ -1,0 +1,235 @@
+//! The per-frame tracker, the named-target tracker, the HMM filter and the protocol.
+
+use std::sync::Arc;
+
+use attn_core::gmm::{Components, GmmParams, fit_gmm};
+use attn_core::targets::name_components;
+use attn_core::tracker::{HmmParams, Tracker, TrackerParams};
+use attn_core::{
+    Accumulation, AttentionMap, Evidence, FovParams, FrameStatus, HeadPose, MapParams, NamedTarget, PointCloud,
+    ProtocolParams, Refit, TargetShape, run_protocol,
+};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+
+use crate::util::{DESK_EYE, at, desk_scene, looking, random_pose};
+
+struct Desk {
+    cloud: Arc<PointCloud>,
+    centers: [[f32; 3]; 3],
+    model: attn_core::GaussianMixture,
+}
+
+/// The desk scene with a 3-component model fitted on a map of looking at each object.
+fn desk() -> Desk {
+    let (pts, centers) = desk_scene();
+    let cloud = Arc::new(PointCloud::new(&pts).unwrap());
+    let fov = FovParams::default().check().unwrap();
+    let mut map = AttentionMap::new(cloud.clone(), fov, MapParams::new(Accumulation::Cumulative)).unwrap();
+    for (k, c) in centers.iter().enumerate() {
+        for f in 0..10 {
+            map.update(&at((k * 10 + f) as f64 * 0.1, looking(DESK_EYE, *c))).unwrap();
+        }
+    }
+    let points: Vec<[f32; 3]> = cloud.points().map(|p| p.to_array()).collect();
+    let model = fit_gmm(&points, &map.values_leaf_order(), &GmmParams::new(Components::Fixed(3))).unwrap();
+    Desk { cloud, centers, model }
+}
+
+fn component_near(model: &attn_core::GaussianMixture, c: [f32; 3]) -> usize {
+    let d = |j: usize| (0..3).map(|a| (model.components[j].mean[a] - f64::from(c[a])).powi(2)).sum::<f64>();
+    (0..model.k()).min_by(|&a, &b| d(a).total_cmp(&d(b))).unwrap()
+}
+
+#[test]
+fn a_pose_aimed_at_a_component_tracks_it() {
+    let desk = desk();
+    let fov = FovParams::default().check().unwrap();
+    for params in [TrackerParams::paper(), TrackerParams::paper().evidence(Evidence::Normalized)] {
+        let mut tracker = Tracker::new(desk.cloud.clone(), fov, &desk.model, params).unwrap();
+        for (k, c) in desk.centers.iter().enumerate() {
+            let j = component_near(&desk.model, *c);
+            // the component's own mean, not just the object's centre
+            let m = desk.model.components[j].mean.map(|v| v as f32);
+            let f = tracker.update(&at(k as f64, looking(DESK_EYE, m))).unwrap();
+            assert_eq!(f.status, FrameStatus::Ok);
+            assert_eq!(f.target, Some(j), "{params:?}: aimed at {c:?}");
+            let sum: f64 = tracker.posterior().iter().sum();
+            assert!((sum - 1.0).abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn empty_view_and_no_pose_give_none_with_a_reason() {
+    let desk = desk();
+    let fov = FovParams::default().check().unwrap();
+    let mut tracker = Tracker::new(desk.cloud.clone(), fov, &desk.model, TrackerParams::paper()).unwrap();
+    // looking up at the sky: nothing in view
+    let f = tracker.update(&at(0.0, looking(DESK_EYE, [0.0, -3.0, 1.2]))).unwrap();
+    assert_eq!((f.status, f.target, f.confidence), (FrameStatus::EmptyView, None, 0.0));
+    let f = tracker.update(&HeadPose::no_pose(2_000_000_000)).unwrap();
+    assert_eq!((f.status, f.target), (FrameStatus::NoPose, None));
+    assert!(tracker.posterior().iter().all(|&p| p == 0.0));
+}
+
+#[test]
+fn posterior_sums_to_one_at_random_poses() {
+    let desk = desk();
+    let fov = FovParams::default().check().unwrap();
+    let model = {
+        let mut m = desk.model.clone();
+        m.background = Some(attn_core::gmm::Background { weight: 0.1, mins: [-3.0, -1.0, 0.0], maxs: [3.0, 3.1, 3.0] });
+        attn_core::GaussianMixture::new(m.components, m.background).unwrap()
+    };
+    let mut rng = Pcg64::seed_from_u64(5);
+    for params in [TrackerParams::paper().background(true), TrackerParams::paper().evidence(Evidence::Normalized)] {
+        let mut tracker = Tracker::new(desk.cloud.clone(), fov, &model, params).unwrap();
+        for k in 0..200 {
+            let f = tracker.update(&at(k as f64 * 0.03, random_pose(&mut rng))).unwrap();
+            if f.status == FrameStatus::Ok {
+                let sum: f64 = tracker.posterior().iter().sum();
+                assert!((sum - 1.0).abs() < 1e-9, "{sum}");
+                assert!(tracker.posterior().iter().all(|p| (0.0..=1.0).contains(p)));
+            }
+        }
+    }
+}
+
+/// Frames at 30 Hz: `a` for 40 frames, `b` for `glance` frames, then `a` again for 40.
+fn glance_sequence(tracker: &mut Tracker, a: [f32; 3], b: [f32; 3], glance: usize) -> Vec<Option<usize>> {
+    let mut out = Vec::new();
+    let mut t = 0.0;
+    for target in std::iter::repeat_n(a, 40).chain(std::iter::repeat_n(b, glance)).chain(std::iter::repeat_n(a, 40)) {
+        out.push(tracker.update(&at(t, looking(DESK_EYE, target))).unwrap().target);
+        t += 1.0 / 30.0;
+    }
+    out
+}
+
+#[test]
+fn hmm_suppresses_a_two_frame_glance_and_follows_a_thirty_frame_one() {
+    let desk = desk();
+    let fov = FovParams::default().check().unwrap();
+    let (a, b) = (desk.centers[0], desk.centers[2]);
+    let (ja, jb) = (component_near(&desk.model, a), component_near(&desk.model, b));
+    let hmm = TrackerParams::paper().evidence(Evidence::Normalized).hmm(Some(HmmParams::default()));
+    let plain = TrackerParams::paper().evidence(Evidence::Normalized);
+
+    let mut t = Tracker::new(desk.cloud.clone(), fov, &desk.model, plain).unwrap();
+    let without = glance_sequence(&mut t, a, b, 2);
+    assert_eq!(&without[40..42], &[Some(jb), Some(jb)], "without the filter the glance shows");
+
+    let mut t = Tracker::new(desk.cloud.clone(), fov, &desk.model, hmm).unwrap();
+    let with = glance_sequence(&mut t, a, b, 2);
+    assert!(with.iter().all(|&j| j == Some(ja)), "the 2-frame glance is suppressed: {with:?}");
+
+    let mut t = Tracker::new(desk.cloud.clone(), fov, &desk.model, hmm).unwrap();
+    let long = glance_sequence(&mut t, a, b, 30);
+    let followed = long[40..70].iter().filter(|&&j| j == Some(jb)).count();
+    assert!(followed >= 24, "the 30-frame look is followed ({followed}/30 frames): {long:?}");
+    assert_eq!(long[69], Some(jb));
+    assert_eq!(long[109], Some(ja));
+}
+
+fn desk_targets(centers: &[[f32; 3]; 3]) -> Vec<NamedTarget> {
+    ["screen", "sheet", "blocks"]
+        .iter()
+        .zip(centers)
+        .map(|(name, c)| NamedTarget {
+            name: (*name).into(),
+            shape: TargetShape::Sphere { center: c.map(f64::from), radius: 0.15 },
+            action: None,
+        })
+        .collect()
+}
+
+#[test]
+fn named_targets_track_without_a_gmm_and_name_components() {
+    let desk = desk();
+    let fov = FovParams::default().check().unwrap();
+    let targets = desk_targets(&desk.centers);
+    let mut tracker = Tracker::named(desk.cloud.clone(), fov, &targets, TrackerParams::paper()).unwrap();
+    assert_eq!(tracker.state_names().last().map(String::as_str), Some("none"));
+    for (k, c) in desk.centers.iter().enumerate() {
+        let f = tracker.update(&at(k as f64, looking(DESK_EYE, *c))).unwrap();
+        assert_eq!(f.target, Some(k));
+        assert!(tracker.in_view()[k]);
+    }
+    // looking at the empty back wall: attention lies outside every target
+    let f = tracker.update(&at(10.0, looking(DESK_EYE, [2.5, 3.0, 2.5]))).unwrap();
+    assert_eq!((f.status, f.target), (FrameStatus::Ok, None));
+
+    let mut model = desk.model.clone();
+    let fov_map = FovParams::default().check().unwrap();
+    let mut map = AttentionMap::new(desk.cloud.clone(), fov_map, MapParams::default()).unwrap();
+    for (k, c) in desk.centers.iter().enumerate() {
+        map.update(&at(k as f64, looking(DESK_EYE, *c))).unwrap();
+    }
+    let shares = name_components(&mut model, &desk.cloud, &map.values_leaf_order(), &targets).unwrap();
+    for (k, c) in desk.centers.iter().enumerate() {
+        let j = component_near(&model, *c);
+        assert_eq!(model.components[j].name, targets[k].name, "shares {shares:?}");
+    }
+}
+
+/// A session: 30 Hz, the first 20 s between the screen and the sheet, then (after the 10 s
+/// training window) the blocks too.
+fn late_target_session(centers: &[[f32; 3]; 3]) -> (Vec<HeadPose>, Vec<usize>) {
+    let mut poses = Vec::new();
+    let mut truth = Vec::new();
+    let plan: Vec<(usize, usize)> =
+        vec![(0, 90), (1, 90), (0, 90), (1, 90), (0, 60), (2, 120), (1, 60), (2, 120), (0, 60)];
+    let mut k = 0u64;
+    for (target, frames) in plan {
+        for _ in 0..frames {
+            poses.push(HeadPose::new(k * 33_333_333, looking(DESK_EYE, centers[target])));
+            truth.push(target);
+            k += 1;
+        }
+    }
+    (poses, truth)
+}
+
+#[test]
+fn refitting_finds_a_target_first_attended_after_training() {
+    let (pts, centers) = desk_scene();
+    let cloud = Arc::new(PointCloud::new(&pts).unwrap());
+    let fov = FovParams::default().check().unwrap();
+    let targets = desk_targets(&centers);
+    let (poses, truth) = late_target_session(&centers);
+    let mut params = ProtocolParams::paper();
+    params.train_seconds = 10.0;
+    params.gmm = GmmParams::new(Components::Bic { min: 1, max: 8 });
+    let score = |result: &attn_core::ProtocolResult| {
+        let blocks = result.names.iter().position(|n| n == "blocks");
+        truth.iter().zip(&result.target_names).filter(|(t, n)| **t == 2 && Some(**n) == blocks).count()
+    };
+    let once = run_protocol(cloud.clone(), fov, &poses, &targets, &params).unwrap();
+    assert_eq!(once.frames.len(), poses.len());
+    assert!(once.refits.is_empty());
+    assert_eq!(score(&once), 0, "fit once on 10 s: the blocks were never seen in training");
+
+    params.refit = Refit::Every { seconds: 3.0 };
+    let refitted = run_protocol(cloud, fov, &poses, &targets, &params).unwrap();
+    assert!(!refitted.refits.is_empty());
+    // The blocks' first visit (14–18 s) is tracked from the first refit after it began (16 s);
+    // their second visit (20–24 s) entirely.
+    let blocks = result_names_index(&refitted.names, "blocks");
+    let second_visit = (600..720).filter(|&i| refitted.target_names[i] == blocks).count();
+    assert!(second_visit >= 114, "second visit: {second_visit} of 120 frames tracked as the blocks");
+    assert!(score(&refitted) >= 160, "refit tracks the blocks in {} of 240 frames", score(&refitted));
+    // the screen keeps its name across refits (identities stable)
+    let screen = refitted.names.iter().position(|n| n == "screen").unwrap();
+    let screen_ok = truth.iter().zip(&refitted.target_names).filter(|(t, n)| **t == 0 && **n == screen).count();
+    assert!(screen_ok * 10 >= truth.iter().filter(|&&t| t == 0).count() * 9);
+    // bookkeeping: the blocks were in the periphery of view early (3 s, while looking at the
+    // sheet next to them), first attended once the refit knew them (16 s), visited twice
+    let blocks = refitted.ledger.targets.iter().find(|t| t.name == "blocks").unwrap();
+    let (seen, attended) = (blocks.first_view_s.unwrap(), blocks.first_attended_s.unwrap());
+    assert!(seen < 14.0 && (14.0..17.0).contains(&attended) && blocks.visits == 2, "{blocks:?}");
+}
+
+fn result_names_index(names: &[String], name: &str) -> usize {
+    names.iter().position(|n| n == name).unwrap()
+}
