@@ -69,7 +69,7 @@ impl TargetShape {
                     return bad("box.size", s, "finite and > 0");
                 }
                 let norm = rotation_xyzw.iter().map(|v| v * v).sum::<f64>().sqrt();
-                if !((norm - 1.0).abs() <= crate::fov::QUATERNION_NORM_TOLERANCE) {
+                if (norm - 1.0).abs().is_nan() || (norm - 1.0).abs() > crate::fov::QUATERNION_NORM_TOLERANCE {
                     return bad("box.rotation_xyzw", norm, "a unit quaternion");
                 }
                 if center.iter().any(|c| !c.is_finite()) {

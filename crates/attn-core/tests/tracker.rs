@@ -9,7 +9,7 @@ use attn_core::{
     Accumulation, AttentionMap, Evidence, FovParams, FrameStatus, HeadPose, MapParams, NamedTarget, PointCloud,
     ProtocolParams, Refit, TargetShape, run_protocol,
 };
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
 use crate::util::{DESK_EYE, at, desk_scene, looking, random_pose};
@@ -58,6 +58,47 @@ fn a_pose_aimed_at_a_component_tracks_it() {
             assert!((sum - 1.0).abs() < 1e-9);
         }
     }
+}
+
+#[test]
+fn moment_evidence_equals_the_per_point_sum_of_log_densities() {
+    // s_j from the frame's attention moments against Σ_i v_i log N(x_i | j) summed point by point
+    let desk = desk();
+    let fov = FovParams::default().check().unwrap();
+    let mut tracker = Tracker::new(desk.cloud.clone(), fov, &desk.model, TrackerParams::paper()).unwrap();
+    let mut map = AttentionMap::new(desk.cloud.clone(), fov, MapParams::new(Accumulation::Immediate)).unwrap();
+    let mut rng = Pcg64::seed_from_u64(17);
+    let mut checked = 0;
+    for k in 0..60 {
+        let target = [rng.random_range(-1.0..1.0), rng.random_range(0.8..1.4), rng.random_range(0.6..1.1)];
+        let pose = at(k as f64 * 0.1, looking(DESK_EYE, target));
+        let f = tracker.update(&pose).unwrap();
+        map.update(&pose).unwrap();
+        if f.status != FrameStatus::Ok {
+            continue;
+        }
+        let v = map.values_leaf_order();
+        let mut s = vec![0.0f64; desk.model.k()];
+        let mut l = vec![0.0f64; desk.model.k()];
+        for (i, p) in desk.cloud.points().enumerate() {
+            if v[i] > 0.0 {
+                desk.model.log_densities_into([p.x, p.y, p.z].map(f64::from), &mut l).unwrap();
+                for j in 0..s.len() {
+                    s[j] += f64::from(v[i]) * l[j];
+                }
+            }
+        }
+        for j in 0..s.len() {
+            let expected = desk.model.components[j].weight.ln() + s[j];
+            let got = tracker.log_evidence()[j];
+            assert!(
+                (got - expected).abs() <= 1e-4 * expected.abs().max(1.0),
+                "frame {k}, component {j}: {got} vs {expected}"
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > 40);
 }
 
 #[test]

@@ -222,19 +222,31 @@ pub(crate) fn for_each_maybe_parallel<T: Sync, F: Fn(&T) + Sync + Send>(items: &
     items.iter().for_each(f);
 }
 
-/// Maps each item to an accumulator and combines them, in parallel when asked.
-pub(crate) fn map_reduce_maybe_parallel<T, A, M, R>(items: &[T], parallel: bool, identity: A, map: M, reduce: R) -> A
+/// Items per parallel task of [`fold_maybe_parallel`]: enough that the accumulator's copies
+/// and the task's overhead are small against the task's work.
+const FOLD_CHUNK: usize = 32;
+
+/// Folds the items into accumulators (one per task of [`FOLD_CHUNK`] items, updated in place)
+/// and combines them, in parallel when asked.
+pub(crate) fn fold_maybe_parallel<T, A, F, R>(items: &[T], parallel: bool, identity: A, fold: F, reduce: R) -> A
 where
     T: Sync,
     A: Copy + Send + Sync,
-    M: Fn(&T) -> A + Sync + Send,
+    F: Fn(&mut A, &T) + Sync + Send,
     R: Fn(A, A) -> A + Sync + Send,
 {
+    let run = |chunk: &[T]| {
+        let mut acc = identity;
+        for item in chunk {
+            fold(&mut acc, item);
+        }
+        acc
+    };
     #[cfg(feature = "rayon")]
     if parallel {
         use rayon::prelude::*;
-        return items.par_iter().map(&map).reduce(|| identity, &reduce);
+        return items.par_chunks(FOLD_CHUNK).map(run).reduce(|| identity, &reduce);
     }
-    let _ = parallel;
-    items.iter().map(map).fold(identity, reduce)
+    let _ = (parallel, &reduce);
+    run(items)
 }

@@ -8,7 +8,7 @@ mod params;
 mod point_cloud;
 mod slicing;
 
-pub(crate) use frame::map_reduce_maybe_parallel;
+pub(crate) use frame::fold_maybe_parallel;
 pub use frame::{FrameWorkspace, LeafStats, score_leaf};
 pub use map::{AttentionMap, FrameStats, FrameStatus, MapTotals};
 pub use occlusion::OcclusionParams;

@@ -3,11 +3,13 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::attention::{FrameStatus, FrameWorkspace, LEAF_SIZE, PointCloud, map_reduce_maybe_parallel, score_leaf};
+use crate::attention::{FrameStatus, FrameWorkspace, LEAF_SIZE, PointCloud, fold_maybe_parallel, score_leaf};
 use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose};
 use crate::gmm::gaussian::logsumexp;
-use crate::gmm::{GaussianMixture, MAX_COMPONENTS};
+use nalgebra::{Matrix3, Vector3};
+
+use crate::gmm::GaussianMixture;
 use crate::math::Real;
 use crate::targets::{NO_TARGET, NamedTarget, label_points, validate_targets};
 use crate::tracker::hmm::HmmFilter;
@@ -40,26 +42,40 @@ pub struct TrackFrame {
 /// Where the evidence comes from.
 #[derive(Debug)]
 enum Source {
-    /// ℓ_ij = log N(x_i | μ_j, Σ_j), f32, contiguous per point (k values), leaf order.
-    Gmm { log_lik: Vec<Real>, log_weight: Vec<f64>, k: usize, background: Option<(f64, f64)> },
+    /// Each component's mean, precision Σ⁻¹ and log-normaliser `−½ ln |2πΣ|`.
+    Gmm { components: Vec<Quadratic>, log_weight: Vec<f64>, k: usize, background: Option<(f64, f64)> },
     /// Attention mass per named target (the last slot is "none").
     Named { n: usize },
 }
 
-/// Per-frame sums, combined over leaves.
+/// `log N(x | μ, Σ) = −½ (x − μ)ᵀ P (x − μ) + c`.
+#[derive(Debug, Clone, Copy)]
+struct Quadratic {
+    mean: Vector3<f64>,
+    precision: Matrix3<f64>,
+    log_norm: f64,
+}
+
+/// Per-frame sums, combined over leaves: the attention's moments about the world origin
+/// (`Σ v x`, `Σ v x xᵀ` as xx, xy, xz, yy, yz, zz) and the mass per region.
 #[derive(Clone, Copy)]
 struct Acc {
-    s: [f64; MAX_COMPONENTS],
+    first: [f64; 3],
+    second: [f64; 6],
     region: [f64; MAX_TRACKED_TARGETS + 1],
     mass: f64,
     in_view: u32,
 }
 
 impl Acc {
-    const ZERO: Acc = Acc { s: [0.0; MAX_COMPONENTS], region: [0.0; MAX_TRACKED_TARGETS + 1], mass: 0.0, in_view: 0 };
+    const ZERO: Acc =
+        Acc { first: [0.0; 3], second: [0.0; 6], region: [0.0; MAX_TRACKED_TARGETS + 1], mass: 0.0, in_view: 0 };
 
     fn add(mut self, o: Acc) -> Acc {
-        for (a, b) in self.s.iter_mut().zip(&o.s) {
+        for (a, b) in self.first.iter_mut().zip(&o.first) {
+            *a += b;
+        }
+        for (a, b) in self.second.iter_mut().zip(&o.second) {
             *a += b;
         }
         for (a, b) in self.region.iter_mut().zip(&o.region) {
@@ -75,8 +91,11 @@ impl Acc {
 ///
 /// Two sources of targets:
 /// - [`Tracker::new`]: the components of a [`GaussianMixture`] (eq. 15:
-///   `log p(j | A_t) = log π_j + s_j − logsumexp_k(log π_k + s_k)`, `s_j = Σ_i v_i ℓ_ij`, with
-///   ℓ_ij precomputed once), optionally with the model's background as an extra state;
+///   `log p(j | A_t) = log π_j + s_j − logsumexp_k(log π_k + s_k)`, `s_j = Σ_i v_i ℓ_ij`,
+///   `ℓ_ij = log N(x_i | μ_j, Σ_j)`), optionally with the model's background as an extra state.
+///   Because `ℓ_ij` is quadratic in `x_i`, `s_j` is computed exactly from the frame's attention
+///   moments `Σ v`, `Σ v x`, `Σ v x xᵀ` (accumulated per leaf about the leaf's centre, then
+///   shifted in f64): no per-point table of ℓ, and a frame costs the same for any K;
 /// - [`Tracker::named`]: known targets without a GMM: the posterior of each target is its share
 ///   of the frame's attention mass, the last state being "none" (attention outside every target).
 ///
@@ -85,7 +104,7 @@ impl Acc {
 ///
 /// # Performance
 /// A frame is one pass over the points in view (parallel over leaves) and allocates nothing.
-/// Memory: `4·K` bytes per point for ℓ and 2 for the region labels.
+/// Memory: 2 bytes per point (the region labels), whatever K.
 #[derive(Debug)]
 pub struct Tracker {
     cloud: Arc<PointCloud>,
@@ -119,31 +138,32 @@ impl Tracker {
         model.validate()?;
         let k = model.k();
         let gauss = model.gaussians()?;
-        let mut log_lik = vec![0.0 as Real; cloud.len() * k];
-        let mut labels = vec![NO_TARGET; cloud.len()];
         let log_weight: Vec<f64> = model.components.iter().map(|c| c.weight.max(f64::MIN_POSITIVE).ln()).collect();
-        let fill = |(i, (row, label)): (usize, (&mut [Real], &mut u16))| {
+        let mut components = Vec::with_capacity(k);
+        for (j, (c, g)) in model.components.iter().zip(&gauss).enumerate() {
+            let precision = c.cov_mat().try_inverse().ok_or(Error::NotPositiveDefinite { component: j })?;
+            components.push(Quadratic { mean: c.mean_vec(), precision, log_norm: g.log_peak() });
+        }
+        // Region labels for "in view": the most probable component within its 99 % ellipsoid.
+        let label = |i: usize| {
             let p = cloud.point(i);
             let x = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
             let mut best = (f64::NEG_INFINITY, NO_TARGET);
             for (j, g) in gauss.iter().enumerate() {
                 let l = g.log_pdf(&x);
-                // f32 storage: −∞ far away would poison sums with 0·∞; clamp at a very low value
-                row[j] = l.max(-1e30) as Real;
-                let within = 2.0 * (g.log_peak() - l) <= REGION_MAHALANOBIS2;
-                if within && l + log_weight[j] > best.0 {
+                if 2.0 * (g.log_peak() - l) <= REGION_MAHALANOBIS2 && l + log_weight[j] > best.0 {
                     best = (l + log_weight[j], j as u16);
                 }
             }
-            *label = best.1;
+            best.1
         };
         #[cfg(feature = "rayon")]
-        {
+        let labels: Vec<u16> = {
             use rayon::prelude::*;
-            log_lik.par_chunks_mut(k).zip(labels.par_iter_mut()).enumerate().for_each(fill);
-        }
+            (0..cloud.len()).into_par_iter().map(label).collect()
+        };
         #[cfg(not(feature = "rayon"))]
-        log_lik.chunks_mut(k).zip(labels.iter_mut()).enumerate().for_each(fill);
+        let labels: Vec<u16> = (0..cloud.len()).map(label).collect();
         let background = match (&model.background, params.background) {
             (Some(b), true) => Some((b.weight.max(f64::MIN_POSITIVE).ln(), b.log_density())),
             _ => None,
@@ -153,7 +173,7 @@ impl Tracker {
         if background.is_some() {
             names.push("none".to_owned());
         }
-        Self::build(cloud, fov, params, Source::Gmm { log_lik, log_weight, k, background }, labels, k, names, states)
+        Self::build(cloud, fov, params, Source::Gmm { components, log_weight, k, background }, labels, k, names, states)
     }
 
     /// A tracker over named targets, without a GMM: each target's posterior is its share of the
@@ -254,6 +274,12 @@ impl Tracker {
         &self.posterior
     }
 
+    /// The last frame's log-numerators of the posterior, per state: `log π_j + s_j` for the GMM
+    /// (s scaled by `1/Σv` with normalised evidence), `log(share)` for named targets.
+    pub fn log_evidence(&self) -> &[f64] {
+        &self.log_evidence
+    }
+
     /// For each component or named target: whether some of the last frame's attention fell in
     /// its region.
     pub fn in_view(&self) -> &[bool] {
@@ -306,45 +332,42 @@ impl Tracker {
         let view = self.ws.prepare(cloud, fov, world_from_head, self.params.parallel);
         let ws = &self.ws;
         let (source, labels, regions) = (&self.source, &self.labels, self.regions);
-        let acc = map_reduce_maybe_parallel(
+        let acc = fold_maybe_parallel(
             ws.visible_leaves(),
             self.params.parallel,
             Acc::ZERO,
-            |&leaf| {
+            |a: &mut Acc, &leaf| {
                 let leaf = leaf as usize;
                 let range = cloud.leaf_range(leaf);
                 let mut buf = [0.0 as Real; LEAF_SIZE];
                 let buf = &mut buf[..range.len()];
                 let stats = score_leaf(cloud, fov, &view, ws, leaf, buf);
-                let mut a = Acc::ZERO;
-                a.mass = stats.mass;
-                a.in_view = stats.in_view;
+                a.mass += stats.mass;
+                a.in_view += stats.in_view;
                 if stats.in_view == 0 {
-                    return a;
+                    return;
                 }
                 let mut region = [0.0 as Real; MAX_TRACKED_TARGETS + 1];
-                for (&v, &l) in buf.iter().zip(&labels[range.clone()]) {
-                    region[usize::from(l).min(regions.min(MAX_TRACKED_TARGETS))] += v;
+                accumulate_regions(buf, &labels[range.clone()], regions.min(MAX_TRACKED_TARGETS), &mut region);
+                for (a, r) in a.region[..=regions.min(MAX_TRACKED_TARGETS)].iter_mut().zip(region) {
+                    *a += f64::from(r);
                 }
-                for (a, r) in a.region.iter_mut().zip(region) {
-                    *a = f64::from(r);
-                }
-                if let Source::Gmm { log_lik, k, .. } = source {
-                    let k = *k;
-                    let mut s = [0.0 as Real; MAX_COMPONENTS];
-                    let rows = &log_lik[range.start * k..range.end * k];
-                    for (&v, row) in buf.iter().zip(rows.chunks_exact(k)) {
-                        if v > 0.0 {
-                            for (sj, &l) in s[..k].iter_mut().zip(row) {
-                                *sj += v * l;
-                            }
-                        }
+                if let Source::Gmm { .. } = source {
+                    // moments about the leaf's centre in f32 (small numbers), shifted in f64
+                    let c = cloud.leaf_aabb(leaf).center();
+                    let (xs, ys, zs) = cloud.leaf_coords(leaf);
+                    let m = leaf_moments(buf, xs, ys, zs, [c.x, c.y, c.z]);
+                    let (s0, s1) = (stats.mass, [f64::from(m[0]), f64::from(m[1]), f64::from(m[2])]);
+                    let c = [f64::from(c.x), f64::from(c.y), f64::from(c.z)];
+                    let pairs = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+                    for (q, &(u, w)) in pairs.iter().enumerate() {
+                        // Σ v x_u x_w = Σ v d_u d_w + c_u Σ v d_w + c_w Σ v d_u + c_u c_w Σ v
+                        a.second[q] += f64::from(m[3 + q]) + c[u] * s1[w] + c[w] * s1[u] + c[u] * c[w] * s0;
                     }
-                    for (a, s) in a.s.iter_mut().zip(s) {
-                        *a = f64::from(s);
+                    for u in 0..3 {
+                        a.first[u] += s1[u] + c[u] * s0;
                     }
                 }
-                a
             },
             Acc::add,
         );
@@ -356,13 +379,20 @@ impl Tracker {
         }
         // log-numerator of each state's posterior
         match &self.source {
-            Source::Gmm { log_weight, k, background, .. } => {
+            Source::Gmm { components, log_weight, k, background } => {
                 let scale = match self.params.evidence {
                     Evidence::Raw => 1.0,
                     Evidence::Normalized => 1.0 / acc.mass,
                 };
-                for j in 0..*k {
-                    self.log_evidence[j] = log_weight[j] + scale * acc.s[j];
+                let s1 = Vector3::from(acc.first);
+                let q = &acc.second;
+                let s2 = Matrix3::new(q[0], q[1], q[2], q[1], q[3], q[4], q[2], q[4], q[5]);
+                for (j, c) in components.iter().enumerate() {
+                    // Σ v log N(x | μ, Σ) = −½ tr(P Σ v (x−μ)(x−μ)ᵀ) + c Σ v
+                    let mu = c.mean;
+                    let centred = s2 - s1 * mu.transpose() - mu * s1.transpose() + mu * mu.transpose() * acc.mass;
+                    let s_j = -0.5 * (c.precision.component_mul(&centred)).sum() + c.log_norm * acc.mass;
+                    self.log_evidence[j] = log_weight[j] + scale * s_j;
                 }
                 if let Some((log_w, log_d)) = background {
                     // Σ v · log(1/V) for the uniform background
@@ -417,4 +447,58 @@ impl Tracker {
     pub fn hmm_state(&self) -> Option<&[f64]> {
         self.hmm.as_ref().map(HmmFilter::alpha)
     }
+}
+
+/// Adds each point's attention to its region's slot (labels above `cap` go to slot `cap`).
+/// Labels come in long runs (points are in Morton order), so the sum is kept per run rather
+/// than written per point.
+#[inline]
+fn accumulate_regions(v: &[Real], labels: &[u16], cap: usize, region: &mut [Real; MAX_TRACKED_TARGETS + 1]) {
+    let Some(&first) = labels.first() else { return };
+    let (mut current, mut sum) = (first, 0.0 as Real);
+    for (&v, &l) in v.iter().zip(labels) {
+        if l != current {
+            region[usize::from(current).min(cap)] += sum;
+            (current, sum) = (l, 0.0);
+        }
+        sum += v;
+    }
+    region[usize::from(current).min(cap)] += sum;
+}
+
+/// The attention-weighted moments of a leaf about `c`: `Σ v d` (3) and `Σ v d dᵀ` (xx, xy, xz,
+/// yy, yz, zz) with `d = x − c`, compiled for several SIMD levels.
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+avx512dq+avx512bw", "x86_64+avx2+avx"))]
+fn leaf_moments(v: &[Real], xs: &[Real], ys: &[Real], zs: &[Real], c: [Real; 3]) -> [Real; 9] {
+    let n = v.len();
+    let (xs, ys, zs) = (&xs[..n], &ys[..n], &zs[..n]);
+    // eight lanes per moment, so that the sums vectorise without reassociation
+    let mut acc = [[0.0 as Real; 8]; 9];
+    let chunks = v.chunks_exact(8).zip(xs.chunks_exact(8)).zip(ys.chunks_exact(8)).zip(zs.chunks_exact(8));
+    for (((v8, x8), y8), z8) in chunks {
+        for l in 0..8 {
+            let (w, dx, dy, dz) = (v8[l], x8[l] - c[0], y8[l] - c[1], z8[l] - c[2]);
+            let (wx, wy, wz) = (w * dx, w * dy, w * dz);
+            acc[0][l] += wx;
+            acc[1][l] += wy;
+            acc[2][l] += wz;
+            acc[3][l] += wx * dx;
+            acc[4][l] += wx * dy;
+            acc[5][l] += wx * dz;
+            acc[6][l] += wy * dy;
+            acc[7][l] += wy * dz;
+            acc[8][l] += wz * dz;
+        }
+    }
+    let i = n - n % 8;
+    let mut out = acc.map(|lanes| lanes.iter().sum::<Real>());
+    for j in i..n {
+        let (w, dx, dy, dz) = (v[j], xs[j] - c[0], ys[j] - c[1], zs[j] - c[2]);
+        let (wx, wy, wz) = (w * dx, w * dy, w * dz);
+        let terms = [wx, wy, wz, wx * dx, wx * dy, wx * dz, wy * dy, wy * dz, wz * dz];
+        for (o, t) in out.iter_mut().zip(terms) {
+            *o += t;
+        }
+    }
+    out
 }
