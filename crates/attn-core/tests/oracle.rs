@@ -23,10 +23,20 @@ fn kernel_strategy() -> impl Strategy<Value = Kernel> {
 }
 
 /// Veronese eq. 1 and the DESIGN's envelopes written out again, independently of the library, in f64.
-fn independent_attention(env: &Envelope, kernel: &Kernel, near: f64, far: f64, q: [f64; 3]) -> Option<f64> {
+/// Returns the attention and its rounding sensitivity: how much the f32 evaluation may differ
+/// relatively, given an absolute error `delta` of the f32 head-frame coordinates (a narrow
+/// Gaussian amplifies it by |x|/σ²).
+fn independent_attention(
+    env: &Envelope,
+    kernel: &Kernel,
+    near: f64,
+    far: f64,
+    q: [f64; 3],
+    delta: f64,
+) -> Option<(f64, f64)> {
     let [x, y, z] = q;
     if z < near || z > far {
-        return Some(0.0);
+        return Some((0.0, 0.0));
     }
     let (inside, wx, wy) = match *env {
         Envelope::Pyramid { aperture_h, aperture_v } => {
@@ -50,10 +60,10 @@ fn independent_attention(env: &Envelope, kernel: &Kernel, near: f64, far: f64, q
         return None;
     }
     if !inside {
-        return Some(0.0);
+        return Some((0.0, 0.0));
     }
     Some(match *kernel {
-        Kernel::Uniform => 1.0,
+        Kernel::Uniform => (1.0, 0.0),
         Kernel::Gaussian { tau } => {
             let (sx, sy) = match *env {
                 Envelope::Pyramid { aperture_h, aperture_v } => {
@@ -62,14 +72,23 @@ fn independent_attention(env: &Envelope, kernel: &Kernel, near: f64, far: f64, q
                 Envelope::Cone { aperture } => (z * (aperture / (2.0 * tau)).tan(), z * (aperture / (2.0 * tau)).tan()),
                 Envelope::Cylinder { radius } => (radius / tau, radius / tau),
             };
-            (-0.5 * (x * x / (sx * sx) + y * y / (sy * sy))).exp() / (2.0 * std::f64::consts::PI * sx * sy)
+            let v = (-0.5 * (x * x / (sx * sx) + y * y / (sy * sy))).exp() / (2.0 * std::f64::consts::PI * sx * sy);
+            (v, 2.0 * (x.abs() / (sx * sx) + y.abs() / (sy * sy)) * delta)
         }
-        Kernel::Taper => (1.0 - ((x / wx).powi(2) + (y / wy).powi(2)).sqrt()).max(0.0),
+        Kernel::Taper => {
+            let v = (1.0 - ((x / wx).powi(2) + (y / wy).powi(2)).sqrt()).max(0.0);
+            // dρ = δ/w: near the edge 1 − ρ is small and its relative error large
+            (v, if v > 0.0 { 2.0 * delta / (wx.min(wy) * v) } else { 0.0 })
+        }
     })
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: 48,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn bvh_path_equals_brute_force(seed in 0u64..10_000, env in envelope_strategy(), kernel in kernel_strategy(),
@@ -98,9 +117,11 @@ proptest! {
             let pose64: nalgebra::Isometry3<f64> = nalgebra::convert(pose);
             for (i, p) in pts.iter().enumerate() {
                 let q = pose64.inverse_transform_point(&nalgebra::Point3::new(p[0] as f64, p[1] as f64, p[2] as f64));
-                if let Some(expected) = independent_attention(&env, &kernel, 0.05, far, [q.x, q.y, q.z]) {
+                // f32 transform error: a few ulps of the coordinates' magnitude
+                let delta = 4e-7 * (1.0 + pose64.translation.vector.norm() + q.coords.norm());
+                if let Some((expected, sensitivity)) = independent_attention(&env, &kernel, 0.05, far, [q.x, q.y, q.z], delta) {
                     let diff = (f64::from(got[i]) - expected).abs();
-                    prop_assert!(diff <= 1e-4 * expected + 1e-6, "point {} got {} expected {}", i, got[i], expected);
+                    prop_assert!(diff <= (1e-4 + sensitivity) * expected + 1e-6, "point {} got {} expected {}", i, got[i], expected);
                 }
             }
         }

@@ -3,6 +3,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{Error, Result};
+use crate::gmm::chunks::map_chunks;
 use crate::gmm::data::WeightedPoints;
 use crate::gmm::em_step::{EmState, e_step, log_likelihood, m_step};
 use crate::gmm::gaussian::Gauss3;
@@ -61,7 +62,16 @@ pub fn fit_gmm(points: &[[f32; 3]], weights: &[f32], params: &GmmParams) -> Resu
         if k > n {
             break;
         }
-        let model = fit_k(&data, k, params)?;
+        let mut model = fit_k(&data, k, params)?;
+        if !matches!(params.init, GmmInit::Given { .. }) {
+            for start in 1..params.n_init {
+                let other =
+                    fit_k(&data, k, &GmmParams { seed: params.seed.wrapping_add(start as u64), ..params.clone() })?;
+                if other.report.log_likelihood > model.report.log_likelihood {
+                    model = other;
+                }
+            }
+        }
         let p = 10 * k - 1 + usize::from(model.background.is_some());
         let bic = -2.0 * model.report.log_likelihood + p as f64 * (n as f64).ln();
         table.push(BicEntry {
@@ -125,7 +135,10 @@ fn initial_state(data: &WeightedPoints, k: usize, params: &GmmParams) -> EmState
             let covs = if matches!(init, GmmInit::KMeansIdentity) {
                 vec![Matrix3::identity(); k]
             } else {
-                cluster_covariances(data, &km.labels, &km.centers).into_iter().map(|c| c + reg).collect()
+                cluster_covariances(data, &km.labels, &km.centers, params.parallel)
+                    .into_iter()
+                    .map(|c| c + reg)
+                    .collect()
             };
             (vec![1.0 / slots as f64; k], km.centers.iter().map(|c| Vector3::from(*c)).collect(), covs)
         }
@@ -142,14 +155,29 @@ fn initial_state(data: &WeightedPoints, k: usize, params: &GmmParams) -> EmState
 
 /// Each cluster's weighted covariance about its centre (identity-scaled overall variance for a
 /// cluster with no weight).
-fn cluster_covariances(data: &WeightedPoints, labels: &[u32], centers: &[[f64; 3]]) -> Vec<Matrix3<f64>> {
+fn cluster_covariances(
+    data: &WeightedPoints,
+    labels: &[u32],
+    centers: &[[f64; 3]],
+    parallel: bool,
+) -> Vec<Matrix3<f64>> {
     let k = centers.len();
+    let parts = map_chunks(data.len(), parallel, |r| {
+        let mut acc = vec![(Matrix3::<f64>::zeros(), 0.0f64); k];
+        for ((x, &w), &l) in data.x[r.clone()].iter().zip(&data.w[r.clone()]).zip(&labels[r]) {
+            let d = Vector3::from(*x) - Vector3::from(centers[l as usize]);
+            let a = &mut acc[l as usize];
+            a.0 += d * d.transpose() * w;
+            a.1 += w;
+        }
+        acc
+    });
     let mut acc = vec![(Matrix3::<f64>::zeros(), 0.0f64); k];
-    for ((x, &w), &l) in data.x.iter().zip(&data.w).zip(labels) {
-        let d = Vector3::from(*x) - Vector3::from(centers[l as usize]);
-        let a = &mut acc[l as usize];
-        a.0 += d * d.transpose() * w;
-        a.1 += w;
+    for part in parts {
+        for (a, p) in acc.iter_mut().zip(part) {
+            a.0 += p.0;
+            a.1 += p.1;
+        }
     }
     let overall = data.x.iter().zip(&data.w).map(|(x, w)| w * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2])).sum::<f64>()
         / (3.0 * data.w.iter().sum::<f64>());

@@ -4,15 +4,13 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::gmm::chunks::map_chunks_into;
 use crate::gmm::data::WeightedPoints;
-use crate::gmm::gaussian::{Gauss3, logsumexp};
+use crate::gmm::gaussian::Gauss3;
 use crate::gmm::params::{MAX_COMPONENTS, WeightModel};
 
 /// Components plus the background slot.
 const SLOTS: usize = MAX_COMPONENTS + 1;
-/// Points per chunk of the E-step. Chunks are reduced in order, so a fit gives the same bits
-/// whatever the number of threads.
-const CHUNK: usize = 4096;
 
 /// The parameters EM iterates on, in the data's local (centred) coordinates.
 #[derive(Debug, Clone)]
@@ -76,7 +74,8 @@ pub(crate) fn e_step(
     let log_pi: Vec<f64> = state.weights.iter().map(|w| w.ln()).collect();
     let bg = state.background_weight.map(|w| (w.ln(), state.background_log_density));
     let m = k + usize::from(bg.is_some());
-    let chunk_stats = |(xs, ws): (&[[f64; 3]], &[f64])| {
+    let chunk_stats = |r: std::ops::Range<usize>| {
+        let (xs, ws) = (&data.x[r.clone()], &data.w[r]);
         let mut s = Stats::zero();
         let mut lp = [0.0f64; SLOTS];
         for (x, &w) in xs.iter().zip(ws) {
@@ -91,13 +90,26 @@ pub(crate) fn e_step(
             if let Some((log_w, log_d)) = bg {
                 lp[k] = log_w + scale * log_d;
             }
-            let lse = logsumexp(&lp[..m]);
+            // one exp per component: e_j = exp(lp_j − max), lse = max + ln Σ e, r_j = e_j / Σ e
+            let max = lp[..m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mut sum = 0.0;
+            for e in &mut lp[..m] {
+                // a component more than 36 nats below the best gets r < 2e-16: count it as 0
+                let d = *e - max;
+                *e = if d > -36.0 { d.exp() } else { 0.0 };
+                sum += *e;
+            }
+            let lse = max + sum.ln();
             s.ll += match model {
                 WeightModel::Repeated => w * lse,
                 WeightModel::Grouped => lse,
             };
+            let w_over_sum = w / sum;
             for j in 0..m {
-                let wr = w * (lp[j] - lse).exp();
+                let wr = lp[j] * w_over_sum;
+                if wr == 0.0 {
+                    continue;
+                }
                 s.w[j] += wr;
                 if j < k {
                     let (s1, s2) = (&mut s.s1[j], &mut s.s2[j]);
@@ -115,16 +127,7 @@ pub(crate) fn e_step(
         }
         s
     };
-    scratch.clear();
-    #[cfg(feature = "rayon")]
-    if parallel {
-        use rayon::prelude::*;
-        data.x.par_chunks(CHUNK).zip(data.w.par_chunks(CHUNK)).map(chunk_stats).collect_into_vec(scratch);
-    }
-    if scratch.is_empty() {
-        let _ = parallel;
-        scratch.extend(data.x.chunks(CHUNK).zip(data.w.chunks(CHUNK)).map(chunk_stats));
-    }
+    map_chunks_into(data.len(), parallel, chunk_stats, scratch);
     let mut total = Stats::zero();
     for s in scratch.iter() {
         total.add(s, k);

@@ -3,6 +3,7 @@
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
+use crate::gmm::chunks::map_chunks;
 use crate::gmm::data::WeightedPoints;
 
 fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -34,34 +35,48 @@ pub(crate) struct KMeans {
 /// k-means++ seeding (first centre ∝ w, each next ∝ w·D²) and weighted Lloyd iterations,
 /// deterministic for a seed.
 pub(crate) fn weighted_kmeans(data: &WeightedPoints, k: usize, max_iter: usize, seed: u64, parallel: bool) -> KMeans {
-    let (x, w) = (&data.x, &data.w);
+    kmeans_on(&data.x, &data.w, k, max_iter, seed, parallel)
+}
+
+fn kmeans_on(x: &[[f64; 3]], w: &[f64], k: usize, max_iter: usize, seed: u64, parallel: bool) -> KMeans {
     let mut rng = Pcg64::seed_from_u64(seed);
     let mut centers = Vec::with_capacity(k);
     centers.push(x[draw(w, &mut rng)]);
     let mut d2: Vec<f64> = x.iter().map(|p| dist2(p, &centers[0])).collect();
     let mut mass = vec![0.0; x.len()];
+    let mut trial = vec![0.0; x.len()];
+    // Greedy k-means++ (as scikit-learn): draw 2 + ⌊ln k⌋ candidates ∝ w·D², keep the one that
+    // lowers Σ w·D² most.
+    let trials = 2 + (k as f64).ln().floor() as usize;
     while centers.len() < k {
         for ((m, d), wi) in mass.iter_mut().zip(&d2).zip(w) {
             *m = wi * d;
         }
-        let c = x[draw(&mass, &mut rng)];
+        let mut best: Option<(f64, [f64; 3])> = None;
+        for _ in 0..trials {
+            let c = x[draw(&mass, &mut rng)];
+            let cost = reduce_min_dist(x, w, &d2, &c, &mut trial, parallel);
+            if best.is_none_or(|(b, _)| cost < b) {
+                best = Some((cost, c));
+            }
+        }
+        let Some((_, c)) = best else { break };
         for (d, p) in d2.iter_mut().zip(x) {
             *d = d.min(dist2(p, &c));
         }
         centers.push(c);
     }
+    // Lloyd stops when the centres move less than 1e-4 of the data's variance (scikit-learn's
+    // criterion), not when no label changes (boundary points may flip for many iterations).
+    let total_w: f64 = w.iter().sum();
+    let variance =
+        x.iter().zip(w).map(|(p, wi)| wi * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2])).sum::<f64>() / (3.0 * total_w);
+    let shift_tol = 1e-4 * variance;
     let mut labels = vec![u32::MAX; x.len()];
-    for iteration in 0..max_iter {
-        let changed = assign(x, &centers, &mut labels, &mut d2, parallel);
-        // weighted means
-        let mut sum = vec![[0.0f64; 4]; k];
-        for ((p, &wi), &l) in x.iter().zip(w).zip(&labels) {
-            let s = &mut sum[l as usize];
-            s[0] += wi * p[0];
-            s[1] += wi * p[1];
-            s[2] += wi * p[2];
-            s[3] += wi;
-        }
+    for _ in 0..max_iter {
+        assign(x, &centers, &mut labels, &mut d2, parallel);
+        let before = centers.clone();
+        let sum = weighted_sums(x, w, &labels, k, parallel);
         for (j, s) in sum.iter().enumerate() {
             if s[3] > 0.0 {
                 centers[j] = [s[0] / s[3], s[1] / s[3], s[2] / s[3]];
@@ -72,12 +87,28 @@ pub(crate) fn weighted_kmeans(data: &WeightedPoints, k: usize, max_iter: usize, 
                 d2[far] = 0.0;
             }
         }
-        if changed == 0 && iteration > 0 {
+        let shift: f64 = before.iter().zip(&centers).map(|(a, b)| dist2(a, b)).sum();
+        if shift <= shift_tol {
             break;
         }
     }
     assign(x, &centers, &mut labels, &mut d2, parallel);
     KMeans { centers, labels }
+}
+
+/// Σ w·min(D², |x − c|²): the k-means cost if `c` were added (`scratch` holds the new D²).
+fn reduce_min_dist(x: &[[f64; 3]], w: &[f64], d2: &[f64], c: &[f64; 3], scratch: &mut [f64], parallel: bool) -> f64 {
+    let one = |((p, wi), (d, s)): ((&[f64; 3], &f64), (&f64, &mut f64))| {
+        *s = d.min(dist2(p, c));
+        wi * *s
+    };
+    #[cfg(feature = "rayon")]
+    if parallel {
+        use rayon::prelude::*;
+        return x.par_iter().zip(w.par_iter()).zip(d2.par_iter().zip(scratch.par_iter_mut())).map(one).sum();
+    }
+    let _ = parallel;
+    x.iter().zip(w).zip(d2.iter().zip(scratch.iter_mut())).map(one).sum()
 }
 
 /// Assigns each point to its nearest centre; returns how many labels changed.
@@ -106,4 +137,28 @@ fn assign(x: &[[f64; 3]], centers: &[[f64; 3]], labels: &mut [u32], d2: &mut [f6
     }
     let _ = parallel;
     x.iter().zip(labels.iter_mut()).zip(d2.iter_mut()).map(step).sum()
+}
+
+/// Σ w·x and Σ w per cluster (in fixed chunks, reduced in order: deterministic).
+fn weighted_sums(x: &[[f64; 3]], w: &[f64], labels: &[u32], k: usize, parallel: bool) -> Vec<[f64; 4]> {
+    let parts = map_chunks(x.len(), parallel, |r| {
+        let mut sum = vec![[0.0f64; 4]; k];
+        for ((p, &wi), &l) in x[r.clone()].iter().zip(&w[r.clone()]).zip(&labels[r]) {
+            let s = &mut sum[l as usize];
+            s[0] += wi * p[0];
+            s[1] += wi * p[1];
+            s[2] += wi * p[2];
+            s[3] += wi;
+        }
+        sum
+    });
+    let mut total = vec![[0.0f64; 4]; k];
+    for part in parts {
+        for (t, p) in total.iter_mut().zip(part) {
+            for a in 0..4 {
+                t[a] += p[a];
+            }
+        }
+    }
+    total
 }

@@ -70,6 +70,9 @@ pub struct GmmParams {
     pub reg_covar: f64,
     /// Seed of the k-means++ seeding.
     pub seed: u64,
+    /// Initialisations per K (seeds `seed`, `seed + 1`, …); the fit with the highest L is kept
+    /// (default 1, as scikit-learn). EM finds a local optimum: more starts guard against a poor one.
+    pub n_init: usize,
     /// Add a component of uniform density over this box `(mins, maxs)` that absorbs attention
     /// belonging to no object.
     pub background: Option<([f64; 3], [f64; 3])>,
@@ -89,6 +92,7 @@ impl GmmParams {
             kmeans_iterations: 50,
             reg_covar: 1e-6,
             seed: 0,
+            n_init: 1,
             background: None,
             parallel: true,
         }
@@ -127,6 +131,12 @@ impl GmmParams {
     /// Sets the seed.
     pub fn seed(mut self, seed: u64) -> Self {
         self.seed = seed;
+        self
+    }
+
+    /// Sets the number of initialisations per K.
+    pub fn n_init(mut self, n: usize) -> Self {
+        self.n_init = n;
         self
     }
 
@@ -171,6 +181,9 @@ impl GmmParams {
         }
         if self.max_iterations == 0 {
             return bad("max_iterations", 0.0, "at least 1");
+        }
+        if self.n_init == 0 {
+            return bad("n_init", 0.0, "at least 1");
         }
         check_positive("reg_covar", self.reg_covar)?;
         if let GmmInit::Given { weights, means, covariances } = &self.init {
