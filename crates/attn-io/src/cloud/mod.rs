@@ -1,0 +1,72 @@
+//! Point clouds of the scene: PLY (ascii and binary), PCD (ascii, binary, binary_compressed),
+//! XYZ text, and the first `sensor_msgs/msg/PointCloud2` or `foxglove.PointCloud` of an MCAP.
+
+mod mcap_cloud;
+mod pcd;
+mod ply;
+mod xyz;
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::report::Report;
+
+pub use ply::{write_ply, write_ply_with_attention};
+
+/// A point cloud as read from a file: positions in metres, colours where the file has them.
+///
+/// Non-finite points (PCD marks missing depth with NaN) are kept here, so that indices match the
+/// file; [`attn_core::PointCloud`] drops and counts them.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Cloud {
+    /// The points.
+    pub points: Vec<[f32; 3]>,
+    /// RGB per point, when the file has colours.
+    pub colors: Option<Vec<[u8; 3]>>,
+    /// The per-point fields the file declares.
+    pub fields: Vec<String>,
+    /// The format and its variant (`ply binary_little_endian`, `pcd binary_compressed`, …).
+    pub format: String,
+    /// What was skipped.
+    pub report: Report,
+}
+
+impl Cloud {
+    /// Points with all three coordinates finite.
+    pub fn finite_count(&self) -> usize {
+        self.points.iter().filter(|p| p.iter().all(|c| c.is_finite())).count()
+    }
+
+    /// The bounding box of the finite points, if any.
+    pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
+        let mut it = self.points.iter().filter(|p| p.iter().all(|c| c.is_finite()));
+        let first = *it.next()?;
+        Some(it.fold((first, first), |(lo, hi), p| ([0, 1, 2].map(|a| lo[a].min(p[a])), [0, 1, 2].map(|a| hi[a].max(p[a])))))
+    }
+}
+
+/// Reads a point cloud, choosing the format by extension (`.ply`, `.pcd`, `.xyz`/`.txt`,
+/// `.mcap`).
+///
+/// # Errors
+/// The format reader's errors; [`Error::Unsupported`] for other extensions; [`Error::Empty`] for
+/// a cloud without a single finite point.
+pub fn read_cloud(path: &Path) -> Result<Cloud> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    let cloud = match ext.as_str() {
+        "ply" => ply::read_ply(path)?,
+        "pcd" => pcd::read_pcd(path)?,
+        "xyz" | "txt" | "pts" => xyz::read_xyz(path)?,
+        "mcap" => mcap_cloud::read_mcap_cloud(path)?,
+        _ => {
+            return Err(Error::Unsupported {
+                path: path.to_path_buf(),
+                reason: format!("unknown point cloud extension `.{ext}` (expected .ply, .pcd, .xyz, .mcap)"),
+            });
+        }
+    };
+    if cloud.finite_count() == 0 {
+        return Err(Error::Empty { path: path.to_path_buf(), what: format!("no finite point among {}", cloud.points.len()) });
+    }
+    Ok(cloud)
+}

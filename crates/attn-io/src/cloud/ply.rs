@@ -1,0 +1,215 @@
+//! PLY clouds through `ply-rs-bw`: the `vertex` element's `x, y, z` (float or double) and colour
+//! (`red, green, blue` or `r, g, b`, uchar or float in 0–1); other elements are skipped.
+
+use std::io::BufReader;
+use std::path::Path;
+
+use ply_rs_bw::parser::{Parser, Reader};
+use ply_rs_bw::ply::{
+    Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyAccess, PropertyAccessResult, PropertyDef,
+    PropertyType, ScalarType,
+};
+use ply_rs_bw::writer::Writer;
+
+use crate::cloud::Cloud;
+use crate::error::{Error, Place, Result};
+use crate::report::Report;
+
+#[derive(Debug, Default, Clone, Copy)]
+struct Vertex {
+    p: [f32; 3],
+    c: [u8; 3],
+    attention: f32,
+}
+
+fn as_f32(p: &Property) -> Option<f32> {
+    Some(match *p {
+        Property::Float(v) => v,
+        Property::Double(v) => v as f32,
+        Property::Char(v) => f32::from(v),
+        Property::UChar(v) => f32::from(v),
+        Property::Short(v) => f32::from(v),
+        Property::UShort(v) => f32::from(v),
+        Property::Int(v) => v as f32,
+        Property::UInt(v) => v as f32,
+        _ => return None,
+    })
+}
+
+fn as_color(p: &Property) -> Option<u8> {
+    match *p {
+        Property::UChar(v) => Some(v),
+        Property::Float(v) => Some((v.clamp(0.0, 1.0) * 255.0).round() as u8),
+        Property::Double(v) => Some((v.clamp(0.0, 1.0) * 255.0).round() as u8),
+        Property::UShort(v) => Some((v >> 8) as u8),
+        _ => None,
+    }
+}
+
+impl PropertyAccess for Vertex {
+    fn new() -> Self {
+        Vertex::default()
+    }
+
+    fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
+        let slot = |v: Option<f32>, out: &mut f32| match v {
+            Some(v) => {
+                *out = v;
+                PropertyAccessResult::Set
+            }
+            None => PropertyAccessResult::UnsupportedType,
+        };
+        match name {
+            "x" => slot(as_f32(&property), &mut self.p[0]),
+            "y" => slot(as_f32(&property), &mut self.p[1]),
+            "z" => slot(as_f32(&property), &mut self.p[2]),
+            "attention" => slot(as_f32(&property), &mut self.attention),
+            "red" | "r" | "green" | "g" | "blue" | "b" => {
+                let i = match name {
+                    "red" | "r" => 0,
+                    "green" | "g" => 1,
+                    _ => 2,
+                };
+                match as_color(&property) {
+                    Some(c) => {
+                        self.c[i] = c;
+                        PropertyAccessResult::Set
+                    }
+                    None => PropertyAccessResult::Ignored,
+                }
+            }
+            _ => PropertyAccessResult::Ignored,
+        }
+    }
+
+    fn get_float(&self, name: &str) -> Option<f32> {
+        match name {
+            "x" => Some(self.p[0]),
+            "y" => Some(self.p[1]),
+            "z" => Some(self.p[2]),
+            "attention" => Some(self.attention),
+            _ => None,
+        }
+    }
+
+    fn get_uchar(&self, name: &str) -> Option<u8> {
+        match name {
+            "red" => Some(self.c[0]),
+            "green" => Some(self.c[1]),
+            "blue" => Some(self.c[2]),
+            _ => None,
+        }
+    }
+}
+
+pub(crate) fn read_ply(path: &Path) -> Result<Cloud> {
+    let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let mut reader = Reader::new(BufReader::new(file));
+    let vertex_parser = Parser::<Vertex>::new();
+    let header = vertex_parser.read_header(&mut reader).map_err(|e| Error::parse(path, Place::Header, e.to_string()))?;
+    let encoding = match header.encoding {
+        Encoding::Ascii => "ascii",
+        Encoding::BinaryLittleEndian => "binary_little_endian",
+        Encoding::BinaryBigEndian => "binary_big_endian",
+    };
+    let Some(def) = header.elements.get("vertex") else {
+        return Err(Error::parse(path, Place::Header, "no `vertex` element"));
+    };
+    let fields: Vec<String> = def.properties.keys().cloned().collect();
+    for axis in ["x", "y", "z"] {
+        if !fields.iter().any(|f| f == axis) {
+            return Err(Error::parse(path, Place::Header, format!("the `vertex` element has no `{axis}` property")));
+        }
+    }
+    let has_color = ["red", "green", "blue"].iter().all(|c| fields.iter().any(|f| f == c))
+        || ["r", "g", "b"].iter().all(|c| fields.iter().any(|f| f == c));
+    let other = Parser::<DefaultElement>::new();
+    let mut vertices = Vec::new();
+    for (name, element) in &header.elements {
+        if name == "vertex" {
+            vertices = vertex_parser
+                .read_payload_for_element(&mut reader, element, &header)
+                .map_err(|e| Error::parse(path, Place::Line(e.line().unwrap_or(0) as u64), format!("vertex data: {e}")))?;
+            break;
+        }
+        // an element before the vertices: read past it
+        other
+            .read_payload_for_element(&mut reader, element, &header)
+            .map_err(|e| Error::parse(path, Place::Header, format!("element `{name}`: {e}")))?;
+    }
+    Ok(Cloud {
+        points: vertices.iter().map(|v| v.p).collect(),
+        colors: has_color.then(|| vertices.iter().map(|v| v.c).collect()),
+        fields,
+        format: format!("ply {encoding}"),
+        report: Report::default(),
+    })
+}
+
+fn write(path: &Path, vertices: Vec<Vertex>, with_color: bool, with_attention: bool) -> Result<()> {
+    let mut ply = Ply::<Vertex>::new();
+    ply.header.encoding = Encoding::BinaryLittleEndian;
+    let mut element = ElementDef::new("vertex".to_owned());
+    let float = PropertyType::Scalar(ScalarType::Float);
+    let uchar = PropertyType::Scalar(ScalarType::UChar);
+    for n in ["x", "y", "z"] {
+        element.properties.add(PropertyDef::new(n.to_owned(), float.clone()));
+    }
+    if with_color {
+        for n in ["red", "green", "blue"] {
+            element.properties.add(PropertyDef::new(n.to_owned(), uchar.clone()));
+        }
+    }
+    if with_attention {
+        element.properties.add(PropertyDef::new("attention".to_owned(), float.clone()));
+    }
+    element.count = vertices.len();
+    ply.header.elements.add(element);
+    ply.payload.insert("vertex".to_owned(), vertices);
+    let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
+    let mut out = std::io::BufWriter::new(file);
+    Writer::<Vertex>::new()
+        .write_ply(&mut out, &mut ply)
+        .map_err(|e| Error::write(path, std::io::Error::other(e.to_string())))?;
+    use std::io::Write;
+    out.flush().map_err(|e| Error::write(path, e))
+}
+
+/// Writes points (and colours, if given) as a binary little-endian PLY.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_ply(path: &Path, points: &[[f32; 3]], colors: Option<&[[u8; 3]]>) -> Result<()> {
+    let vertices = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| Vertex { p: *p, c: colors.map_or([0; 3], |c| c[i]), attention: 0.0 })
+        .collect();
+    write(path, vertices, colors.is_some(), false)
+}
+
+/// Writes the attention map: each point with an `attention` float and a colour ramp (dark blue
+/// for none, through green, to yellow for the most attended point; values are scaled by the
+/// maximum).
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_ply_with_attention(path: &Path, points: &[[f32; 3]], attention: &[f32]) -> Result<()> {
+    let max = attention.iter().copied().filter(|v| v.is_finite()).fold(0.0f32, f32::max);
+    let vertices = points
+        .iter()
+        .zip(attention)
+        .map(|(p, &a)| Vertex { p: *p, c: ramp(if max > 0.0 { a / max } else { 0.0 }), attention: a })
+        .collect();
+    write(path, vertices, true, true)
+}
+
+/// A perceptual-ish ramp (viridis at five stops, linearly interpolated).
+fn ramp(t: f32) -> [u8; 3] {
+    const STOPS: [[f32; 3]; 5] =
+        [[68.0, 1.0, 84.0], [59.0, 82.0, 139.0], [33.0, 145.0, 140.0], [94.0, 201.0, 98.0], [253.0, 231.0, 37.0]];
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * 4.0;
+    let i = (t.floor() as usize).min(3);
+    let f = t - i as f32;
+    [0, 1, 2].map(|c| (STOPS[i][c] * (1.0 - f) + STOPS[i + 1][c] * f).round() as u8)
+}

@@ -1,0 +1,134 @@
+//! Opening an MCAP file: its summary (read by seeking, without loading the file) and a
+//! streaming pass over its messages (memory bounded by one chunk).
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufReader, Read, Seek};
+use std::path::Path;
+
+use mcap::sans_io::{LinearReaderOptions, SummaryReadEvent, SummaryReader, SummaryReaderOptions};
+
+use crate::error::{Error, Listing, Result, TopicInfo};
+use crate::report::Report;
+
+/// Largest record attn accepts (a corrupt length field cannot make it allocate more).
+pub const RECORD_LIMIT: usize = 1 << 30;
+
+/// The summary section of an MCAP file, if it has one.
+///
+/// # Errors
+/// [`Error::Read`] when the file cannot be read, [`Error::Mcap`] when the summary is corrupt.
+pub fn read_summary(path: &Path) -> Result<Option<mcap::Summary>> {
+    let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
+    let len = file.metadata().map_err(|e| Error::read(path, e))?.len();
+    let mut reader = SummaryReader::new_with_options(SummaryReaderOptions::default().with_file_size(len));
+    while let Some(event) = reader.next_event() {
+        match event.map_err(|source| Error::Mcap { path: path.to_path_buf(), source })? {
+            SummaryReadEvent::ReadRequest(n) => {
+                let read = file.read(reader.insert(n)).map_err(|e| Error::read(path, e))?;
+                reader.notify_read(read);
+            }
+            SummaryReadEvent::SeekRequest(to) => {
+                let pos = file.seek(to).map_err(|e| Error::read(path, e))?;
+                reader.notify_seeked(pos);
+            }
+        }
+    }
+    Ok(reader.finish())
+}
+
+/// Checks the magic bytes, so that a file that is not MCAP at all fails with a clear message.
+fn check_magic(path: &Path) -> Result<()> {
+    let mut magic = [0u8; 8];
+    let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
+    let n = file.read(&mut magic).map_err(|e| Error::read(path, e))?;
+    if n < 8 || &magic != mcap::MAGIC {
+        return Err(Error::Mcap { path: path.to_path_buf(), source: mcap::McapError::BadMagic });
+    }
+    Ok(())
+}
+
+/// Calls `f` on every message, in file order.
+///
+/// A file that breaks off (truncated, a bad chunk) stops the pass: what was read is kept and the
+/// loss is recorded in `report`. A file that is not MCAP at all is an error.
+///
+/// # Errors
+/// [`Error::Read`], or [`Error::Mcap`] when not even the start of the file is valid.
+pub fn for_each_message(path: &Path, report: &mut Report, mut f: impl FnMut(&mcap::Message<'static>)) -> Result<u64> {
+    check_magic(path)?;
+    let file = File::open(path).map_err(|e| Error::read(path, e))?;
+    let options = LinearReaderOptions {
+        record_length_limit: Some(RECORD_LIMIT),
+        validate_chunk_crcs: true,
+        ..LinearReaderOptions::default()
+    };
+    let mut count = 0u64;
+    for message in mcap::io::MessageReader::new_with_options(BufReader::new(file), options) {
+        match message {
+            Ok(m) => {
+                count += 1;
+                f(&m);
+            }
+            Err(e) => {
+                report.skip("MCAP records after a corrupt or truncated part", || {
+                    format!("after {count} messages: {e} ({})", path.display())
+                });
+                break;
+            }
+        }
+    }
+    Ok(count)
+}
+
+/// What an MCAP file holds: every topic with its schema, encoding and message count, sorted by
+/// topic, and the time span (log time, ns).
+#[derive(Debug, Clone, Default)]
+pub struct McapContents {
+    /// Topics, sorted by name.
+    pub topics: Listing,
+    /// First and last log time.
+    pub log_time_span: Option<(u64, u64)>,
+    /// Whether the file has a summary section (otherwise it was scanned).
+    pub has_summary: bool,
+    /// The profile in the header (`ros2`, …), when known.
+    pub profile: Option<String>,
+}
+
+/// Lists an MCAP file's topics: from its summary when it has one, else by reading it.
+///
+/// # Errors
+/// As [`read_summary`] and [`for_each_message`].
+pub fn contents(path: &Path, report: &mut Report) -> Result<McapContents> {
+    check_magic(path)?;
+    if let Some(summary) = read_summary(path)?
+        && let Some(stats) = &summary.stats
+    {
+        let mut topics: Vec<TopicInfo> = summary
+            .channels
+            .values()
+            .map(|c| TopicInfo {
+                topic: c.topic.clone(),
+                schema: c.schema.as_ref().map_or_else(String::new, |s| s.name.clone()),
+                encoding: c.message_encoding.clone(),
+                messages: stats.channel_message_counts.get(&c.id).copied().unwrap_or(0),
+            })
+            .collect();
+        topics.sort_by(|a, b| a.topic.cmp(&b.topic));
+        let span = (stats.message_count > 0).then_some((stats.message_start_time, stats.message_end_time));
+        return Ok(McapContents { topics: Listing(topics), log_time_span: span, has_summary: true, profile: None });
+    }
+    let mut by_topic: BTreeMap<String, TopicInfo> = BTreeMap::new();
+    let mut span: Option<(u64, u64)> = None;
+    for_each_message(path, report, |m| {
+        let t = by_topic.entry(m.channel.topic.clone()).or_insert_with(|| TopicInfo {
+            topic: m.channel.topic.clone(),
+            schema: m.channel.schema.as_ref().map_or_else(String::new, |s| s.name.clone()),
+            encoding: m.channel.message_encoding.clone(),
+            messages: 0,
+        });
+        t.messages += 1;
+        span = Some(span.map_or((m.log_time, m.log_time), |(a, b)| (a.min(m.log_time), b.max(m.log_time))));
+    })?;
+    Ok(McapContents { topics: Listing(by_topic.into_values().collect()), log_time_span: span, has_summary: false, profile: None })
+}

@@ -1,0 +1,169 @@
+//! Head poses from files: MCAP (ROS 2, Foxglove), OpenFace CSV, and attn's plain pose CSV/JSONL.
+//!
+//! [`read_poses`] picks the reader from the file's extension (and, for `.csv`, its header) and
+//! returns the frames in attn's head frame H, converted from the source's axes by
+//! [`HeadAxes`]: ROS and Foxglove default to `rep103`, OpenFace to `openface`, plain pose files
+//! to `optical`, and [`PoseOptions::head_axes`] overrides the guess.
+
+mod openface;
+mod pose_table;
+
+use std::path::Path;
+
+use attn_core::{HeadAxes, HeadPose};
+use nalgebra::Isometry3;
+
+use crate::error::{Error, Result};
+use crate::report::Report;
+
+pub use openface::OPENFACE_REQUIRED;
+pub use pose_table::{POSE_CSV_HEADER, write_pose_csv, write_pose_jsonl};
+
+/// Which clock stamps an MCAP frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TimeSource {
+    /// The message's header stamp (the time the pose was measured; default).
+    #[default]
+    Header,
+    /// The MCAP log time (the time the message was recorded).
+    Log,
+}
+
+/// How to read a pose file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseOptions {
+    /// The MCAP topic with the poses (default: the one pose-like topic in the file).
+    pub topic: Option<String>,
+    /// The head frame in the TF tree (reads `/tf` and `/tf_static` instead of a pose topic).
+    pub frame: Option<String>,
+    /// The world frame for `frame` (default: the root of the head frame's tree).
+    pub world_frame: Option<String>,
+    /// Header stamps or log time.
+    pub time: TimeSource,
+    /// Override the source's head axes.
+    pub head_axes: Option<HeadAxes>,
+    /// How far (seconds) a TF edge's nearest sample may be held beyond its first or last one.
+    pub tf_tolerance_s: f64,
+    /// OpenFace: `T_world_camera` (camera in optical axes); identity makes the camera frame the world.
+    pub camera_pose: Option<Isometry3<f64>>,
+    /// OpenFace: frames with a lower `confidence` are "no pose".
+    pub min_confidence: f64,
+}
+
+impl Default for PoseOptions {
+    fn default() -> Self {
+        PoseOptions {
+            topic: None,
+            frame: None,
+            world_frame: None,
+            time: TimeSource::Header,
+            head_axes: None,
+            tf_tolerance_s: 0.5,
+            camera_pose: None,
+            min_confidence: 0.5,
+        }
+    }
+}
+
+/// The head poses of one person from one file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseLog {
+    /// The frames, in time order, in attn's head frame H; failed frames have no pose.
+    pub poses: Vec<HeadPose>,
+    /// The axes convention the source was converted from.
+    pub head_axes: HeadAxes,
+    /// What was read (format, topic and type, or frame chain).
+    pub source: String,
+    /// The frame the poses are expressed in, when the file says.
+    pub frame_id: Option<String>,
+    /// OpenFace's `face_id`, when the file tracks several faces.
+    pub face_id: Option<u32>,
+    /// What was skipped or repaired.
+    pub report: Report,
+}
+
+impl PoseLog {
+    /// Frames with a pose.
+    pub fn with_pose(&self) -> usize {
+        self.poses.iter().filter(|p| p.has_pose()).count()
+    }
+}
+
+/// A pose as a source gives it: time, position (metres), orientation `[x, y, z, w]`, in the
+/// source's axes; `None` for a frame the source marks as failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RawFrame {
+    pub(crate) t_ns: u64,
+    pub(crate) pose: Option<([f64; 3], [f64; 4])>,
+}
+
+/// Converts raw frames to head poses: sorts by time, turns NaN and non-unit orientations into
+/// "no pose" frames (noted, not loss: trackers report failure this way).
+pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut Report) -> Vec<HeadPose> {
+    raw.sort_by_key(|f| f.t_ns);
+    raw.into_iter()
+        .map(|f| match f.pose {
+            None => HeadPose::no_pose(f.t_ns),
+            Some((p, q)) => match HeadPose::from_position_xyzw(f.t_ns, p, q, axes) {
+                Ok(pose) => {
+                    if !pose.has_pose() {
+                        report.note("frames with NaN poses (kept as no pose)");
+                    }
+                    pose
+                }
+                Err(_) => {
+                    report.note("frames with a non-unit orientation (kept as no pose)");
+                    HeadPose::no_pose(f.t_ns)
+                }
+            },
+        })
+        .collect()
+}
+
+/// Reads head poses from a file (see the [module docs](self)).
+///
+/// Returns one log per person: several only for an OpenFace CSV that tracks several faces.
+///
+/// # Errors
+/// The reader's errors; [`Error::Unsupported`] for an unknown extension; [`Error::Empty`] when no
+/// frame could be read.
+pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    let logs = match ext.as_str() {
+        "mcap" => vec![crate::mcap::read_mcap_poses(path, options)?],
+        "csv" => {
+            let header = first_line(path)?;
+            if header.contains("pose_Tx") {
+                openface::read_openface(path, options)?
+            } else if header.contains("timestamp_ns") {
+                vec![pose_table::read_pose_csv(path, options)?]
+            } else {
+                return Err(Error::Unsupported {
+                    path: path.to_path_buf(),
+                    reason: format!(
+                        "a CSV that is neither OpenFace output (no `pose_Tx` column) nor a pose table (header `{POSE_CSV_HEADER}`)"
+                    ),
+                });
+            }
+        }
+        "jsonl" | "ndjson" => vec![pose_table::read_pose_jsonl(path, options)?],
+        _ => {
+            return Err(Error::Unsupported {
+                path: path.to_path_buf(),
+                reason: format!("unknown pose file extension `.{ext}` (expected .mcap, .csv, .jsonl)"),
+            });
+        }
+    };
+    if logs.iter().all(|l| l.poses.is_empty()) {
+        return Err(Error::Empty { path: path.to_path_buf(), what: "no frame could be read".into() });
+    }
+    Ok(logs)
+}
+
+fn first_line(path: &Path) -> Result<String> {
+    use std::io::BufRead;
+    let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let mut line = String::new();
+    std::io::BufReader::new(file).read_line(&mut line).map_err(|e| Error::read(path, e))?;
+    Ok(line)
+}

@@ -1,0 +1,103 @@
+//! OpenFace 2.x FeatureExtraction CSV (and the older layout without `face_id`).
+//!
+//! Columns are found by name (OpenFace writes `", "` or `","` between them; names are trimmed).
+//! `pose_Tx, pose_Ty, pose_Tz` are millimetres in the camera frame (x right, y down, z away from
+//! the camera); `pose_Rx, pose_Ry, pose_Rz` are radians with `R = Rx·Ry·Rz`. Frames with
+//! `success = 0` or a `confidence` below the threshold are kept as "no pose".
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use attn_core::HeadAxes;
+use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use crate::error::{Error, Place, Result};
+use crate::poses::{PoseLog, PoseOptions, RawFrame, to_head_poses};
+use crate::report::Report;
+
+/// The columns an OpenFace CSV must have.
+pub const OPENFACE_REQUIRED: [&str; 7] = ["timestamp", "pose_Tx", "pose_Ty", "pose_Tz", "pose_Rx", "pose_Ry", "pose_Rz"];
+
+pub(crate) fn read_openface(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_path(path)
+        .map_err(|e| Error::read(path, std::io::Error::other(e)))?;
+    let headers = reader.headers().map_err(|e| Error::parse(path, Place::Header, e.to_string()))?.clone();
+    let col = |name: &str| headers.iter().position(|h| h == name);
+    let mut required = [0usize; 7];
+    for (slot, name) in required.iter_mut().zip(OPENFACE_REQUIRED) {
+        *slot = col(name).ok_or_else(|| Error::parse(path, Place::Header, format!("missing OpenFace column `{name}`")))?;
+    }
+    let (success, confidence, face) = (col("success"), col("confidence"), col("face_id"));
+    let camera = options.camera_pose.unwrap_or_else(Isometry3::identity);
+    let mut by_face: BTreeMap<Option<u32>, Vec<RawFrame>> = BTreeMap::new();
+    let mut report = Report::default();
+    for (i, record) in reader.records().enumerate() {
+        let line = i as u64 + 2;
+        let record = match record {
+            Ok(r) => r,
+            Err(e) => {
+                report.skip("unreadable CSV rows", || format!("line {line}: {e}"));
+                continue;
+            }
+        };
+        let cell = |idx: usize, name: &str| -> std::result::Result<f64, String> {
+            let text = record.get(idx).ok_or_else(|| format!("line {line}: missing `{name}`"))?;
+            text.parse::<f64>().map_err(|_| format!("line {line}, column `{name}`: `{text}` is not a number"))
+        };
+        let values: std::result::Result<Vec<f64>, String> =
+            required.iter().zip(OPENFACE_REQUIRED).map(|(&idx, name)| cell(idx, name)).collect();
+        let values = match values {
+            Ok(v) => v,
+            Err(msg) => {
+                report.skip("rows with a missing or non-numeric cell", || msg);
+                continue;
+            }
+        };
+        let ok_success = success.is_none_or(|c| cell(c, "success").is_ok_and(|v| v > 0.5));
+        let ok_confidence = confidence.is_none_or(|c| cell(c, "confidence").is_ok_and(|v| v >= options.min_confidence));
+        let face_id = face.and_then(|c| cell(c, "face_id").ok()).map(|v| v as u32);
+        let t = values[0];
+        if !(t.is_finite() && t >= 0.0) {
+            report.skip("rows with an invalid timestamp", || format!("line {line}: timestamp {t}"));
+            continue;
+        }
+        let t_ns = (t * 1e9).round() as u64;
+        let pose = (ok_success && ok_confidence).then(|| {
+            let tr = Vector3::new(values[1], values[2], values[3]) * 1e-3;
+            let r = Rotation3::from_axis_angle(&Vector3::x_axis(), values[4])
+                * Rotation3::from_axis_angle(&Vector3::y_axis(), values[5])
+                * Rotation3::from_axis_angle(&Vector3::z_axis(), values[6]);
+            let cam_head = Isometry3::from_parts(Translation3::from(tr), UnitQuaternion::from_rotation_matrix(&r));
+            let world = camera * cam_head;
+            let q = world.rotation;
+            (world.translation.vector.into(), [q.i, q.j, q.k, q.w])
+        });
+        if pose.is_none() {
+            report.note("frames OpenFace marks as failed (success = 0 or low confidence)");
+        }
+        by_face.entry(face_id).or_default().push(RawFrame { t_ns, pose });
+    }
+    let axes = options.head_axes.unwrap_or(HeadAxes::OpenFace);
+    let several = by_face.len() > 1;
+    Ok(by_face
+        .into_iter()
+        .map(|(face_id, raw)| {
+            let mut rep = report.clone();
+            let poses = to_head_poses(raw, axes, &mut rep);
+            PoseLog {
+                poses,
+                head_axes: axes,
+                source: match (face_id, several) {
+                    (Some(f), true) => format!("OpenFace CSV, face {f}"),
+                    _ => "OpenFace CSV".to_owned(),
+                },
+                frame_id: Some("camera".to_owned()),
+                face_id,
+                report: rep,
+            }
+        })
+        .collect())
+}

@@ -1,0 +1,147 @@
+//! attn's plain pose files: CSV with the header `timestamp_ns,x,y,z,qx,qy,qz,qw`, and JSON lines
+//! with the same keys. Positions in metres, the orientation `[qx, qy, qz, qw]` of the head in
+//! the world; NaN marks a frame without a pose.
+
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+use attn_core::{HeadAxes, HeadPose};
+
+use crate::error::{Error, Place, Result};
+use crate::poses::{PoseLog, PoseOptions, RawFrame, to_head_poses};
+use crate::report::Report;
+
+/// The header of a pose CSV.
+pub const POSE_CSV_HEADER: &str = "timestamp_ns,x,y,z,qx,qy,qz,qw";
+const KEYS: [&str; 8] = ["timestamp_ns", "x", "y", "z", "qx", "qy", "qz", "qw"];
+
+fn frame(values: &[f64; 8]) -> std::result::Result<RawFrame, String> {
+    let t = values[0];
+    if !(t.is_finite() && t >= 0.0) {
+        return Err(format!("timestamp_ns {t} is not a time"));
+    }
+    let p = [values[1], values[2], values[3]];
+    let q = [values[4], values[5], values[6], values[7]];
+    Ok(RawFrame { t_ns: t as u64, pose: Some((p, q)) })
+}
+
+fn finish(path: &Path, raw: Vec<RawFrame>, options: &PoseOptions, mut report: Report, kind: &str) -> PoseLog {
+    let axes = options.head_axes.unwrap_or(HeadAxes::Optical);
+    let poses = to_head_poses(raw, axes, &mut report);
+    PoseLog {
+        poses,
+        head_axes: axes,
+        source: format!("{kind} {}", path.display()),
+        frame_id: None,
+        face_id: None,
+        report,
+    }
+}
+
+pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| Error::read(path, std::io::Error::other(e)))?;
+    let headers = reader.headers().map_err(|e| Error::parse(path, Place::Header, e.to_string()))?.clone();
+    let mut idx = [0usize; 8];
+    for (slot, key) in idx.iter_mut().zip(KEYS) {
+        *slot = headers
+            .iter()
+            .position(|h| h == key)
+            .ok_or_else(|| Error::parse(path, Place::Header, format!("missing column `{key}` (expected {POSE_CSV_HEADER})")))?;
+    }
+    let mut raw = Vec::new();
+    let mut report = Report::default();
+    for (i, record) in reader.records().enumerate() {
+        let line = i as u64 + 2;
+        let parsed = record.map_err(|e| e.to_string()).and_then(|r| {
+            let mut v = [0.0f64; 8];
+            for (k, (&j, key)) in idx.iter().zip(KEYS).enumerate() {
+                let text = r.get(j).ok_or_else(|| format!("missing `{key}`"))?;
+                v[k] = text.parse().map_err(|_| format!("column `{key}`: `{text}` is not a number"))?;
+            }
+            frame(&v)
+        });
+        match parsed {
+            Ok(f) => raw.push(f),
+            Err(msg) => report.skip("rows with a missing or non-numeric cell", || format!("line {line}: {msg}")),
+        }
+    }
+    Ok(finish(path, raw, options, report, "pose CSV"))
+}
+
+#[derive(serde::Deserialize)]
+struct JsonFrame {
+    timestamp_ns: u64,
+    x: Option<f64>,
+    y: Option<f64>,
+    z: Option<f64>,
+    qx: Option<f64>,
+    qy: Option<f64>,
+    qz: Option<f64>,
+    qw: Option<f64>,
+}
+
+pub(crate) fn read_pose_jsonl(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
+    let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let mut raw = Vec::new();
+    let mut report = Report::default();
+    for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
+        let line_no = i as u64 + 1;
+        let line = line.map_err(|e| Error::read(path, e))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        match serde_json::from_str::<JsonFrame>(&line) {
+            Ok(j) => {
+                // null (or a missing key) marks a frame without a pose
+                let v = [j.x, j.y, j.z, j.qx, j.qy, j.qz, j.qw].map(|v| v.unwrap_or(f64::NAN));
+                let pose = v.iter().all(|c| c.is_finite()).then_some(([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]]));
+                raw.push(RawFrame { t_ns: j.timestamp_ns, pose });
+            }
+            Err(e) => report.skip("unparsable JSON lines", || format!("line {line_no}: {e}")),
+        }
+    }
+    Ok(finish(path, raw, options, report, "pose JSONL"))
+}
+
+/// The source-axes pose of a head pose (inverse of the reader's conversion), for writers.
+fn source_pose(p: &HeadPose, axes: HeadAxes) -> Option<([f64; 3], [f64; 4])> {
+    let iso = p.world_from_head?;
+    let q = iso.rotation * axes.source_from_head().inverse();
+    let t = iso.translation.vector;
+    Some(([t.x, t.y, t.z].map(f64::from), [q.i, q.j, q.k, q.w].map(f64::from)))
+}
+
+/// Writes frames as a pose CSV (orientation in the given source axes; no pose = NaN).
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_pose_csv(path: &Path, poses: &[HeadPose], axes: HeadAxes) -> Result<()> {
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| Error::write(path, e))?);
+    let mut lines = format!("{POSE_CSV_HEADER}\n");
+    for p in poses {
+        match source_pose(p, axes) {
+            Some((t, q)) => lines += &format!("{},{},{},{},{},{},{},{}\n", p.timestamp_ns, t[0], t[1], t[2], q[0], q[1], q[2], q[3]),
+            None => lines += &format!("{},NaN,NaN,NaN,NaN,NaN,NaN,NaN\n", p.timestamp_ns),
+        }
+    }
+    out.write_all(lines.as_bytes()).and_then(|()| out.flush()).map_err(|e| Error::write(path, e))
+}
+
+/// Writes frames as pose JSON lines (no pose = nulls).
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_pose_jsonl(path: &Path, poses: &[HeadPose], axes: HeadAxes) -> Result<()> {
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| Error::write(path, e))?);
+    for p in poses {
+        let v = match source_pose(p, axes) {
+            Some((t, q)) => serde_json::json!({"timestamp_ns": p.timestamp_ns, "x": t[0], "y": t[1], "z": t[2], "qx": q[0], "qy": q[1], "qz": q[2], "qw": q[3]}),
+            None => serde_json::json!({"timestamp_ns": p.timestamp_ns, "x": null, "y": null, "z": null, "qx": null, "qy": null, "qz": null, "qw": null}),
+        };
+        writeln!(out, "{v}").map_err(|e| Error::write(path, e))?;
+    }
+    out.flush().map_err(|e| Error::write(path, e))
+}

@@ -1,0 +1,14 @@
+//! attn's outputs, and pose logs written the way real sources write them (for the simulator
+//! and for round-trip tests).
+
+mod mcap_out;
+mod poses_mcap;
+mod summary;
+mod track;
+mod viz;
+
+pub use mcap_out::McapOut;
+pub use poses_mcap::{write_pose_in_frame, write_pose_stamped, write_tf_chain};
+pub use summary::{DataLoss, FrameCounts, ModelSummary, RunSummary, write_json};
+pub use track::{TrackRow, TrackTable, read_track, write_track_csv, write_track_jsonl};
+pub use viz::{VizInput, ellipsoid, write_viz};

@@ -1,0 +1,112 @@
+//! Pose logs written as MCAP, the way real sources write them: ROS 2 `PoseStamped` or a TF
+//! chain (CDR, profile `ros2`), or Foxglove `PoseInFrame` (protobuf or JSON).
+
+use std::path::Path;
+
+use attn_core::{HeadAxes, HeadPose};
+
+use crate::error::{Error, Result};
+use crate::mcap::ros2;
+use crate::write::mcap_out::McapOut;
+
+/// A pose in a source's axes: position and `[x, y, z, w]`.
+fn source_pose(p: &HeadPose, axes: HeadAxes) -> Option<([f64; 3], [f64; 4])> {
+    let iso = p.world_from_head?;
+    let q = iso.rotation * axes.source_from_head().inverse();
+    let t = iso.translation.vector;
+    Some(([t.x, t.y, t.z].map(f64::from), [q.i, q.j, q.k, q.w].map(f64::from)))
+}
+
+fn cdr<T: serde::Serialize>(path: &Path, m: &T) -> Result<Vec<u8>> {
+    ros2::encode(m).map_err(|e| Error::write(path, std::io::Error::other(e.to_string())))
+}
+
+/// Writes `geometry_msgs/msg/PoseStamped` messages on `topic` (head axes REP 103, as ROS
+/// publishes body poses). Frames without a pose are not written (a tracker that fails publishes
+/// nothing). The header stamp is the frame's time; the log time lags it by `latency_ns`.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_pose_stamped(path: &Path, topic: &str, frame_id: &str, poses: &[HeadPose], latency_ns: u64) -> Result<()> {
+    let mut out = McapOut::create(path, "ros2")?;
+    let ch = out.channel(topic, "geometry_msgs/msg/PoseStamped", "ros2msg", ros2::schema_text::POSE_STAMPED.as_bytes(), "cdr")?;
+    for p in poses {
+        let Some((t, q)) = source_pose(p, HeadAxes::Rep103) else { continue };
+        let msg = ros2::PoseStamped {
+            header: ros2::Header { stamp: ros2::Time::from_nanos(p.timestamp_ns), frame_id: frame_id.to_owned() },
+            pose: ros2::Pose {
+                position: ros2::Vector3 { x: t[0], y: t[1], z: t[2] },
+                orientation: ros2::Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] },
+            },
+        };
+        out.write(ch, p.timestamp_ns + latency_ns, &cdr(path, &msg)?)?;
+    }
+    out.finish()
+}
+
+/// Writes the head poses as a TF chain `world → base → head`: `/tf_static` holds `base` fixed
+/// at the origin of `world`, and `/tf` the moving edge `base → head` (REP 103 axes).
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_tf_chain(path: &Path, world: &str, base: &str, head: &str, poses: &[HeadPose]) -> Result<()> {
+    let mut out = McapOut::create(path, "ros2")?;
+    let schema = ros2::schema_text::TF_MESSAGE.as_bytes();
+    let tf_static = out.channel("/tf_static", "tf2_msgs/msg/TFMessage", "ros2msg", schema, "cdr")?;
+    let tf = out.channel("/tf", "tf2_msgs/msg/TFMessage", "ros2msg", schema, "cdr")?;
+    let edge = |parent: &str, child: &str, t: u64, p: [f64; 3], q: [f64; 4]| ros2::TransformStamped {
+        header: ros2::Header { stamp: ros2::Time::from_nanos(t), frame_id: parent.to_owned() },
+        child_frame_id: child.to_owned(),
+        transform: ros2::Transform {
+            translation: ros2::Vector3 { x: p[0], y: p[1], z: p[2] },
+            rotation: ros2::Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] },
+        },
+    };
+    let first = poses.first().map_or(0, |p| p.timestamp_ns);
+    let fixed = ros2::TfMessage { transforms: vec![edge(world, base, first, [0.0; 3], [0.0, 0.0, 0.0, 1.0])] };
+    out.write(tf_static, first, &cdr(path, &fixed)?)?;
+    for p in poses {
+        let Some((t, q)) = source_pose(p, HeadAxes::Rep103) else { continue };
+        let msg = ros2::TfMessage { transforms: vec![edge(base, head, p.timestamp_ns, t, q)] };
+        out.write(tf, p.timestamp_ns, &cdr(path, &msg)?)?;
+    }
+    out.finish()
+}
+
+/// Writes `foxglove.PoseInFrame` messages (protobuf, or JSON when `json`), REP 103 axes.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_pose_in_frame(path: &Path, topic: &str, frame_id: &str, poses: &[HeadPose], json: bool) -> Result<()> {
+    use foxglove::messages::{Pose, PoseInFrame, Quaternion, Timestamp, Vector3};
+    let mut out = McapOut::create(path, "")?;
+    let ch = if json {
+        let schema = br#"{"type":"object","title":"foxglove.PoseInFrame"}"#;
+        out.channel(topic, "foxglove.PoseInFrame", "jsonschema", schema, "json")?
+    } else {
+        out.foxglove_channel::<PoseInFrame>(topic)?
+    };
+    for p in poses {
+        let Some((t, q)) = source_pose(p, HeadAxes::Rep103) else { continue };
+        let ts = p.timestamp_ns;
+        if json {
+            let v = serde_json::json!({
+                "timestamp": {"sec": ts / 1_000_000_000, "nsec": ts % 1_000_000_000},
+                "frame_id": frame_id,
+                "pose": {"position": {"x": t[0], "y": t[1], "z": t[2]}, "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}},
+            });
+            out.write(ch, ts, v.to_string().as_bytes())?;
+        } else {
+            let msg = PoseInFrame {
+                timestamp: Some(Timestamp::new((ts / 1_000_000_000) as u32, (ts % 1_000_000_000) as u32)),
+                frame_id: frame_id.to_owned(),
+                pose: Some(Pose {
+                    position: Some(Vector3 { x: t[0], y: t[1], z: t[2] }),
+                    orientation: Some(Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] }),
+                }),
+            };
+            out.write_foxglove(ch, ts, &msg)?;
+        }
+    }
+    out.finish()
+}

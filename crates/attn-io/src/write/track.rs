@@ -1,0 +1,134 @@
+//! `track.csv` / `track.jsonl`: one row per input frame.
+//!
+//! CSV columns: `timestamp_ns,target,confidence,state`, then `p_<name>` for every output name
+//! (the targets, then `none`). `target` is a name or `none`; `state` is `ok`, `no_pose` or
+//! `empty_view`; `confidence` is the winning posterior (0 without evidence). JSON lines carry the
+//! same fields, with `posterior` as an object `{name: p}`.
+
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+use crate::error::{Error, Place, Result};
+
+/// A tracked frame.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrackRow {
+    /// Time, ns.
+    pub timestamp_ns: u64,
+    /// The target's name, or `none`.
+    pub target: String,
+    /// The winning posterior.
+    pub confidence: f64,
+    /// `ok`, `no_pose`, `empty_view`.
+    pub state: String,
+    /// Posterior per name (same order as [`TrackTable::names`]).
+    pub posterior: Vec<f64>,
+}
+
+/// A whole track.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TrackTable {
+    /// The output names, `none` last.
+    pub names: Vec<String>,
+    /// The rows.
+    pub rows: Vec<TrackRow>,
+}
+
+/// Writes `track.csv`.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_track_csv(path: &Path, track: &TrackTable) -> Result<()> {
+    let err = |e: csv::Error| Error::write(path, std::io::Error::other(e));
+    let mut w = csv::Writer::from_path(path).map_err(err)?;
+    let mut header = vec!["timestamp_ns".to_owned(), "target".into(), "confidence".into(), "state".into()];
+    header.extend(track.names.iter().map(|n| format!("p_{n}")));
+    w.write_record(&header).map_err(err)?;
+    for r in &track.rows {
+        let mut rec = vec![r.timestamp_ns.to_string(), r.target.clone(), format!("{:.6}", r.confidence), r.state.clone()];
+        rec.extend(r.posterior.iter().map(|p| format!("{p:.6}")));
+        w.write_record(&rec).map_err(err)?;
+    }
+    w.flush().map_err(|e| Error::write(path, e))
+}
+
+/// Writes `track.jsonl`.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_track_jsonl(path: &Path, track: &TrackTable) -> Result<()> {
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| Error::write(path, e))?);
+    for r in &track.rows {
+        let posterior: serde_json::Map<String, serde_json::Value> =
+            track.names.iter().zip(&r.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
+        let v = serde_json::json!({
+            "timestamp_ns": r.timestamp_ns, "target": r.target, "confidence": r.confidence, "state": r.state, "posterior": posterior,
+        });
+        writeln!(out, "{v}").map_err(|e| Error::write(path, e))?;
+    }
+    out.flush().map_err(|e| Error::write(path, e))
+}
+
+/// Reads a `track.csv` or `track.jsonl` (by extension).
+///
+/// # Errors
+/// [`Error::Parse`] naming the line for a malformed row or a header without the four columns.
+pub fn read_track(path: &Path) -> Result<TrackTable> {
+    if path.extension().is_some_and(|e| e == "jsonl") {
+        return read_track_jsonl(path);
+    }
+    let mut r = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| Error::read(path, std::io::Error::other(e)))?;
+    let headers = r.headers().map_err(|e| Error::parse(path, Place::Header, e.to_string()))?.clone();
+    let fixed = ["timestamp_ns", "target", "confidence", "state"];
+    if headers.len() < 4 || (0..4).any(|i| &headers[i] != fixed[i]) {
+        return Err(Error::parse(path, Place::Header, format!("expected `{}` then `p_<name>` columns", fixed.join(","))));
+    }
+    let names: Vec<String> = headers.iter().skip(4).map(|h| h.strip_prefix("p_").unwrap_or(h).to_owned()).collect();
+    let mut rows = Vec::new();
+    for (i, rec) in r.records().enumerate() {
+        let line = i as u64 + 2;
+        let rec = rec.map_err(|e| Error::parse(path, Place::Line(line), e.to_string()))?;
+        let num = |k: usize| -> Result<f64> {
+            let text = rec.get(k).unwrap_or("");
+            text.parse::<f64>().map_err(|_| Error::parse(path, Place::Cell { line, column: headers[k].to_owned() }, format!("`{text}` is not a number")))
+        };
+        let t = rec.get(0).unwrap_or("").parse::<u64>().map_err(|_| {
+            Error::parse(path, Place::Cell { line, column: "timestamp_ns".into() }, format!("`{}` is not a time", rec.get(0).unwrap_or("")))
+        })?;
+        let posterior = (4..rec.len()).map(num).collect::<Result<Vec<f64>>>()?;
+        rows.push(TrackRow {
+            timestamp_ns: t,
+            target: rec.get(1).unwrap_or("").to_owned(),
+            confidence: num(2)?,
+            state: rec.get(3).unwrap_or("").to_owned(),
+            posterior,
+        });
+    }
+    Ok(TrackTable { names, rows })
+}
+
+fn read_track_jsonl(path: &Path) -> Result<TrackTable> {
+    #[derive(serde::Deserialize)]
+    struct Row {
+        timestamp_ns: u64,
+        target: String,
+        confidence: f64,
+        state: String,
+        posterior: serde_json::Map<String, serde_json::Value>,
+    }
+    let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let mut table = TrackTable::default();
+    for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
+        let line = line.map_err(|e| Error::read(path, e))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let row: Row = serde_json::from_str(&line).map_err(|e| Error::parse(path, Place::Line(i as u64 + 1), e.to_string()))?;
+        if table.names.is_empty() {
+            table.names = row.posterior.keys().cloned().collect();
+        }
+        let posterior = table.names.iter().map(|n| row.posterior.get(n).and_then(serde_json::Value::as_f64).unwrap_or(0.0)).collect();
+        table.rows.push(TrackRow { timestamp_ns: row.timestamp_ns, target: row.target, confidence: row.confidence, state: row.state, posterior });
+    }
+    Ok(table)
+}

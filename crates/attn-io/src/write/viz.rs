@@ -1,0 +1,216 @@
+//! `viz.mcap` for Foxglove: the attention map as a `foxglove.PointCloud`, the targets as
+//! `foxglove.SceneUpdate` ellipsoids (2σ) with labels, the head pose and field of view per frame,
+//! and the per-frame posterior on a JSON channel.
+//!
+//! | topic | schema | what |
+//! |---|---|---|
+//! | `/attn/attention_map` | `foxglove.PointCloud` | points with `attention` (f32) and RGBA |
+//! | `/attn/targets` | `foxglove.SceneUpdate` | one ellipsoid per GMM component, named |
+//! | `/attn/head` | `foxglove.PoseInFrame` | the head pose (REP 103 axes: x forward) |
+//! | `/attn/fov` | `foxglove.SceneUpdate` | the envelope's edges at the head pose |
+//! | `/attn/posterior` | JSON | `{timestamp_ns, target, confidence, state, posterior: {name: p}}` |
+
+use std::path::Path;
+
+use attn_core::{Envelope, FovParams, GaussianMixture, HeadAxes, HeadPose};
+use foxglove::messages::{
+    Color, KeyValuePair, LinePrimitive, PackedElementField, Point3, PointCloud, Pose, PoseInFrame, Quaternion, SceneEntity,
+    SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3, line_primitive, packed_element_field,
+};
+use nalgebra::{Matrix3, Rotation3, SymmetricEigen, UnitQuaternion};
+
+use crate::error::Result;
+use crate::write::mcap_out::McapOut;
+use crate::write::track::TrackTable;
+
+const FRAME: &str = "world";
+
+fn stamp(ns: u64) -> Timestamp {
+    Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
+}
+
+fn pose(p: [f64; 3], q: UnitQuaternion<f64>) -> Pose {
+    Pose {
+        position: Some(Vector3 { x: p[0], y: p[1], z: p[2] }),
+        orientation: Some(Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }),
+    }
+}
+
+/// The contents of `viz.mcap`.
+#[derive(Debug, Clone, Copy)]
+pub struct VizInput<'a> {
+    /// Points (world).
+    pub points: &'a [[f32; 3]],
+    /// Attention per point (same order).
+    pub attention: &'a [f32],
+    /// The fitted model, if any.
+    pub model: Option<&'a GaussianMixture>,
+    /// The frames.
+    pub poses: &'a [HeadPose],
+    /// The field of view drawn at each pose.
+    pub fov: &'a FovParams,
+    /// The track (one row per pose).
+    pub track: &'a TrackTable,
+}
+
+/// An ellipsoid at `k` standard deviations: centre, orientation, full axis lengths.
+pub fn ellipsoid(mean: [f64; 3], cov: [[f64; 3]; 3], k: f64) -> ([f64; 3], UnitQuaternion<f64>, [f64; 3]) {
+    let m = Matrix3::from_fn(|r, c| cov[r][c]);
+    let eig = SymmetricEigen::new(m);
+    let mut vecs = eig.eigenvectors;
+    if vecs.determinant() < 0.0 {
+        vecs.set_column(2, &(-vecs.column(2)));
+    }
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(vecs));
+    let size = [0, 1, 2].map(|a| 2.0 * k * eig.eigenvalues[a].max(0.0).sqrt());
+    (mean, q, size)
+}
+
+/// The envelope's edges in the head frame (for drawing), capped at `depth` metres.
+fn fov_lines(fov: &FovParams, depth: f64) -> Vec<[f64; 3]> {
+    let z = fov.far.min(depth);
+    let mut lines = Vec::new();
+    let ring: Vec<[f64; 3]> = match fov.envelope {
+        Envelope::Pyramid { aperture_h, aperture_v } => {
+            let (x, y) = (z * (aperture_h / 2.0).tan(), z * (aperture_v / 2.0).tan());
+            vec![[x, y, z], [-x, y, z], [-x, -y, z], [x, -y, z]]
+        }
+        Envelope::Cone { aperture } => {
+            let r = z * (aperture / 2.0).tan();
+            (0..16).map(|i| {
+                let a = i as f64 / 16.0 * std::f64::consts::TAU;
+                [r * a.cos(), r * a.sin(), z]
+            }).collect()
+        }
+        Envelope::Cylinder { radius } => (0..16)
+            .map(|i| {
+                let a = i as f64 / 16.0 * std::f64::consts::TAU;
+                [radius * a.cos(), radius * a.sin(), z]
+            })
+            .collect(),
+    };
+    let apex = |p: [f64; 3]| match fov.envelope {
+        Envelope::Cylinder { .. } => [p[0], p[1], fov.near],
+        _ => [0.0, 0.0, 0.0],
+    };
+    for (i, p) in ring.iter().enumerate() {
+        let next = ring[(i + 1) % ring.len()];
+        lines.extend([*p, next, apex(*p), *p]);
+    }
+    lines
+}
+
+/// Writes `viz.mcap`.
+///
+/// # Errors
+/// [`crate::Error::Write`].
+pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
+    let mut out = McapOut::create(path, "")?;
+    let first = input.poses.first().map_or(0, |p| p.timestamp_ns);
+    // the attention map
+    let map_ch = out.foxglove_channel::<PointCloud>("/attn/attention_map")?;
+    let max = input.attention.iter().copied().fold(0.0f32, f32::max);
+    let mut data = Vec::with_capacity(input.points.len() * 20);
+    for (p, &a) in input.points.iter().zip(input.attention) {
+        if !p.iter().all(|c| c.is_finite()) {
+            continue;
+        }
+        for c in p {
+            data.extend_from_slice(&c.to_le_bytes());
+        }
+        data.extend_from_slice(&a.to_le_bytes());
+        let t = if max > 0.0 { (a / max).clamp(0.0, 1.0) } else { 0.0 };
+        data.extend_from_slice(&[(255.0 * t) as u8, (64.0 + 128.0 * t) as u8, (255.0 * (1.0 - t)) as u8, 255]);
+    }
+    let field = |name: &str, offset, t: packed_element_field::NumericType| PackedElementField { name: name.into(), offset, r#type: t as i32 };
+    use packed_element_field::NumericType as N;
+    let cloud = PointCloud {
+        timestamp: Some(stamp(first)),
+        frame_id: FRAME.into(),
+        pose: Some(pose([0.0; 3], UnitQuaternion::identity())),
+        point_stride: 20,
+        fields: vec![
+            field("x", 0, N::Float32),
+            field("y", 4, N::Float32),
+            field("z", 8, N::Float32),
+            field("attention", 12, N::Float32),
+            field("red", 16, N::Uint8),
+            field("green", 17, N::Uint8),
+            field("blue", 18, N::Uint8),
+            field("alpha", 19, N::Uint8),
+        ],
+        data: data.into(),
+    };
+    out.write_foxglove(map_ch, first, &cloud)?;
+    // the targets
+    if let Some(model) = input.model {
+        let ch = out.foxglove_channel::<SceneUpdate>("/attn/targets")?;
+        let entities = model
+            .components
+            .iter()
+            .enumerate()
+            .map(|(j, c)| {
+                let (center, q, size) = ellipsoid(c.mean, c.covariance, 2.0);
+                let hue = j as f64 / model.k().max(1) as f64;
+                let color = Color { r: 0.5 + 0.5 * (hue * 6.28).cos(), g: 0.5 + 0.5 * (hue * 6.28 + 2.1).cos(), b: 0.5 + 0.5 * (hue * 6.28 + 4.2).cos(), a: 0.35 };
+                SceneEntity {
+                    timestamp: Some(stamp(first)),
+                    frame_id: FRAME.into(),
+                    id: format!("component_{j}"),
+                    metadata: vec![KeyValuePair { key: "name".into(), value: c.name.clone() }, KeyValuePair { key: "weight".into(), value: format!("{:.4}", c.weight) }],
+                    spheres: vec![SpherePrimitive { pose: Some(pose(center, q)), size: Some(Vector3 { x: size[0], y: size[1], z: size[2] }), color: Some(color) }],
+                    texts: vec![TextPrimitive {
+                        pose: Some(pose([center[0], center[1], center[2] + size.iter().copied().fold(0.0, f64::max) / 2.0 + 0.05], UnitQuaternion::identity())),
+                        billboard: true,
+                        font_size: 14.0,
+                        scale_invariant: true,
+                        color: Some(Color { r: 1.0, g: 1.0, b: 1.0, a: 1.0 }),
+                        text: c.name.clone(),
+                    }],
+                    ..Default::default()
+                }
+            })
+            .collect();
+        out.write_foxglove(ch, first, &SceneUpdate { deletions: vec![], entities })?;
+    }
+    // the head, the field of view and the posterior
+    let head_ch = out.foxglove_channel::<PoseInFrame>("/attn/head")?;
+    let fov_ch = out.foxglove_channel::<SceneUpdate>("/attn/fov")?;
+    let post_ch = out.channel("/attn/posterior", "attn.Posterior", "jsonschema", br#"{"type":"object","title":"attn.Posterior"}"#, "json")?;
+    let lines = fov_lines(input.fov, 2.0);
+    for (i, p) in input.poses.iter().enumerate() {
+        let t = p.timestamp_ns;
+        if let Some(iso) = p.world_from_head {
+            let iso: nalgebra::Isometry3<f64> = nalgebra::convert(iso);
+            // the head as a REP 103 pose, so that Foxglove's axis marker points forward along x
+            let q_rep = iso.rotation * nalgebra::convert::<_, UnitQuaternion<f64>>(HeadAxes::Rep103.source_from_head().inverse());
+            let pos = [iso.translation.x, iso.translation.y, iso.translation.z];
+            out.write_foxglove(head_ch, t, &PoseInFrame { timestamp: Some(stamp(t)), frame_id: FRAME.into(), pose: Some(pose(pos, q_rep)) })?;
+            let points = lines.iter().map(|&q| Point3 { x: q[0], y: q[1], z: q[2] }).collect();
+            let entity = SceneEntity {
+                timestamp: Some(stamp(t)),
+                frame_id: FRAME.into(),
+                id: "fov".into(),
+                lines: vec![LinePrimitive {
+                    r#type: line_primitive::Type::LineList as i32,
+                    pose: Some(pose(pos, iso.rotation)),
+                    thickness: 2.0,
+                    scale_invariant: true,
+                    points,
+                    color: Some(Color { r: 1.0, g: 0.8, b: 0.2, a: 0.9 }),
+                    colors: vec![],
+                    indices: vec![],
+                }],
+                ..Default::default()
+            };
+            out.write_foxglove(fov_ch, t, &SceneUpdate { deletions: vec![], entities: vec![entity] })?;
+        }
+        if let Some(row) = input.track.rows.get(i) {
+            let posterior: serde_json::Map<String, serde_json::Value> =
+                input.track.names.iter().zip(&row.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
+            let v = serde_json::json!({"timestamp_ns": t, "target": row.target, "confidence": row.confidence, "state": row.state, "posterior": posterior});
+            out.write(post_ch, t, v.to_string().as_bytes())?;
+        }
+    }
+    out.finish()
+}
