@@ -92,7 +92,8 @@ pub enum Inspection {
 fn pose_report(log: &crate::poses::PoseLog) -> PoseReport {
     let eyes: Vec<[f32; 3]> = log.poses.iter().filter_map(|p| p.eye()).map(|e| [e.x, e.y, e.z]).collect();
     let bounds = eyes.first().map(|f| {
-        eyes.iter().fold((*f, *f), |(lo, hi), p| ([0, 1, 2].map(|a| lo[a].min(p[a])), [0, 1, 2].map(|a| hi[a].max(p[a]))))
+        eyes.iter()
+            .fold((*f, *f), |(lo, hi), p| ([0, 1, 2].map(|a| lo[a].min(p[a])), [0, 1, 2].map(|a| hi[a].max(p[a]))))
     });
     PoseReport {
         source: log.source.clone(),
@@ -125,7 +126,9 @@ pub fn inspect(path: &Path) -> Result<(Inspection, Report)> {
                     let as_ = match readable.iter().find(|(n, _)| *n == t.topic) {
                         Some((_, k)) if k.is_tf() => "tf",
                         Some(_) => "pose",
-                        None if matches!(t.schema.as_str(), "sensor_msgs/msg/PointCloud2" | "foxglove.PointCloud") => "cloud",
+                        None if matches!(t.schema.as_str(), "sensor_msgs/msg/PointCloud2" | "foxglove.PointCloud") => {
+                            "cloud"
+                        }
                         None => "—",
                     };
                     TopicReport {
@@ -150,7 +153,8 @@ pub fn inspect(path: &Path) -> Result<(Inspection, Report)> {
             for l in &logs {
                 report.merge(l.report.clone());
             }
-            let flavour = logs.first().map_or_else(String::new, |l| l.source.split(' ').take(2).collect::<Vec<_>>().join(" "));
+            let flavour =
+                logs.first().map_or_else(String::new, |l| l.source.split(' ').take(2).collect::<Vec<_>>().join(" "));
             Inspection::Poses { flavour, people: logs.iter().map(pose_report).collect() }
         }
         "ply" | "pcd" | "xyz" | "txt" | "pts" => {
@@ -173,7 +177,9 @@ pub fn inspect(path: &Path) -> Result<(Inspection, Report)> {
                 .map(|t| {
                     let shape = match &t.shape {
                         attn_core::TargetShape::Box { center, size, .. } => format!("box {size:?} m at {center:?}"),
-                        attn_core::TargetShape::Sphere { center, radius } => format!("sphere r = {radius} m at {center:?}"),
+                        attn_core::TargetShape::Sphere { center, radius } => {
+                            format!("sphere r = {radius} m at {center:?}")
+                        }
                     };
                     format!("{}: {shape}{}", t.name, t.action.as_ref().map_or(String::new(), |a| format!(" ({a})")))
                 })

@@ -94,7 +94,8 @@ pub fn read_targets(path: &Path) -> Result<Targets> {
         };
         targets.push(NamedTarget { name: t.name, shape, action: t.action });
     }
-    attn_core::targets::validate_targets(&targets).map_err(|source| Error::Core { path: path.to_path_buf(), source })?;
+    attn_core::targets::validate_targets(&targets)
+        .map_err(|source| Error::Core { path: path.to_path_buf(), source })?;
     Ok(Targets { frame_id: file.frame_id, targets })
 }
 
@@ -108,9 +109,10 @@ pub fn write_targets(path: &Path, targets: &Targets) -> Result<()> {
         .iter()
         .map(|t| {
             let (box_, sphere) = match &t.shape {
-                TargetShape::Box { center, size, rotation_xyzw } => {
-                    (Some(BoxSpec { center: *center, size: *size, yaw_deg: None, rotation_xyzw: Some(*rotation_xyzw) }), None)
-                }
+                TargetShape::Box { center, size, rotation_xyzw } => (
+                    Some(BoxSpec { center: *center, size: *size, yaw_deg: None, rotation_xyzw: Some(*rotation_xyzw) }),
+                    None,
+                ),
                 TargetShape::Sphere { center, radius } => (None, Some(SphereSpec { center: *center, radius: *radius })),
             };
             TargetSpec { name: t.name.clone(), box_, sphere, action: t.action.clone() }
@@ -139,13 +141,18 @@ pub fn parse_camera_pose(text: &str) -> Result<nalgebra::Isometry3<f64>> {
                 orientation_xyzw: [f64; 4],
             }
             let body = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
-            let f: File = serde_json::from_str(&body).map_err(|e| Error::parse(path, Place::Line(e.line() as u64), e.to_string()))?;
+            let f: File = serde_json::from_str(&body)
+                .map_err(|e| Error::parse(path, Place::Line(e.line() as u64), e.to_string()))?;
             (f.position, f.orientation_xyzw)
         }
     };
     let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
     if (norm - 1.0).abs() > 1e-3 || p.iter().any(|v| !v.is_finite()) {
-        return Err(Error::parse(Path::new("--camera-pose"), Place::Record(0), format!("`{text}`: the quaternion must be unit (norm {norm})")));
+        return Err(Error::parse(
+            Path::new("--camera-pose"),
+            Place::Record(0),
+            format!("`{text}`: the quaternion must be unit (norm {norm})"),
+        ));
     }
     let rotation = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]));
     Ok(nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(p[0], p[1], p[2]), rotation))

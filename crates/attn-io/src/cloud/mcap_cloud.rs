@@ -55,10 +55,19 @@ fn read_value(bytes: &[u8], f: &Field, big_endian: bool) -> Option<f64> {
     })
 }
 
-fn unpack(data: &[u8], stride: usize, fields: &[Field], big_endian: bool, pose: Isometry3<f64>) -> std::result::Result<Cloud, String> {
+fn unpack(
+    data: &[u8],
+    stride: usize,
+    fields: &[Field],
+    big_endian: bool,
+    pose: Isometry3<f64>,
+) -> std::result::Result<Cloud, String> {
     let find = |n: &str| fields.iter().find(|f| f.name == n);
     let (Some(fx), Some(fy), Some(fz)) = (find("x"), find("y"), find("z")) else {
-        return Err(format!("the cloud has no x, y, z fields ({})", fields.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(" ")));
+        return Err(format!(
+            "the cloud has no x, y, z fields ({})",
+            fields.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(" ")
+        ));
     };
     if stride == 0 {
         return Err("point stride 0".into());
@@ -100,27 +109,55 @@ pub(crate) fn read_mcap_cloud(path: &Path) -> Result<Cloud> {
             seen.push(schema.to_owned());
         }
         let decoded = match (schema, m.channel.message_encoding.as_str()) {
-            ("sensor_msgs/msg/PointCloud2", "cdr") => Some(ros2::decode::<ros2::PointCloud2>(&m.data).map_err(|e| e.to_string()).and_then(|pc| {
-                let fields: Vec<Field> = pc.fields.iter().map(|f| Field { name: f.name.clone(), offset: f.offset as usize, kind: f.datatype }).collect();
-                unpack(&pc.data, pc.point_step as usize, &fields, pc.is_bigendian, Isometry3::identity()).map(|mut c| {
-                    c.format = format!("mcap sensor_msgs/msg/PointCloud2 on {}", m.channel.topic);
-                    c
-                })
-            })),
-            ("foxglove.PointCloud", "protobuf") => Some(foxglove::messages::PointCloud::decode(&m.data[..]).map_err(|e| e.to_string()).and_then(|pc| {
-                // foxglove NumericType: 1 u8, 2 i8, 3 u16, 4 i16, 5 u32, 6 i32, 7 f32, 8 f64 → PointField codes
-                let code = |t: i32| -> u8 { match t { 1 => 2, 2 => 1, 3 => 4, 4 => 3, 5 => 6, 6 => 5, 7 => 7, 8 => 8, _ => 0 } };
-                let fields: Vec<Field> = pc.fields.iter().map(|f| Field { name: f.name.clone(), offset: f.offset as usize, kind: code(f.r#type) }).collect();
-                let pose = pc.pose.as_ref().map_or_else(Isometry3::identity, |p| {
-                    let t = p.position.as_ref().map_or(Vector3::zeros(), |v| Vector3::new(v.x, v.y, v.z));
-                    let q = p.orientation.as_ref().map_or(UnitQuaternion::identity(), |q| UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z)));
-                    Isometry3::from_parts(Translation3::from(t), q)
-                });
-                unpack(&pc.data, pc.point_stride as usize, &fields, false, pose).map(|mut c| {
-                    c.format = format!("mcap foxglove.PointCloud on {}", m.channel.topic);
-                    c
-                })
-            })),
+            ("sensor_msgs/msg/PointCloud2", "cdr") => {
+                Some(ros2::decode::<ros2::PointCloud2>(&m.data).map_err(|e| e.to_string()).and_then(|pc| {
+                    let fields: Vec<Field> = pc
+                        .fields
+                        .iter()
+                        .map(|f| Field { name: f.name.clone(), offset: f.offset as usize, kind: f.datatype })
+                        .collect();
+                    unpack(&pc.data, pc.point_step as usize, &fields, pc.is_bigendian, Isometry3::identity()).map(
+                        |mut c| {
+                            c.format = format!("mcap sensor_msgs/msg/PointCloud2 on {}", m.channel.topic);
+                            c
+                        },
+                    )
+                }))
+            }
+            ("foxglove.PointCloud", "protobuf") => {
+                Some(foxglove::messages::PointCloud::decode(&m.data[..]).map_err(|e| e.to_string()).and_then(|pc| {
+                    // foxglove NumericType: 1 u8, 2 i8, 3 u16, 4 i16, 5 u32, 6 i32, 7 f32, 8 f64 → PointField codes
+                    let code = |t: i32| -> u8 {
+                        match t {
+                            1 => 2,
+                            2 => 1,
+                            3 => 4,
+                            4 => 3,
+                            5 => 6,
+                            6 => 5,
+                            7 => 7,
+                            8 => 8,
+                            _ => 0,
+                        }
+                    };
+                    let fields: Vec<Field> = pc
+                        .fields
+                        .iter()
+                        .map(|f| Field { name: f.name.clone(), offset: f.offset as usize, kind: code(f.r#type) })
+                        .collect();
+                    let pose = pc.pose.as_ref().map_or_else(Isometry3::identity, |p| {
+                        let t = p.position.as_ref().map_or(Vector3::zeros(), |v| Vector3::new(v.x, v.y, v.z));
+                        let q = p.orientation.as_ref().map_or(UnitQuaternion::identity(), |q| {
+                            UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z))
+                        });
+                        Isometry3::from_parts(Translation3::from(t), q)
+                    });
+                    unpack(&pc.data, pc.point_stride as usize, &fields, false, pose).map(|mut c| {
+                        c.format = format!("mcap foxglove.PointCloud on {}", m.channel.topic);
+                        c
+                    })
+                }))
+            }
             _ => None,
         };
         found = decoded;
@@ -130,10 +167,17 @@ pub(crate) fn read_mcap_cloud(path: &Path) -> Result<Cloud> {
             cloud.report.merge(report);
             Ok(cloud)
         }
-        Some(Err(e)) => Err(Error::Parse { path: path.to_path_buf(), place: crate::error::Place::Record(0), message: format!("point cloud message: {e}") }),
+        Some(Err(e)) => Err(Error::Parse {
+            path: path.to_path_buf(),
+            place: crate::error::Place::Record(0),
+            message: format!("point cloud message: {e}"),
+        }),
         None => Err(Error::Empty {
             path: path.to_path_buf(),
-            what: format!("no sensor_msgs/msg/PointCloud2 or foxglove.PointCloud message (schemas: {})", seen.join(", ")),
+            what: format!(
+                "no sensor_msgs/msg/PointCloud2 or foxglove.PointCloud message (schemas: {})",
+                seen.join(", ")
+            ),
         }),
     }
 }

@@ -41,7 +41,9 @@ impl Cloud {
     pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
         let mut it = self.points.iter().filter(|p| p.iter().all(|c| c.is_finite()));
         let first = *it.next()?;
-        Some(it.fold((first, first), |(lo, hi), p| ([0, 1, 2].map(|a| lo[a].min(p[a])), [0, 1, 2].map(|a| hi[a].max(p[a])))))
+        Some(it.fold((first, first), |(lo, hi), p| {
+            ([0, 1, 2].map(|a| lo[a].min(p[a])), [0, 1, 2].map(|a| hi[a].max(p[a])))
+        }))
     }
 }
 
@@ -66,7 +68,10 @@ pub fn read_cloud(path: &Path) -> Result<Cloud> {
         }
     };
     if cloud.finite_count() == 0 {
-        return Err(Error::Empty { path: path.to_path_buf(), what: format!("no finite point among {}", cloud.points.len()) });
+        return Err(Error::Empty {
+            path: path.to_path_buf(),
+            what: format!("no finite point among {}", cloud.points.len()),
+        });
     }
     Ok(cloud)
 }

@@ -106,7 +106,8 @@ pub(crate) fn read_ply(path: &Path) -> Result<Cloud> {
     let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
     let mut reader = Reader::new(BufReader::new(file));
     let vertex_parser = Parser::<Vertex>::new();
-    let header = vertex_parser.read_header(&mut reader).map_err(|e| Error::parse(path, Place::Header, e.to_string()))?;
+    let header =
+        vertex_parser.read_header(&mut reader).map_err(|e| Error::parse(path, Place::Header, e.to_string()))?;
     let encoding = match header.encoding {
         Encoding::Ascii => "ascii",
         Encoding::BinaryLittleEndian => "binary_little_endian",
@@ -127,9 +128,9 @@ pub(crate) fn read_ply(path: &Path) -> Result<Cloud> {
     let mut vertices = Vec::new();
     for (name, element) in &header.elements {
         if name == "vertex" {
-            vertices = vertex_parser
-                .read_payload_for_element(&mut reader, element, &header)
-                .map_err(|e| Error::parse(path, Place::Line(e.line().unwrap_or(0) as u64), format!("vertex data: {e}")))?;
+            vertices = vertex_parser.read_payload_for_element(&mut reader, element, &header).map_err(|e| {
+                Error::parse(path, Place::Line(e.line().unwrap_or(0) as u64), format!("vertex data: {e}"))
+            })?;
             break;
         }
         // an element before the vertices: read past it

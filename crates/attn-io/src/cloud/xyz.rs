@@ -19,8 +19,11 @@ pub(crate) fn read_xyz(path: &Path) -> Result<Cloud> {
         if text.is_empty() {
             continue;
         }
-        let values: std::result::Result<Vec<f64>, _> =
-            text.split(|c: char| c.is_whitespace() || c == ',').filter(|s| !s.is_empty()).map(str::parse::<f64>).collect();
+        let values: std::result::Result<Vec<f64>, _> = text
+            .split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|s| !s.is_empty())
+            .map(str::parse::<f64>)
+            .collect();
         match values {
             Ok(v) if v.len() >= 3 => {
                 points.push([v[0] as f32, v[1] as f32, v[2] as f32]);
@@ -33,7 +36,11 @@ pub(crate) fn read_xyz(path: &Path) -> Result<Cloud> {
     }
     let has_colors = !colors.is_empty() && colors.len() == points.len();
     Ok(Cloud {
-        fields: if has_colors { ["x", "y", "z", "r", "g", "b"] .map(String::from).to_vec() } else { ["x", "y", "z"].map(String::from).to_vec() },
+        fields: if has_colors {
+            ["x", "y", "z", "r", "g", "b"].map(String::from).to_vec()
+        } else {
+            ["x", "y", "z"].map(String::from).to_vec()
+        },
         colors: has_colors.then_some(colors),
         points,
         format: "xyz".into(),

@@ -101,7 +101,13 @@ pub struct McapContents {
 /// As [`read_summary`] and [`for_each_message`].
 pub fn contents(path: &Path, report: &mut Report) -> Result<McapContents> {
     check_magic(path)?;
-    if let Some(summary) = read_summary(path)?
+    // A truncated file has no readable footer: fall back to scanning it.
+    let summary = read_summary(path).unwrap_or_else(|e| {
+        report.note("files without a readable summary section (scanned instead)");
+        log::debug!("{}: no summary ({e})", path.display());
+        None
+    });
+    if let Some(summary) = summary
         && let Some(stats) = &summary.stats
     {
         let mut topics: Vec<TopicInfo> = summary
@@ -130,5 +136,10 @@ pub fn contents(path: &Path, report: &mut Report) -> Result<McapContents> {
         t.messages += 1;
         span = Some(span.map_or((m.log_time, m.log_time), |(a, b)| (a.min(m.log_time), b.max(m.log_time))));
     })?;
-    Ok(McapContents { topics: Listing(by_topic.into_values().collect()), log_time_span: span, has_summary: false, profile: None })
+    Ok(McapContents {
+        topics: Listing(by_topic.into_values().collect()),
+        log_time_span: span,
+        has_summary: false,
+        profile: None,
+    })
 }

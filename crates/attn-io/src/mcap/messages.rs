@@ -261,7 +261,11 @@ pub fn decode_pose(kind: Kind, data: &[u8]) -> Result<(StampedPose, Option<Strin
         Kind::TransformStamped => {
             let m: ros2::TransformStamped = ros2::decode(data).map_err(|e| err(&e))?;
             let (a, q) = (m.transform.translation, m.transform.rotation);
-            let p = StampedPose { stamp_ns: m.header.stamp.as_nanos(), position: [a.x, a.y, a.z], xyzw: [q.x, q.y, q.z, q.w] };
+            let p = StampedPose {
+                stamp_ns: m.header.stamp.as_nanos(),
+                position: [a.x, a.y, a.z],
+                xyzw: [q.x, q.y, q.z, q.w],
+            };
             (p, Some(m.header.frame_id))
         }
         Kind::PoseInFrame { json: false } => {
@@ -311,16 +315,24 @@ pub fn decode_transforms(kind: Kind, data: &[u8]) -> Result<Vec<StampedTransform
                 })
                 .collect()
         }
-        Kind::FrameTransform { json: false } => vec![fox_tf(&foxglove::messages::FrameTransform::decode(data).map_err(|e| err(&e))?)],
-        Kind::FrameTransforms { json: false } => {
-            foxglove::messages::FrameTransforms::decode(data).map_err(|e| err(&e))?.transforms.iter().map(fox_tf).collect()
+        Kind::FrameTransform { json: false } => {
+            vec![fox_tf(&foxglove::messages::FrameTransform::decode(data).map_err(|e| err(&e))?)]
         }
+        Kind::FrameTransforms { json: false } => foxglove::messages::FrameTransforms::decode(data)
+            .map_err(|e| err(&e))?
+            .transforms
+            .iter()
+            .map(fox_tf)
+            .collect(),
         Kind::FrameTransform { json: true } => {
             vec![json_tf(&serde_json::from_slice::<json::FrameTransform>(data).map_err(|e| err(&e))?)]
         }
-        Kind::FrameTransforms { json: true } => {
-            serde_json::from_slice::<json::FrameTransforms>(data).map_err(|e| err(&e))?.transforms.iter().map(json_tf).collect()
-        }
+        Kind::FrameTransforms { json: true } => serde_json::from_slice::<json::FrameTransforms>(data)
+            .map_err(|e| err(&e))?
+            .transforms
+            .iter()
+            .map(json_tf)
+            .collect(),
         Kind::TransformStamped => {
             let m: ros2::TransformStamped = ros2::decode(data).map_err(|e| err(&e))?;
             let (a, q) = (m.transform.translation, m.transform.rotation);

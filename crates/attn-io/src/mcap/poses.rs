@@ -120,7 +120,13 @@ fn topic_kind(path: &Path, topic: &str, readable: &[(String, Kind)], listing: &L
     Err(Error::Topic { path: path.to_path_buf(), topic: topic.to_owned(), problem, listing: listing.clone() })
 }
 
-fn read_tf_chain(path: &Path, options: &PoseOptions, head: &str, topics: &[(String, Kind)], mut report: Report) -> Result<PoseLog> {
+fn read_tf_chain(
+    path: &Path,
+    options: &PoseOptions,
+    head: &str,
+    topics: &[(String, Kind)],
+    mut report: Report,
+) -> Result<PoseLog> {
     let mut tf = TfBuffer::new();
     let mut problems = Vec::new();
     let mut counters = std::collections::HashMap::<String, u64>::new();
@@ -136,11 +142,15 @@ fn read_tf_chain(path: &Path, options: &PoseOptions, head: &str, topics: &[(Stri
                         TimeSource::Header => t.stamp_ns,
                         TimeSource::Log => m.log_time,
                     };
-                    match tf.insert(&t.parent, &t.child, time, t.translation, t.xyzw, is_static_topic(&m.channel.topic)) {
+                    match tf.insert(&t.parent, &t.child, time, t.translation, t.xyzw, is_static_topic(&m.channel.topic))
+                    {
                         Ok(()) => {}
                         Err(TfInsertError::SecondParent { child, parent }) => problems.push((
                             "transforms giving a frame a second parent",
-                            format!("`{child}` under `{}` (already under `{parent}`) in message {index} of {}", t.parent, m.channel.topic),
+                            format!(
+                                "`{child}` under `{}` (already under `{parent}`) in message {index} of {}",
+                                t.parent, m.channel.topic
+                            ),
                         )),
                         Err(TfInsertError::Invalid) => problems.push((
                             "transforms with invalid numbers",
@@ -149,7 +159,10 @@ fn read_tf_chain(path: &Path, options: &PoseOptions, head: &str, topics: &[(Stri
                     }
                 }
             }
-            Err(e) => problems.push(("messages that do not decode as their schema", format!("message {index} of {}: {e}", m.channel.topic))),
+            Err(e) => problems.push((
+                "messages that do not decode as their schema",
+                format!("message {index} of {}: {e}", m.channel.topic),
+            )),
         }
     })?;
     for (kind, example) in problems {
@@ -195,6 +208,12 @@ fn read_tf_chain(path: &Path, options: &PoseOptions, head: &str, topics: &[(Stri
     }
     let axes = options.head_axes.unwrap_or(HeadAxes::Rep103);
     let poses = to_head_poses(raw, axes, &mut report);
-    Ok(PoseLog { poses, head_axes: axes, source: format!("TF {world} → {head}"), frame_id: Some(world), face_id: None, report })
+    Ok(PoseLog {
+        poses,
+        head_axes: axes,
+        source: format!("TF {world} → {head}"),
+        frame_id: Some(world),
+        face_id: None,
+        report,
+    })
 }
-

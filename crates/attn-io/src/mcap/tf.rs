@@ -70,10 +70,11 @@ impl TfBuffer {
         }
         let rotation = UnitQuaternion::from_quaternion(Quaternion::new(xyzw[3], xyzw[0], xyzw[1], xyzw[2]));
         let sample = Sample { t_ns, translation: Vector3::from(translation), rotation };
-        let edge = self
-            .edges
-            .entry(child.to_owned())
-            .or_insert_with(|| Edge { parent: parent.to_owned(), is_static, samples: Vec::new() });
+        let edge = self.edges.entry(child.to_owned()).or_insert_with(|| Edge {
+            parent: parent.to_owned(),
+            is_static,
+            samples: Vec::new(),
+        });
         if edge.parent != parent {
             return Err(TfInsertError::SecondParent { child: child.to_owned(), parent: edge.parent.clone() });
         }
@@ -98,7 +99,8 @@ impl TfBuffer {
 
     /// Every frame named in the tree, sorted.
     pub fn frames(&self) -> Vec<String> {
-        let mut all: Vec<String> = self.edges.keys().cloned().chain(self.edges.values().map(|e| e.parent.clone())).collect();
+        let mut all: Vec<String> =
+            self.edges.keys().cloned().chain(self.edges.values().map(|e| e.parent.clone())).collect();
         all.sort();
         all.dedup();
         all
@@ -182,7 +184,8 @@ impl TfBuffer {
         }
         let f = (t - a.t_ns) as f64 / (b.t_ns - a.t_ns) as f64;
         let translation = a.translation.lerp(&b.translation, f);
-        let rotation = a.rotation.try_slerp(&b.rotation, f, 1e-9).unwrap_or(if f < 0.5 { a.rotation } else { b.rotation });
+        let rotation =
+            a.rotation.try_slerp(&b.rotation, f, 1e-9).unwrap_or(if f < 0.5 { a.rotation } else { b.rotation });
         Some(Isometry3::from_parts(Translation3::from(translation), rotation))
     }
 
@@ -252,7 +255,13 @@ mod tests {
         tf.insert("x", "y", 0, [0.0; 3], [0.0, 0.0, 0.0, 1.0], true).unwrap();
         assert!(tf.check_chain("a", "nope").unwrap_err().contains("not in the TF tree"));
         assert!(tf.check_chain("a", "y").unwrap_err().contains("different trees"));
-        assert!(matches!(tf.insert("c", "b", 0, [0.0; 3], [0.0, 0.0, 0.0, 1.0], true), Err(TfInsertError::SecondParent { .. })));
-        assert_eq!(tf.insert("a", "z", 0, [f64::NAN, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], true), Err(TfInsertError::Invalid));
+        assert!(matches!(
+            tf.insert("c", "b", 0, [0.0; 3], [0.0, 0.0, 0.0, 1.0], true),
+            Err(TfInsertError::SecondParent { .. })
+        ));
+        assert_eq!(
+            tf.insert("a", "z", 0, [f64::NAN, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], true),
+            Err(TfInsertError::Invalid)
+        );
     }
 }

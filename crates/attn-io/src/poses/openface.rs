@@ -16,7 +16,8 @@ use crate::poses::{PoseLog, PoseOptions, RawFrame, to_head_poses};
 use crate::report::Report;
 
 /// The columns an OpenFace CSV must have.
-pub const OPENFACE_REQUIRED: [&str; 7] = ["timestamp", "pose_Tx", "pose_Ty", "pose_Tz", "pose_Rx", "pose_Ry", "pose_Rz"];
+pub const OPENFACE_REQUIRED: [&str; 7] =
+    ["timestamp", "pose_Tx", "pose_Ty", "pose_Tz", "pose_Rx", "pose_Ry", "pose_Rz"];
 
 pub(crate) fn read_openface(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     let mut reader = csv::ReaderBuilder::new()
@@ -28,7 +29,8 @@ pub(crate) fn read_openface(path: &Path, options: &PoseOptions) -> Result<Vec<Po
     let col = |name: &str| headers.iter().position(|h| h == name);
     let mut required = [0usize; 7];
     for (slot, name) in required.iter_mut().zip(OPENFACE_REQUIRED) {
-        *slot = col(name).ok_or_else(|| Error::parse(path, Place::Header, format!("missing OpenFace column `{name}`")))?;
+        *slot =
+            col(name).ok_or_else(|| Error::parse(path, Place::Header, format!("missing OpenFace column `{name}`")))?;
     }
     let (success, confidence, face) = (col("success"), col("confidence"), col("face_id"));
     let camera = options.camera_pose.unwrap_or_else(Isometry3::identity);

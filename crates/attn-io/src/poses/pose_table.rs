@@ -46,10 +46,9 @@ pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<PoseLo
     let headers = reader.headers().map_err(|e| Error::parse(path, Place::Header, e.to_string()))?.clone();
     let mut idx = [0usize; 8];
     for (slot, key) in idx.iter_mut().zip(KEYS) {
-        *slot = headers
-            .iter()
-            .position(|h| h == key)
-            .ok_or_else(|| Error::parse(path, Place::Header, format!("missing column `{key}` (expected {POSE_CSV_HEADER})")))?;
+        *slot = headers.iter().position(|h| h == key).ok_or_else(|| {
+            Error::parse(path, Place::Header, format!("missing column `{key}` (expected {POSE_CSV_HEADER})"))
+        })?;
     }
     let mut raw = Vec::new();
     let mut report = Report::default();
@@ -123,7 +122,9 @@ pub fn write_pose_csv(path: &Path, poses: &[HeadPose], axes: HeadAxes) -> Result
     let mut lines = format!("{POSE_CSV_HEADER}\n");
     for p in poses {
         match source_pose(p, axes) {
-            Some((t, q)) => lines += &format!("{},{},{},{},{},{},{},{}\n", p.timestamp_ns, t[0], t[1], t[2], q[0], q[1], q[2], q[3]),
+            Some((t, q)) => {
+                lines += &format!("{},{},{},{},{},{},{},{}\n", p.timestamp_ns, t[0], t[1], t[2], q[0], q[1], q[2], q[3])
+            }
             None => lines += &format!("{},NaN,NaN,NaN,NaN,NaN,NaN,NaN\n", p.timestamp_ns),
         }
     }
@@ -138,8 +139,12 @@ pub fn write_pose_jsonl(path: &Path, poses: &[HeadPose], axes: HeadAxes) -> Resu
     let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| Error::write(path, e))?);
     for p in poses {
         let v = match source_pose(p, axes) {
-            Some((t, q)) => serde_json::json!({"timestamp_ns": p.timestamp_ns, "x": t[0], "y": t[1], "z": t[2], "qx": q[0], "qy": q[1], "qz": q[2], "qw": q[3]}),
-            None => serde_json::json!({"timestamp_ns": p.timestamp_ns, "x": null, "y": null, "z": null, "qx": null, "qy": null, "qz": null, "qw": null}),
+            Some((t, q)) => {
+                serde_json::json!({"timestamp_ns": p.timestamp_ns, "x": t[0], "y": t[1], "z": t[2], "qx": q[0], "qy": q[1], "qz": q[2], "qw": q[3]})
+            }
+            None => {
+                serde_json::json!({"timestamp_ns": p.timestamp_ns, "x": null, "y": null, "z": null, "qx": null, "qy": null, "qz": null, "qw": null})
+            }
         };
         writeln!(out, "{v}").map_err(|e| Error::write(path, e))?;
     }

@@ -40,7 +40,14 @@ impl McapOut {
     ///
     /// # Errors
     /// [`Error::Write`].
-    pub fn channel(&mut self, topic: &str, schema: &str, schema_encoding: &str, schema_data: &[u8], message_encoding: &str) -> Result<u16> {
+    pub fn channel(
+        &mut self,
+        topic: &str,
+        schema: &str,
+        schema_encoding: &str,
+        schema_data: &[u8],
+        message_encoding: &str,
+    ) -> Result<u16> {
         let s = self.writer.add_schema(schema, schema_encoding, schema_data).map_err(|e| Self::err(&self.path, e))?;
         self.writer.add_channel(s, topic, message_encoding, &BTreeMap::new()).map_err(|e| Self::err(&self.path, e))
     }
@@ -50,7 +57,8 @@ impl McapOut {
     /// # Errors
     /// [`Error::Write`].
     pub fn foxglove_channel<T: foxglove::Encode>(&mut self, topic: &str) -> Result<u16> {
-        let schema = T::get_schema().ok_or_else(|| Error::write(&self.path, std::io::Error::other("message type without schema")))?;
+        let schema = T::get_schema()
+            .ok_or_else(|| Error::write(&self.path, std::io::Error::other("message type without schema")))?;
         self.channel(topic, &schema.name, &schema.encoding, &schema.data, &T::get_message_encoding())
     }
 
@@ -60,7 +68,12 @@ impl McapOut {
     /// [`Error::Write`].
     pub fn write(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<()> {
         self.sequence += 1;
-        let header = mcap::records::MessageHeader { channel_id: channel, sequence: self.sequence, log_time, publish_time: log_time };
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: self.sequence,
+            log_time,
+            publish_time: log_time,
+        };
         self.writer.write_to_known_channel(&header, data).map_err(|e| Self::err(&self.path, e))
     }
 

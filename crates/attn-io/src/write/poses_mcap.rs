@@ -29,7 +29,13 @@ fn cdr<T: serde::Serialize>(path: &Path, m: &T) -> Result<Vec<u8>> {
 /// [`Error::Write`].
 pub fn write_pose_stamped(path: &Path, topic: &str, frame_id: &str, poses: &[HeadPose], latency_ns: u64) -> Result<()> {
     let mut out = McapOut::create(path, "ros2")?;
-    let ch = out.channel(topic, "geometry_msgs/msg/PoseStamped", "ros2msg", ros2::schema_text::POSE_STAMPED.as_bytes(), "cdr")?;
+    let ch = out.channel(
+        topic,
+        "geometry_msgs/msg/PoseStamped",
+        "ros2msg",
+        ros2::schema_text::POSE_STAMPED.as_bytes(),
+        "cdr",
+    )?;
     for p in poses {
         let Some((t, q)) = source_pose(p, HeadAxes::Rep103) else { continue };
         let msg = ros2::PoseStamped {

@@ -45,8 +45,8 @@ pub fn write_track_csv(path: &Path, track: &TrackTable) -> Result<()> {
     header.extend(track.names.iter().map(|n| format!("p_{n}")));
     w.write_record(&header).map_err(err)?;
     for r in &track.rows {
-        let mut rec = vec![r.timestamp_ns.to_string(), r.target.clone(), format!("{:.6}", r.confidence), r.state.clone()];
-        rec.extend(r.posterior.iter().map(|p| format!("{p:.6}")));
+        let mut rec = vec![r.timestamp_ns.to_string(), r.target.clone(), r.confidence.to_string(), r.state.clone()];
+        rec.extend(r.posterior.iter().map(f64::to_string));
         w.write_record(&rec).map_err(err)?;
     }
     w.flush().map_err(|e| Error::write(path, e))
@@ -77,11 +77,18 @@ pub fn read_track(path: &Path) -> Result<TrackTable> {
     if path.extension().is_some_and(|e| e == "jsonl") {
         return read_track_jsonl(path);
     }
-    let mut r = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| Error::read(path, std::io::Error::other(e)))?;
+    let mut r = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| Error::read(path, std::io::Error::other(e)))?;
     let headers = r.headers().map_err(|e| Error::parse(path, Place::Header, e.to_string()))?.clone();
     let fixed = ["timestamp_ns", "target", "confidence", "state"];
     if headers.len() < 4 || (0..4).any(|i| &headers[i] != fixed[i]) {
-        return Err(Error::parse(path, Place::Header, format!("expected `{}` then `p_<name>` columns", fixed.join(","))));
+        return Err(Error::parse(
+            path,
+            Place::Header,
+            format!("expected `{}` then `p_<name>` columns", fixed.join(",")),
+        ));
     }
     let names: Vec<String> = headers.iter().skip(4).map(|h| h.strip_prefix("p_").unwrap_or(h).to_owned()).collect();
     let mut rows = Vec::new();
@@ -90,10 +97,20 @@ pub fn read_track(path: &Path) -> Result<TrackTable> {
         let rec = rec.map_err(|e| Error::parse(path, Place::Line(line), e.to_string()))?;
         let num = |k: usize| -> Result<f64> {
             let text = rec.get(k).unwrap_or("");
-            text.parse::<f64>().map_err(|_| Error::parse(path, Place::Cell { line, column: headers[k].to_owned() }, format!("`{text}` is not a number")))
+            text.parse::<f64>().map_err(|_| {
+                Error::parse(
+                    path,
+                    Place::Cell { line, column: headers[k].to_owned() },
+                    format!("`{text}` is not a number"),
+                )
+            })
         };
         let t = rec.get(0).unwrap_or("").parse::<u64>().map_err(|_| {
-            Error::parse(path, Place::Cell { line, column: "timestamp_ns".into() }, format!("`{}` is not a time", rec.get(0).unwrap_or("")))
+            Error::parse(
+                path,
+                Place::Cell { line, column: "timestamp_ns".into() },
+                format!("`{}` is not a time", rec.get(0).unwrap_or("")),
+            )
         })?;
         let posterior = (4..rec.len()).map(num).collect::<Result<Vec<f64>>>()?;
         rows.push(TrackRow {
@@ -123,12 +140,23 @@ fn read_track_jsonl(path: &Path) -> Result<TrackTable> {
         if line.trim().is_empty() {
             continue;
         }
-        let row: Row = serde_json::from_str(&line).map_err(|e| Error::parse(path, Place::Line(i as u64 + 1), e.to_string()))?;
+        let row: Row =
+            serde_json::from_str(&line).map_err(|e| Error::parse(path, Place::Line(i as u64 + 1), e.to_string()))?;
         if table.names.is_empty() {
             table.names = row.posterior.keys().cloned().collect();
         }
-        let posterior = table.names.iter().map(|n| row.posterior.get(n).and_then(serde_json::Value::as_f64).unwrap_or(0.0)).collect();
-        table.rows.push(TrackRow { timestamp_ns: row.timestamp_ns, target: row.target, confidence: row.confidence, state: row.state, posterior });
+        let posterior = table
+            .names
+            .iter()
+            .map(|n| row.posterior.get(n).and_then(serde_json::Value::as_f64).unwrap_or(0.0))
+            .collect();
+        table.rows.push(TrackRow {
+            timestamp_ns: row.timestamp_ns,
+            target: row.target,
+            confidence: row.confidence,
+            state: row.state,
+            posterior,
+        });
     }
     Ok(table)
 }

@@ -14,8 +14,8 @@ use std::path::Path;
 
 use attn_core::{Envelope, FovParams, GaussianMixture, HeadAxes, HeadPose};
 use foxglove::messages::{
-    Color, KeyValuePair, LinePrimitive, PackedElementField, Point3, PointCloud, Pose, PoseInFrame, Quaternion, SceneEntity,
-    SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3, line_primitive, packed_element_field,
+    Color, KeyValuePair, LinePrimitive, PackedElementField, Point3, PointCloud, Pose, PoseInFrame, Quaternion,
+    SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3, line_primitive, packed_element_field,
 };
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, UnitQuaternion};
 
@@ -77,10 +77,12 @@ fn fov_lines(fov: &FovParams, depth: f64) -> Vec<[f64; 3]> {
         }
         Envelope::Cone { aperture } => {
             let r = z * (aperture / 2.0).tan();
-            (0..16).map(|i| {
-                let a = i as f64 / 16.0 * std::f64::consts::TAU;
-                [r * a.cos(), r * a.sin(), z]
-            }).collect()
+            (0..16)
+                .map(|i| {
+                    let a = i as f64 / 16.0 * std::f64::consts::TAU;
+                    [r * a.cos(), r * a.sin(), z]
+                })
+                .collect()
         }
         Envelope::Cylinder { radius } => (0..16)
             .map(|i| {
@@ -122,7 +124,11 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
         let t = if max > 0.0 { (a / max).clamp(0.0, 1.0) } else { 0.0 };
         data.extend_from_slice(&[(255.0 * t) as u8, (64.0 + 128.0 * t) as u8, (255.0 * (1.0 - t)) as u8, 255]);
     }
-    let field = |name: &str, offset, t: packed_element_field::NumericType| PackedElementField { name: name.into(), offset, r#type: t as i32 };
+    let field = |name: &str, offset, t: packed_element_field::NumericType| PackedElementField {
+        name: name.into(),
+        offset,
+        r#type: t as i32,
+    };
     use packed_element_field::NumericType as N;
     let cloud = PointCloud {
         timestamp: Some(stamp(first)),
@@ -152,15 +158,30 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
             .map(|(j, c)| {
                 let (center, q, size) = ellipsoid(c.mean, c.covariance, 2.0);
                 let hue = j as f64 / model.k().max(1) as f64;
-                let color = Color { r: 0.5 + 0.5 * (hue * 6.28).cos(), g: 0.5 + 0.5 * (hue * 6.28 + 2.1).cos(), b: 0.5 + 0.5 * (hue * 6.28 + 4.2).cos(), a: 0.35 };
+                let color = Color {
+                    r: 0.5 + 0.5 * (hue * 6.28).cos(),
+                    g: 0.5 + 0.5 * (hue * 6.28 + 2.1).cos(),
+                    b: 0.5 + 0.5 * (hue * 6.28 + 4.2).cos(),
+                    a: 0.35,
+                };
                 SceneEntity {
                     timestamp: Some(stamp(first)),
                     frame_id: FRAME.into(),
                     id: format!("component_{j}"),
-                    metadata: vec![KeyValuePair { key: "name".into(), value: c.name.clone() }, KeyValuePair { key: "weight".into(), value: format!("{:.4}", c.weight) }],
-                    spheres: vec![SpherePrimitive { pose: Some(pose(center, q)), size: Some(Vector3 { x: size[0], y: size[1], z: size[2] }), color: Some(color) }],
+                    metadata: vec![
+                        KeyValuePair { key: "name".into(), value: c.name.clone() },
+                        KeyValuePair { key: "weight".into(), value: format!("{:.4}", c.weight) },
+                    ],
+                    spheres: vec![SpherePrimitive {
+                        pose: Some(pose(center, q)),
+                        size: Some(Vector3 { x: size[0], y: size[1], z: size[2] }),
+                        color: Some(color),
+                    }],
                     texts: vec![TextPrimitive {
-                        pose: Some(pose([center[0], center[1], center[2] + size.iter().copied().fold(0.0, f64::max) / 2.0 + 0.05], UnitQuaternion::identity())),
+                        pose: Some(pose(
+                            [center[0], center[1], center[2] + size.iter().copied().fold(0.0, f64::max) / 2.0 + 0.05],
+                            UnitQuaternion::identity(),
+                        )),
                         billboard: true,
                         font_size: 14.0,
                         scale_invariant: true,
@@ -176,16 +197,27 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
     // the head, the field of view and the posterior
     let head_ch = out.foxglove_channel::<PoseInFrame>("/attn/head")?;
     let fov_ch = out.foxglove_channel::<SceneUpdate>("/attn/fov")?;
-    let post_ch = out.channel("/attn/posterior", "attn.Posterior", "jsonschema", br#"{"type":"object","title":"attn.Posterior"}"#, "json")?;
+    let post_ch = out.channel(
+        "/attn/posterior",
+        "attn.Posterior",
+        "jsonschema",
+        br#"{"type":"object","title":"attn.Posterior"}"#,
+        "json",
+    )?;
     let lines = fov_lines(input.fov, 2.0);
     for (i, p) in input.poses.iter().enumerate() {
         let t = p.timestamp_ns;
         if let Some(iso) = p.world_from_head {
             let iso: nalgebra::Isometry3<f64> = nalgebra::convert(iso);
             // the head as a REP 103 pose, so that Foxglove's axis marker points forward along x
-            let q_rep = iso.rotation * nalgebra::convert::<_, UnitQuaternion<f64>>(HeadAxes::Rep103.source_from_head().inverse());
+            let q_rep = iso.rotation
+                * nalgebra::convert::<_, UnitQuaternion<f64>>(HeadAxes::Rep103.source_from_head().inverse());
             let pos = [iso.translation.x, iso.translation.y, iso.translation.z];
-            out.write_foxglove(head_ch, t, &PoseInFrame { timestamp: Some(stamp(t)), frame_id: FRAME.into(), pose: Some(pose(pos, q_rep)) })?;
+            out.write_foxglove(
+                head_ch,
+                t,
+                &PoseInFrame { timestamp: Some(stamp(t)), frame_id: FRAME.into(), pose: Some(pose(pos, q_rep)) },
+            )?;
             let points = lines.iter().map(|&q| Point3 { x: q[0], y: q[1], z: q[2] }).collect();
             let entity = SceneEntity {
                 timestamp: Some(stamp(t)),

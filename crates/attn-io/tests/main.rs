@@ -1,0 +1,13 @@
+//! Integration tests of attn-io, in one binary.
+//!
+//! - `reference`: a ROS 2 bag written by the reference Python encoder, decoded and compared.
+//! - `real_data`: files other tools wrote (`../shared/data/`), skipped with a message when absent.
+//! - `round_trip`: every writer read back by its reader.
+//! - `bad_input`: corrupt, truncated, lying and empty files give one clear error or a report.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod bad_input;
+mod real_data;
+mod reference;
+mod round_trip;
+mod util;

@@ -1,0 +1,142 @@
+//! Files written by other tools (`../shared/data/`, see its MANIFEST.md). Each test prints a
+//! skip message and passes when the folder is absent (a user's fresh clone).
+
+use attn_core::HeadAxes;
+use attn_io::Error;
+use attn_io::cloud::read_cloud;
+use attn_io::poses::{PoseOptions, read_poses};
+
+use crate::util::shared;
+
+fn nearest<'a>(log: &'a [attn_core::HeadPose], t: u64) -> &'a attn_core::HeadPose {
+    let i = log.partition_point(|p| p.timestamp_ns < t);
+    let candidates = [i.saturating_sub(1), i.min(log.len() - 1)];
+    candidates.iter().map(|&k| &log[k]).min_by_key(|p| p.timestamp_ns.abs_diff(t)).unwrap()
+}
+
+#[test]
+fn nav2_tf_chain_matches_odom_and_amcl() {
+    let Some(bag) = shared("mcap/nav2_turtlebot.mcap") else { return };
+    let tf = |world: &str| PoseOptions {
+        frame: Some("base_link".into()),
+        world_frame: Some(world.into()),
+        head_axes: Some(HeadAxes::Optical),
+        ..Default::default()
+    };
+    let map_base = read_poses(&bag, &tf("map")).unwrap().remove(0);
+    assert_eq!(map_base.source, "TF map → base_link");
+    assert!(map_base.with_pose() > 2000, "{} of {} frames resolved", map_base.with_pose(), map_base.poses.len());
+    // header stamps are simulation time (~924–1020 s)
+    let t0 = map_base.poses[0].timestamp_ns as f64 * 1e-9;
+    assert!((900.0..1030.0).contains(&t0), "{t0}");
+
+    // odom → base_link from TF equals /odom (the same odometry) at the same stamps
+    let odom_base = read_poses(&bag, &tf("odom")).unwrap().remove(0);
+    let odom = read_poses(
+        &bag,
+        &PoseOptions { topic: Some("/odom".into()), head_axes: Some(HeadAxes::Optical), ..Default::default() },
+    )
+    .unwrap()
+    .remove(0);
+    let mut compared = 0;
+    let mut worst = 0.0f32;
+    for p in odom.poses.iter().filter(|p| p.has_pose()) {
+        let q = nearest(&odom_base.poses, p.timestamp_ns);
+        if q.timestamp_ns.abs_diff(p.timestamp_ns) > 1_000_000 || !q.has_pose() {
+            continue;
+        }
+        worst = worst.max((p.eye().unwrap() - q.eye().unwrap()).norm());
+        compared += 1;
+    }
+    assert!(compared > 1000, "{compared} /odom stamps matched");
+    assert!(worst < 1e-3, "TF odom→base_link vs /odom: {worst} m");
+
+    // map → base_link through odom agrees with AMCL's pose estimate, to a few centimetres: AMCL
+    // stamps its pose at the laser scan, but publishes the matching map → odom correction at
+    // 10 Hz with its transform tolerance, so the TF chain lags each correction (the robot moves
+    // at up to ~0.3 m/s); the exact part of the chain is checked against /odom above.
+    let amcl = read_poses(
+        &bag,
+        &PoseOptions { topic: Some("/amcl_pose".into()), head_axes: Some(HeadAxes::Optical), ..Default::default() },
+    )
+    .unwrap()
+    .remove(0);
+    let mut errors: Vec<f32> = Vec::new();
+    for p in amcl.poses.iter().filter(|p| p.has_pose()) {
+        let q = nearest(&map_base.poses, p.timestamp_ns);
+        if q.timestamp_ns.abs_diff(p.timestamp_ns) > 50_000_000 || !q.has_pose() {
+            continue;
+        }
+        errors.push((p.eye().unwrap() - q.eye().unwrap()).norm());
+    }
+    errors.sort_by(f32::total_cmp);
+    assert!(errors.len() > 100, "{} AMCL poses compared", errors.len());
+    let median = errors[errors.len() / 2];
+    let p95 = errors[errors.len() * 95 / 100];
+    eprintln!("AMCL vs TF map→base_link: median {median:.4} m, 95 % {p95:.4} m over {} poses", errors.len());
+    assert!(median < 0.05 && p95 < 0.15, "median {median} m, 95 % {p95} m");
+}
+
+#[test]
+fn bags_without_poses_list_what_they_hold() {
+    for name in ["mcap/talker.mcap", "mcap/cdr_test_0.mcap"] {
+        let Some(bag) = shared(name) else { return };
+        let err = read_poses(&bag, &PoseOptions::default()).unwrap_err();
+        let Error::NoPoseTopic { listing, .. } = &err else { panic!("{err}") };
+        let text = err.to_string();
+        assert!(!listing.0.is_empty());
+        for t in &listing.0 {
+            assert!(text.contains(&t.topic) && text.contains(&t.schema), "{text}");
+        }
+        if name.contains("talker") {
+            assert!(text.contains("/topic (std_msgs/msg/String, cdr, 10 messages)"), "{text}");
+            assert!(text.contains("/rosout (rcl_interfaces/msg/Log, cdr, 10 messages)"), "{text}");
+        }
+        assert!(!text.contains('\n'), "one line: {text}");
+        // asking for a topic that is not a pose says what it is
+        let err = read_poses(&bag, &PoseOptions { topic: Some(listing.0[0].topic.clone()), ..Default::default() })
+            .unwrap_err();
+        assert!(err.to_string().contains("cannot read as poses"), "{err}");
+    }
+}
+
+#[test]
+fn pcl_clouds_load_with_their_finite_point_counts() {
+    for (name, points, finite, lo, hi) in [
+        ("pcd/table_scene_mug_stereo_textured.pcd", 307_200, 209_280, [-0.46, -0.51, 0.69], [0.72, 0.18, 2.59]),
+        ("pcd/office1.pcd", 307_200, 254_456, [-2.65, -2.20, 1.83], [1.50, 1.58, 5.36]),
+    ] {
+        let Some(path) = shared(name) else { return };
+        let cloud = read_cloud(&path).unwrap();
+        assert_eq!(cloud.format, "pcd binary_compressed");
+        assert_eq!(cloud.points.len(), points);
+        assert_eq!(cloud.finite_count(), finite, "{name}");
+        assert!(cloud.colors.is_some());
+        let (mins, maxs) = cloud.bounds().unwrap();
+        for a in 0..3 {
+            assert!((mins[a] - lo[a]).abs() < 0.01 && (maxs[a] - hi[a]).abs() < 0.01, "{name}: {mins:?} {maxs:?}");
+        }
+        // the core drops the NaN points and counts them
+        let core = attn_core::PointCloud::new(&cloud.points).unwrap();
+        assert_eq!((core.len(), core.dropped_non_finite()), (finite, points - finite));
+    }
+}
+
+#[test]
+fn py_feat_openface_csv_loads_100_frames() {
+    let Some(path) = shared("openface/OpenFace_Test.csv") else { return };
+    let logs = read_poses(&path, &PoseOptions::default()).unwrap();
+    assert_eq!(logs.len(), 1, "the older layout has no face_id");
+    let log = &logs[0];
+    assert_eq!(log.head_axes, HeadAxes::OpenFace);
+    assert_eq!(log.poses.len(), 100);
+    assert!(!log.report.lost_data(), "{}", log.report);
+    // pose_Tz ≈ 593–607 mm: the head is 0.59–0.61 m in front of the camera
+    for p in log.poses.iter().filter(|p| p.has_pose()) {
+        let e = p.eye().unwrap();
+        assert!((0.590..0.610).contains(&e.z), "{e:?}");
+        // facing the camera: the line of sight points back towards it (−z), turned by pose_R
+        assert!(p.line_of_sight().unwrap().z < -0.8);
+    }
+    assert!(log.with_pose() >= 95);
+}

@@ -1,0 +1,140 @@
+//! Every writer, read back by its reader.
+
+use attn_core::{HeadAxes, NamedTarget, TargetShape};
+use attn_io::cloud::{read_cloud, write_ply, write_ply_with_attention};
+use attn_io::poses::{PoseOptions, read_poses, write_pose_csv, write_pose_jsonl};
+use attn_io::targets::{Targets, read_targets, write_targets};
+use attn_io::write::{
+    TrackRow, TrackTable, read_track, write_pose_in_frame, write_pose_stamped, write_tf_chain, write_track_csv,
+    write_track_jsonl,
+};
+use proptest::prelude::*;
+
+use crate::util::{same_poses, turning_head};
+
+fn without_gaps(p: &[attn_core::HeadPose]) -> Vec<attn_core::HeadPose> {
+    p.iter().filter(|p| p.has_pose()).copied().collect()
+}
+
+#[test]
+fn mcap_pose_logs_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let poses = turning_head(60);
+    let cases = [
+        ("pose_stamped.mcap", PoseOptions::default()),
+        ("tf.mcap", PoseOptions { frame: Some("head".into()), ..Default::default() }),
+        ("fox_proto.mcap", PoseOptions::default()),
+        ("fox_json.mcap", PoseOptions::default()),
+    ];
+    write_pose_stamped(&dir.path().join(cases[0].0), "/head", "world", &poses, 2_000_000).unwrap();
+    write_tf_chain(&dir.path().join(cases[1].0), "world", "base", "head", &poses).unwrap();
+    write_pose_in_frame(&dir.path().join(cases[2].0), "/head", "world", &poses, false).unwrap();
+    write_pose_in_frame(&dir.path().join(cases[3].0), "/head", "world", &poses, true).unwrap();
+    for (name, options) in cases {
+        let log = read_poses(&dir.path().join(name), &options).unwrap().remove(0);
+        assert_eq!(log.head_axes, HeadAxes::Rep103, "{name}");
+        assert!(!log.report.lost_data(), "{name}: {}", log.report);
+        // writers skip frames without a pose, as a failing tracker publishes nothing
+        same_poses(&without_gaps(&poses), &log.poses, 1e-5).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}
+
+#[test]
+fn pose_tables_round_trip_with_their_gaps() {
+    let dir = tempfile::tempdir().unwrap();
+    let poses = turning_head(40);
+    for axes in [HeadAxes::Optical, HeadAxes::Rep103] {
+        let csv = dir.path().join("p.csv");
+        let jsonl = dir.path().join("p.jsonl");
+        write_pose_csv(&csv, &poses, axes).unwrap();
+        write_pose_jsonl(&jsonl, &poses, axes).unwrap();
+        let options = PoseOptions { head_axes: Some(axes), ..Default::default() };
+        for path in [csv, jsonl] {
+            let log = read_poses(&path, &options).unwrap().remove(0);
+            same_poses(&poses, &log.poses, 1e-6).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        }
+    }
+}
+
+#[test]
+fn clouds_targets_and_tracks_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let points: Vec<[f32; 3]> = (0..500).map(|i| [i as f32 * 0.01, (i % 7) as f32, -(i as f32).sqrt()]).collect();
+    let colors: Vec<[u8; 3]> = (0..500).map(|i| [i as u8, (i * 3) as u8, 200]).collect();
+    let ply = dir.path().join("c.ply");
+    write_ply(&ply, &points, Some(&colors)).unwrap();
+    let back = read_cloud(&ply).unwrap();
+    assert_eq!(back.points, points);
+    assert_eq!(back.colors.as_deref(), Some(&colors[..]));
+    assert_eq!(back.format, "ply binary_little_endian");
+
+    let attention: Vec<f32> = (0..500).map(|i| (i as f32 * 0.1).sin().max(0.0)).collect();
+    write_ply_with_attention(&ply, &points, &attention).unwrap();
+    let back = read_cloud(&ply).unwrap();
+    assert!(back.fields.iter().any(|f| f == "attention"));
+    assert_eq!(back.points, points);
+
+    let targets = Targets {
+        frame_id: "world".into(),
+        targets: vec![
+            NamedTarget {
+                name: "screen".into(),
+                shape: TargetShape::box_with_yaw([0.5, 1.0, 1.1], [0.6, 0.05, 0.35], 25.0),
+                action: None,
+            },
+            NamedTarget {
+                name: "ball".into(),
+                shape: TargetShape::Sphere { center: [1.0, 0.0, 0.5], radius: 0.1 },
+                action: Some("play".into()),
+            },
+        ],
+    };
+    let t = dir.path().join("targets.json");
+    write_targets(&t, &targets).unwrap();
+    let back = read_targets(&t).unwrap();
+    assert_eq!(back.frame_id, "world");
+    assert_eq!(back.targets.len(), 2);
+    assert_eq!(back.targets[1], targets.targets[1]);
+    if let (TargetShape::Box { rotation_xyzw: a, .. }, TargetShape::Box { rotation_xyzw: b, .. }) =
+        (&back.targets[0].shape, &targets.targets[0].shape)
+    {
+        assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12));
+    }
+
+    let names: Vec<String> = vec!["screen".into(), "sheet, left".into(), "none".into()];
+    let rows = (0..20)
+        .map(|i| TrackRow {
+            timestamp_ns: 1_000_000_000 + i * 33_333_333,
+            target: names[i as usize % 3].clone(),
+            confidence: 0.5 + 0.01 * i as f64,
+            state: ["ok", "no_pose", "empty_view"][i as usize % 3].into(),
+            posterior: vec![0.25, 0.5, 0.25],
+        })
+        .collect();
+    let track = TrackTable { names, rows };
+    for name in ["track.csv", "track.jsonl"] {
+        let p = dir.path().join(name);
+        if name.ends_with("csv") {
+            write_track_csv(&p, &track).unwrap();
+        } else {
+            write_track_jsonl(&p, &track).unwrap();
+        }
+        assert_eq!(read_track(&p).unwrap(), track, "{name}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, rng_seed: proptest::test_runner::RngSeed::Fixed(7), ..ProptestConfig::default() })]
+
+    #[test]
+    fn ply_and_xyz_round_trip_any_finite_points(points in prop::collection::vec(prop::array::uniform3(-1e4f32..1e4), 1..200)) {
+        let dir = tempfile::tempdir().unwrap();
+        let ply = dir.path().join("p.ply");
+        write_ply(&ply, &points, None).unwrap();
+        prop_assert_eq!(read_cloud(&ply).unwrap().points, points.clone());
+        let xyz = dir.path().join("p.xyz");
+        let text: String = points.iter().map(|p| format!("{} {} {}\n", p[0], p[1], p[2])).collect();
+        std::fs::write(&xyz, text).unwrap();
+        prop_assert_eq!(read_cloud(&xyz).unwrap().points, points);
+    }
+}
