@@ -42,7 +42,7 @@ fn check_magic(path: &Path) -> Result<()> {
     let mut magic = [0u8; 8];
     let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
     let n = file.read(&mut magic).map_err(|e| Error::read(path, e))?;
-    if n < 8 || &magic != mcap::MAGIC {
+    if n < 8 || magic[..] != *mcap::MAGIC {
         return Err(Error::Mcap { path: path.to_path_buf(), source: mcap::McapError::BadMagic });
     }
     Ok(())

@@ -159,9 +159,9 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
                 let (center, q, size) = ellipsoid(c.mean, c.covariance, 2.0);
                 let hue = j as f64 / model.k().max(1) as f64;
                 let color = Color {
-                    r: 0.5 + 0.5 * (hue * 6.28).cos(),
-                    g: 0.5 + 0.5 * (hue * 6.28 + 2.1).cos(),
-                    b: 0.5 + 0.5 * (hue * 6.28 + 4.2).cos(),
+                    r: 0.5 + 0.5 * (hue * std::f64::consts::TAU).cos(),
+                    g: 0.5 + 0.5 * (hue * std::f64::consts::TAU + 2.1).cos(),
+                    b: 0.5 + 0.5 * (hue * std::f64::consts::TAU + 4.2).cos(),
                     a: 0.35,
                 };
                 SceneEntity {
