@@ -1,1 +1,33 @@
-fn main() {}
+//! `attn`: where does a person's visual attention go? See `attn --help`.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+mod cli;
+mod commands;
+mod context;
+mod options;
+mod output;
+
+fn main() -> ExitCode {
+    let args = cli::Args::parse();
+    context::init_logging(&args.global);
+    let ctx = context::Ctx::new(&args.global);
+    let result = match args.global.threads {
+        Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
+            Ok(pool) => pool.install(|| commands::dispatch(&ctx, args.command)),
+            Err(e) => Err(anyhow::anyhow!("cannot start {n} threads: {e}")),
+        },
+        None => commands::dispatch(&ctx, args.command),
+    };
+    match result {
+        Ok(commands::Outcome::Success) => ExitCode::SUCCESS,
+        Ok(commands::Outcome::Warnings) => ExitCode::from(3),
+        Err(err) if context::is_broken_pipe(&err) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("attn: error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -36,6 +36,7 @@
 
 pub mod attention;
 mod error;
+pub mod eval;
 pub mod fov;
 pub mod gmm;
 pub mod math;
@@ -50,6 +51,6 @@ pub use attention::{
 pub use error::{Error, Result};
 pub use fov::{Envelope, FieldOfView, FovParams, HeadAxes, HeadPose, Kernel, look_at};
 pub use gmm::{Components, GaussianMixture, GmmParams, fit_gmm};
-pub use protocol::{ProtocolParams, ProtocolResult, Refit, run_protocol};
+pub use protocol::{ProtocolParams, ProtocolResult, Refit, Start, run_protocol, run_protocol_with_progress};
 pub use targets::{NamedTarget, TargetShape};
 pub use tracker::{AttentionLedger, Evidence, HmmParams, TrackFrame, Tracker, TrackerParams};

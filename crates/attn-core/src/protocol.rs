@@ -27,6 +27,22 @@ pub enum Refit {
     },
 }
 
+/// How tracking starts.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "start", rename_all = "snake_case")]
+pub enum Start {
+    /// Fit the GMM on the first `train_seconds` of the log (the paper).
+    #[default]
+    Train,
+    /// Start from a model fitted before (no training window); refits, if any, start from it.
+    Model {
+        /// The model.
+        model: GaussianMixture,
+    },
+    /// Track the named targets directly, without a GMM (posterior ∝ attention mass on each).
+    NamedTargets,
+}
+
 /// Parameters of [`run_protocol`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ProtocolParams {
@@ -40,6 +56,8 @@ pub struct ProtocolParams {
     pub refit: Refit,
     /// The training map (its accumulation is forced to cumulative; occlusion is honoured).
     pub map: MapParams,
+    /// Fit on a training window, start from a model, or track named targets.
+    pub start: Start,
 }
 
 impl ProtocolParams {
@@ -54,6 +72,7 @@ impl ProtocolParams {
             tracker: TrackerParams::paper(),
             refit: Refit::Once,
             map: MapParams::new(Accumulation::Cumulative),
+            start: Start::Train,
         }
     }
 }
@@ -70,10 +89,10 @@ pub struct RefitRecord {
 /// Everything the protocol produced.
 #[derive(Debug, Clone)]
 pub struct ProtocolResult {
-    /// The final model (names included).
-    pub model: GaussianMixture,
-    /// The model fitted on the training window.
-    pub initial_model: GaussianMixture,
+    /// The final model (names included); `None` when tracking named targets without a GMM.
+    pub model: Option<GaussianMixture>,
+    /// The model fitted on the training window (or given).
+    pub initial_model: Option<GaussianMixture>,
     /// Output names: the targets found, in order of first appearance, then `none` last.
     pub names: Vec<String>,
     /// One entry per input frame.
@@ -106,6 +125,22 @@ pub fn run_protocol(
     targets: &[NamedTarget],
     params: &ProtocolParams,
 ) -> Result<ProtocolResult> {
+    run_protocol_with_progress(cloud, fov, poses, targets, params, &mut |_, _| {})
+}
+
+/// [`run_protocol`], calling `progress(frames_done, frames_total)` as it goes (twice over the
+/// training window, then once per tracked frame).
+///
+/// # Errors
+/// As [`run_protocol`].
+pub fn run_protocol_with_progress(
+    cloud: Arc<PointCloud>,
+    fov: FieldOfView,
+    poses: &[HeadPose],
+    targets: &[NamedTarget],
+    params: &ProtocolParams,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<ProtocolResult> {
     validate_targets(targets)?;
     crate::error::check_positive("train_seconds", params.train_seconds)?;
     if let Refit::Every { seconds } = params.refit {
@@ -116,47 +151,67 @@ pub fn run_protocol(
     let map_params = MapParams { accumulation: Accumulation::Cumulative, ..params.map };
     let mut map = AttentionMap::new(cloud.clone(), fov, map_params)?;
     let mut trained = 0usize;
-    for pose in poses.iter().take_while(|p| p.timestamp_ns < train_end) {
-        map.update(pose)?;
-        trained += 1;
+    let total = poses.len();
+    if matches!(params.start, Start::Train) {
+        for pose in poses.iter().take_while(|p| p.timestamp_ns < train_end) {
+            map.update(pose)?;
+            trained += 1;
+            if trained % 256 == 0 {
+                progress(trained, total + trained);
+            }
+        }
     }
     let training_leaf = map.values_leaf_order();
     let training_map = map.values();
     let points: Vec<[f32; 3]> = cloud.points().map(|p| p.to_array()).collect();
-    let mut model = fit_gmm(&points, &training_leaf, &params.gmm)?;
-    name_components(&mut model, &cloud, &training_leaf, targets)?;
+    let mut model = match &params.start {
+        Start::Train => {
+            let mut m = fit_gmm(&points, &training_leaf, &params.gmm)?;
+            name_components(&mut m, &cloud, &training_leaf, targets)?;
+            Some(m)
+        }
+        Start::Model { model } => {
+            model.validate()?;
+            Some(model.clone())
+        }
+        Start::NamedTargets => None,
+    };
     let initial_model = model.clone();
-    let new_tracker = |model: &GaussianMixture| -> Result<Tracker> {
+    let new_tracker = |model: Option<&GaussianMixture>| -> Result<Tracker> {
+        let Some(model) = model else {
+            return Tracker::named(cloud.clone(), fov, targets, params.tracker);
+        };
         let mut t = Tracker::new(cloud.clone(), fov, model, params.tracker)?;
         if !targets.is_empty() {
             t.set_regions(targets)?;
         }
         Ok(t)
     };
-    let mut tracker = new_tracker(&model)?;
+    let mut tracker = new_tracker(model.as_ref())?;
 
     // Output names: named targets first (in the file's order), then discovered components.
     let mut names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
-    let register = |names: &mut Vec<String>, model: &GaussianMixture| {
-        for c in &model.components {
+    let register = |names: &mut Vec<String>, model: Option<&GaussianMixture>| {
+        for c in model.iter().flat_map(|m| &m.components) {
             if c.name != "none" && !names.contains(&c.name) {
                 names.push(c.name.clone());
             }
         }
     };
-    register(&mut names, &model);
+    register(&mut names, model.as_ref());
 
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(poses.len());
     let mut frames = Vec::with_capacity(poses.len());
     let mut chosen: Vec<Option<usize>> = Vec::with_capacity(poses.len());
     let mut in_view_rows: Vec<Vec<bool>> = Vec::with_capacity(poses.len());
     let mut refits = Vec::new();
-    let mut next_refit = match params.refit {
-        Refit::Once => u64::MAX,
-        Refit::Every { seconds } => train_end.saturating_add((seconds * 1e9) as u64),
+    let refit_start = if matches!(params.start, Start::Train) { train_end } else { first };
+    let mut next_refit = match (&params.refit, &model) {
+        (Refit::Every { seconds }, Some(_)) => refit_start.saturating_add((seconds * 1e9) as u64),
+        _ => u64::MAX,
     };
     for (i, pose) in poses.iter().enumerate() {
-        if i >= trained {
+        if i >= trained || !matches!(params.start, Start::Train) {
             map.update(pose)?;
         }
         if pose.timestamp_ns >= next_refit
@@ -164,15 +219,20 @@ pub fn run_protocol(
         {
             next_refit = pose.timestamp_ns.saturating_add((seconds * 1e9) as u64);
             let values = map.values_leaf_order();
-            if let Some(refitted) = refit(&points, &values, &model, &params.gmm)? {
-                model = refitted;
-                name_components(&mut model, &cloud, &values, targets)?;
-                register(&mut names, &model);
-                tracker = new_tracker(&model)?;
-                refits.push(RefitRecord { timestamp_ns: pose.timestamp_ns, k: model.k() });
+            if let Some(current) = &model
+                && let Some(mut refitted) = refit(&points, &values, current, &params.gmm)?
+            {
+                name_components(&mut refitted, &cloud, &values, targets)?;
+                register(&mut names, Some(&refitted));
+                tracker = new_tracker(Some(&refitted))?;
+                refits.push(RefitRecord { timestamp_ns: pose.timestamp_ns, k: refitted.k() });
+                model = Some(refitted);
             }
         }
         let frame = tracker.update(pose)?;
+        if i % 256 == 0 {
+            progress(trained + i, total + trained);
+        }
         let state_names = tracker.state_names();
         let mut row = vec![0.0; names.len() + 1];
         let index = |name: &str| names.iter().position(|n| n == name).unwrap_or(names.len());
@@ -209,6 +269,7 @@ pub fn run_protocol(
     let slices = gradient_slices(&cloud, &full_leaf, &SLICE_LEVELS)?;
     let full_map = map.values();
     names.push("none".to_owned());
+    progress(total + trained, total + trained);
     Ok(ProtocolResult {
         model,
         initial_model,

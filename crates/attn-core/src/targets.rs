@@ -9,6 +9,10 @@ use crate::attention::PointCloud;
 use crate::error::{Error, Result};
 use crate::gmm::GaussianMixture;
 
+/// A target's centre names a component it lies within this squared Mahalanobis distance of
+/// (χ² with 3 degrees of freedom, 95 %).
+const NAMING_MAHALANOBIS2: f64 = 7.815;
+
 /// Label of a point that lies in no named target.
 pub const NO_TARGET: u16 = u16::MAX;
 
@@ -155,8 +159,10 @@ pub fn label_points(cloud: &PointCloud, targets: &[NamedTarget]) -> Vec<u16> {
 }
 
 /// Names the GMM's components after the named targets (DESIGN §5): a component takes the name
-/// of the target holding most of its weighted mass, or `none` when most of its mass lies outside
-/// every named target (attention on a wall, the desk). Without targets components keep their
+/// of the target holding most of its weighted mass. When more of its mass lies outside every
+/// named target than in any one of them, it takes the name of the target whose centre it covers
+/// best within its 2σ ellipsoid (attention displaced by head–eye decoupling, for example onto
+/// the desk behind a page being read), or `none` (attention on a wall, the floor). Without targets components keep their
 /// `target_<j>` names.
 ///
 /// `weights` are the attention values in leaf order (for example the training map). Returns, per
@@ -190,6 +196,7 @@ pub fn name_components(
             mass[j][slot] += w * r[j];
         }
     }
+    let gaussians = model.gaussians()?;
     let mut shares = Vec::with_capacity(k);
     for (j, c) in model.components.iter_mut().enumerate() {
         let total: f64 = mass[j].iter().sum();
@@ -199,7 +206,23 @@ pub fn name_components(
             .max_by(|a, b| a.1.total_cmp(b.1))
             .map_or((0, 0.0), |(t, m)| (t, *m));
         let share = if total > 0.0 { best_mass / total } else { 0.0 };
-        c.name = if share > 0.5 { targets[best].name.clone() } else { "none".to_owned() };
+        // plurality: the target holding most of the mass, unless more lies outside all of them
+        let outside = mass[j][targets.len()];
+        c.name = if best_mass > outside && best_mass > 0.0 {
+            targets[best].name.clone()
+        } else {
+            // The head often points past what the eyes look at (above a page being read, so
+            // that attention lands on the desk behind it): a component whose mass lies outside
+            // every target still stands for the target whose centre it covers best, if that
+            // centre lies within its 2σ ellipsoid (χ²₃ 95 %).
+            let g = &gaussians[j];
+            targets
+                .iter()
+                .map(|t| (t, 2.0 * (g.log_peak() - g.log_pdf(&t.shape.center()))))
+                .filter(|(_, d2)| *d2 <= NAMING_MAHALANOBIS2)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or_else(|| "none".to_owned(), |(t, _)| t.name.clone())
+        };
         shares.push(share);
     }
     Ok(shares)

@@ -63,13 +63,20 @@ struct Acc {
     first: [f64; 3],
     second: [f64; 6],
     region: [f64; MAX_TRACKED_TARGETS + 1],
+    view: [f64; MAX_TRACKED_TARGETS + 1],
     mass: f64,
     in_view: u32,
 }
 
 impl Acc {
-    const ZERO: Acc =
-        Acc { first: [0.0; 3], second: [0.0; 6], region: [0.0; MAX_TRACKED_TARGETS + 1], mass: 0.0, in_view: 0 };
+    const ZERO: Acc = Acc {
+        first: [0.0; 3],
+        second: [0.0; 6],
+        region: [0.0; MAX_TRACKED_TARGETS + 1],
+        view: [0.0; MAX_TRACKED_TARGETS + 1],
+        mass: 0.0,
+        in_view: 0,
+    };
 
     fn add(mut self, o: Acc) -> Acc {
         for (a, b) in self.first.iter_mut().zip(&o.first) {
@@ -79,6 +86,9 @@ impl Acc {
             *a += b;
         }
         for (a, b) in self.region.iter_mut().zip(&o.region) {
+            *a += b;
+        }
+        for (a, b) in self.view.iter_mut().zip(&o.view) {
             *a += b;
         }
         self.mass += o.mass;
@@ -113,6 +123,8 @@ pub struct Tracker {
     source: Source,
     labels: Vec<u16>,
     regions: usize,
+    /// Named-target labels for "in view" (see [`Tracker::set_regions`]).
+    view_labels: Option<(Vec<u16>, usize)>,
     region_names: Vec<String>,
     names: Vec<String>,
     ws: FrameWorkspace,
@@ -168,9 +180,11 @@ impl Tracker {
             (Some(b), true) => Some((b.weight.max(f64::MIN_POSITIVE).ln(), b.log_density())),
             _ => None,
         };
-        let states = k + usize::from(background.is_some());
+        // a last "none" state: the background, or the votes outside every component
+        let has_none = background.is_some() || params.evidence == Evidence::Vote;
+        let states = k + usize::from(has_none);
         let mut names: Vec<String> = model.components.iter().map(|c| c.name.clone()).collect();
-        if background.is_some() {
+        if has_none {
             names.push("none".to_owned());
         }
         Self::build(cloud, fov, params, Source::Gmm { components, log_weight, k, background }, labels, k, names, states)
@@ -223,6 +237,7 @@ impl Tracker {
             source,
             labels,
             regions,
+            view_labels: None,
             region_names: names[..regions].to_vec(),
             names,
             ws,
@@ -252,8 +267,7 @@ impl Tracker {
         if let Source::Named { .. } = self.source {
             return Ok(());
         }
-        self.labels = label_points(&self.cloud, targets);
-        self.regions = targets.len();
+        self.view_labels = Some((label_points(&self.cloud, targets), targets.len()));
         self.region_names = targets.iter().map(|t| t.name.clone()).collect();
         self.in_view = vec![false; targets.len()];
         Ok(())
@@ -331,7 +345,7 @@ impl Tracker {
         let (cloud, fov) = (&*self.cloud, &self.fov);
         let view = self.ws.prepare(cloud, fov, world_from_head, self.params.parallel);
         let ws = &self.ws;
-        let (source, labels, regions) = (&self.source, &self.labels, self.regions);
+        let (source, labels, regions, view_labels) = (&self.source, &self.labels, self.regions, &self.view_labels);
         let acc = fold_maybe_parallel(
             ws.visible_leaves(),
             self.params.parallel,
@@ -351,6 +365,13 @@ impl Tracker {
                 accumulate_regions(buf, &labels[range.clone()], regions.min(MAX_TRACKED_TARGETS), &mut region);
                 for (a, r) in a.region[..=regions.min(MAX_TRACKED_TARGETS)].iter_mut().zip(region) {
                     *a += f64::from(r);
+                }
+                if let Some((view, n)) = view_labels {
+                    let mut v = [0.0 as Real; MAX_TRACKED_TARGETS + 1];
+                    accumulate_regions(buf, &view[range.clone()], *n, &mut v);
+                    for (a, r) in a.view[..=*n].iter_mut().zip(v) {
+                        *a += f64::from(r);
+                    }
                 }
                 if let Source::Gmm { .. } = source {
                     // moments about the leaf's centre in f32 (small numbers), shifted in f64
@@ -374,15 +395,21 @@ impl Tracker {
         if acc.in_view == 0 || acc.mass <= 0.0 {
             return Ok(self.no_evidence(t, FrameStatus::EmptyView, acc.in_view, acc.mass));
         }
-        for (flag, &m) in self.in_view.iter_mut().zip(&acc.region) {
+        let seen = if self.view_labels.is_some() { &acc.view } else { &acc.region };
+        for (flag, &m) in self.in_view.iter_mut().zip(seen) {
             *flag = m > 0.0;
         }
         // log-numerator of each state's posterior
         match &self.source {
+            Source::Gmm { k, .. } if self.params.evidence == Evidence::Vote => {
+                for j in 0..=*k {
+                    self.log_evidence[j] = (acc.region[j] / acc.mass).max(1e-300).ln();
+                }
+            }
             Source::Gmm { components, log_weight, k, background } => {
                 let scale = match self.params.evidence {
-                    Evidence::Raw => 1.0,
                     Evidence::Normalized => 1.0 / acc.mass,
+                    _ => 1.0,
                 };
                 let s1 = Vector3::from(acc.first);
                 let q = &acc.second;

@@ -13,6 +13,11 @@ pub enum Evidence {
     /// `s_j = Σ_i v̂_i ℓ_ij` with `Σ v̂ = 1`: the average log-density under this frame's
     /// attention, independent of the kernel's scale (needed for a meaningful HMM).
     Normalized,
+    /// Each point votes for its most probable component (within the component's 99 %
+    /// ellipsoid; outside every ellipsoid it votes `none`), weighted by its attention:
+    /// `p(j | A) = Σ_{i ∈ j} v_i / Σ_i v_i`. Robust where eq. 15 is not: one far point in view
+    /// cannot veto a component, and attention on walls and desk goes to `none`.
+    Vote,
 }
 
 /// A sticky HMM forward filter over targets (not in the paper): suppresses brief glances, at the

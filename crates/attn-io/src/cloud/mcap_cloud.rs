@@ -90,6 +90,7 @@ fn unpack(
     Ok(Cloud {
         points,
         colors: color.map(|_| colors),
+        attention: None,
         fields: fields.iter().map(|f| f.name.clone()).collect(),
         format: String::new(),
         report: Report::default(),

@@ -23,6 +23,8 @@ pub struct Cloud {
     pub points: Vec<[f32; 3]>,
     /// RGB per point, when the file has colours.
     pub colors: Option<Vec<[u8; 3]>>,
+    /// An `attention` value per point, when the file has one (attn's `attention_map.ply`).
+    pub attention: Option<Vec<f32>>,
     /// The per-point fields the file declares.
     pub fields: Vec<String>,
     /// The format and its variant (`ply binary_little_endian`, `pcd binary_compressed`, …).

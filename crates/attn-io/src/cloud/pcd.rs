@@ -67,5 +67,12 @@ pub(crate) fn read_pcd(path: &Path) -> Result<Cloud> {
             format!("the header declares {} points, the data holds {}", meta.num_points, points.len()),
         ));
     }
-    Ok(Cloud { points, colors: icolor.map(|_| colors), fields: names, format: format!("pcd {data}"), report })
+    Ok(Cloud {
+        points,
+        colors: icolor.map(|_| colors),
+        attention: None,
+        fields: names,
+        format: format!("pcd {data}"),
+        report,
+    })
 }

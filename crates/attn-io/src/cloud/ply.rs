@@ -141,6 +141,7 @@ pub(crate) fn read_ply(path: &Path) -> Result<Cloud> {
     Ok(Cloud {
         points: vertices.iter().map(|v| v.p).collect(),
         colors: has_color.then(|| vertices.iter().map(|v| v.c).collect()),
+        attention: fields.iter().any(|f| f == "attention").then(|| vertices.iter().map(|v| v.attention).collect()),
         fields,
         format: format!("ply {encoding}"),
         report: Report::default(),

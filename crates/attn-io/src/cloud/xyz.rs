@@ -42,6 +42,7 @@ pub(crate) fn read_xyz(path: &Path) -> Result<Cloud> {
             ["x", "y", "z"].map(String::from).to_vec()
         },
         colors: has_colors.then_some(colors),
+        attention: None,
         points,
         format: "xyz".into(),
         report,

@@ -1,13 +1,17 @@
 //! attn's outputs, and pose logs written the way real sources write them (for the simulator
 //! and for round-trip tests).
 
+mod labels;
 mod mcap_out;
+mod openface;
 mod poses_mcap;
 mod summary;
 mod track;
 mod viz;
 
+pub use labels::{read_labels, write_labels};
 pub use mcap_out::McapOut;
+pub use openface::write_openface_csv;
 pub use poses_mcap::{write_pose_in_frame, write_pose_stamped, write_tf_chain};
 pub use summary::{DataLoss, FrameCounts, ModelSummary, RunSummary, write_json};
 pub use track::{TrackRow, TrackTable, read_track, write_track_csv, write_track_jsonl};

@@ -1,0 +1,281 @@
+//! The command line: global options and the subcommands (clap derive).
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::options::{FovArgs, GmmArgs, MapArgs, PoseArgs, ProtocolArgs, TrackArgs};
+
+/// attn: track where a person's visual attention goes, from head poses and a 3D scan of the scene.
+///
+/// attn projects a field of view (pyramid, cone or cylinder with a Gaussian attention kernel)
+/// from each head pose into the scene's point cloud, accumulates an attention map, finds the
+/// targets of attention with a weighted Gaussian mixture, and tracks frame by frame which target
+/// the person attends to (Veronese et al. 2017; STAM bookkeeping of Johnson & Parker).
+#[derive(Debug, Parser)]
+#[command(
+    name = "attn",
+    version,
+    propagate_version = true,
+    after_help = "Start with `attn demo`, then `attn inspect FILE` on your own logs."
+)]
+pub struct Args {
+    #[command(flatten)]
+    pub global: GlobalArgs,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct GlobalArgs {
+    /// More detail on stderr (-v, -vv, -vvv).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    /// Only errors on stderr.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// Colour in the terminal output.
+    #[arg(long, value_enum, default_value_t = Color::Auto, global = true)]
+    pub color: Color,
+    /// Worker threads [default: one per core].
+    #[arg(long, global = true, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Color {
+    Auto,
+    Always,
+    Never,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum TrackFormat {
+    Csv,
+    Jsonl,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate an office session, run the pipeline on it and compare with the truth.
+    ///
+    /// Writes the simulated inputs and every output into ./attn-demo/ (or --out), prints the
+    /// targets found against the scene's objects, the dwell per target, and the agreement with
+    /// the ground truth. Needs no data of your own.
+    #[command(after_help = "Example:\n  attn demo\n  attn demo --seed 3 --minutes 3 --out /tmp/demo")]
+    Demo(DemoArgs),
+    /// Run the paper's protocol end to end: map the training window, fit, track every frame.
+    ///
+    /// Reads a head-pose log and a point cloud of the scene; accumulates a cumulative attention
+    /// map over the first --train-seconds, fits the weighted GMM (K by BIC), names its components
+    /// after --targets when given, then tracks every frame. Writes track.csv, model.json,
+    /// summary.json, attention_map.ply and viz.mcap (open it in Foxglove) into --out.
+    #[command(
+        after_help = "Examples:\n  attn run --poses session.mcap --scene room.ply --targets targets.json --out results/\n  attn run --poses face.csv --camera-pose 0,0.75,1.3,0,0,0,1 --scene desk.pcd --out results/\n  attn run --poses bag.mcap --frame head --scene room.pcd --model model.json --out results/"
+    )]
+    Run(RunArgs),
+    /// Accumulate an attention map over a log and write it as a PLY with an `attention` property.
+    #[command(
+        after_help = "Example:\n  attn map --poses session.mcap --scene room.ply --mode decay --half-life 5 --out map.ply"
+    )]
+    Map(MapCmdArgs),
+    /// Fit the weighted GMM to an attention map (a PLY with an `attention` property).
+    #[command(
+        after_help = "Example:\n  attn map --poses s.mcap --scene room.ply --out map.ply\n  attn fit --map map.ply --targets targets.json --out model.json"
+    )]
+    Fit(FitArgs),
+    /// Track, frame by frame, with a fitted model or with named targets only.
+    #[command(
+        after_help = "Examples:\n  attn track --poses s.mcap --scene room.ply --model model.json --out results/\n  attn track --poses s.mcap --scene room.ply --targets targets.json --out results/   # no GMM"
+    )]
+    Track(TrackCmdArgs),
+    /// Show what a log, a point cloud or a targets file holds, and what attn can read from it.
+    #[command(after_help = "Examples:\n  attn inspect session.mcap\n  attn inspect room.pcd --json")]
+    Inspect(InspectArgs),
+    /// Write a simulated scenario with ground truth, in the formats of real logs.
+    ///
+    /// Writes poses.mcap (ROS 2 PoseStamped, REP 103 head axes; --tf for a TF chain; --format
+    /// openface for an OpenFace-style CSV and camera.json), scene.ply, targets.json and
+    /// labels.csv (`timestamp_ns,target,pose_valid` for every frame).
+    #[command(
+        after_help = "Example:\n  attn simulate --preset office --seed 1 --out sim/\n  attn run --poses sim/poses.mcap --scene sim/scene.ply --targets sim/targets.json --out sim/out\n  attn eval --track sim/out/track.csv --labels sim/labels.csv"
+    )]
+    Simulate(SimulateArgs),
+    /// Score a track against ground-truth labels (accuracy, Cohen's κ, failure rates).
+    #[command(
+        after_help = "Example:\n  attn eval --track out/track.csv --labels sim/labels.csv --skip-seconds 60 --json"
+    )]
+    Eval(EvalArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// Where to write the inputs and outputs.
+    #[arg(long, default_value = "attn-demo", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Seed of the simulated session.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Length of the session, minutes.
+    #[arg(long, default_value_t = 4.0)]
+    pub minutes: f64,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub poses: PoseArgs,
+    /// The scene: .ply, .pcd, .xyz, or an .mcap with a PointCloud2 / foxglove.PointCloud.
+    #[arg(long, value_name = "FILE")]
+    pub scene: PathBuf,
+    /// Named targets (JSON): name the GMM's components and enable per-target bookkeeping.
+    #[arg(long, value_name = "FILE")]
+    pub targets: Option<PathBuf>,
+    /// Start from this model instead of fitting one on the training window.
+    #[arg(long, value_name = "FILE", conflicts_with = "train_seconds")]
+    pub model: Option<PathBuf>,
+    /// Track the --targets directly, without a GMM.
+    #[arg(long, requires = "targets", conflicts_with = "model")]
+    pub no_gmm: bool,
+    /// Use the configuration of Veronese et al. (eq. 15, no filter, fit once, K in 2–8).
+    #[arg(long)]
+    pub paper: bool,
+    /// Where to write the outputs.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Format of the per-frame track.
+    #[arg(long, value_enum, default_value_t = TrackFormat::Csv)]
+    pub format: TrackFormat,
+    /// Do not write viz.mcap.
+    #[arg(long)]
+    pub no_viz: bool,
+    #[command(flatten)]
+    pub fov: FovArgs,
+    #[command(flatten)]
+    pub gmm: GmmArgs,
+    #[command(flatten)]
+    pub track: TrackArgs,
+    #[command(flatten)]
+    pub protocol: ProtocolArgs,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct MapCmdArgs {
+    #[command(flatten)]
+    pub poses: PoseArgs,
+    /// The scene.
+    #[arg(long, value_name = "FILE")]
+    pub scene: PathBuf,
+    /// The map to write (PLY with `attention`).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Only the frames up to this many seconds from the start.
+    #[arg(long, value_name = "SECONDS")]
+    pub until: Option<f64>,
+    #[command(flatten)]
+    pub fov: FovArgs,
+    #[command(flatten)]
+    pub map: MapArgs,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct FitArgs {
+    /// The attention map: a PLY with an `attention` property (from `attn map`).
+    #[arg(long, value_name = "FILE")]
+    pub map: PathBuf,
+    /// Named targets to name the components after.
+    #[arg(long, value_name = "FILE")]
+    pub targets: Option<PathBuf>,
+    /// The model to write.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub gmm: GmmArgs,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct TrackCmdArgs {
+    #[command(flatten)]
+    pub poses: PoseArgs,
+    /// The scene.
+    #[arg(long, value_name = "FILE")]
+    pub scene: PathBuf,
+    /// The model (from `attn fit` or `attn run`); without it, --targets are tracked directly.
+    #[arg(long, value_name = "FILE", required_unless_present = "targets")]
+    pub model: Option<PathBuf>,
+    /// Named targets: bookkeeping per target, or the targets to track without a model.
+    #[arg(long, value_name = "FILE")]
+    pub targets: Option<PathBuf>,
+    /// Where to write track.csv and summary.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Format of the per-frame track.
+    #[arg(long, value_enum, default_value_t = TrackFormat::Csv)]
+    pub format: TrackFormat,
+    #[command(flatten)]
+    pub fov: FovArgs,
+    #[command(flatten)]
+    pub track: TrackArgs,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct InspectArgs {
+    /// The file: .mcap, .csv, .jsonl, .ply, .pcd, .xyz or a targets .json.
+    pub file: PathBuf,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// The scenario: office (seated at a desk) or search (walking a room with bottles).
+    #[arg(long, default_value = "office")]
+    pub preset: String,
+    /// The seed: varies the layout, the visit order and the durations.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Session length, minutes.
+    #[arg(long, default_value_t = 6.0)]
+    pub minutes: f64,
+    /// Frame rate, Hz.
+    #[arg(long, default_value_t = 30.0)]
+    pub hz: f64,
+    /// Write the head as a TF chain (world → base → head on /tf, /tf_static) instead of PoseStamped.
+    #[arg(long)]
+    pub tf: bool,
+    /// Pose file format: mcap (ROS 2) or openface (CSV as OpenFace writes it, plus camera.json).
+    #[arg(long, default_value = "mcap")]
+    pub format: String,
+    /// A perfect head tracker: no noise, dropouts, glitches or head–eye decoupling.
+    #[arg(long)]
+    pub ideal: bool,
+    /// Where to write.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// The track (track.csv or track.jsonl from `attn run` / `attn track`).
+    #[arg(long, value_name = "FILE")]
+    pub track: PathBuf,
+    /// Ground truth: `timestamp_ns,target,pose_valid` (from `attn simulate` or your annotation).
+    #[arg(long, value_name = "FILE")]
+    pub labels: PathBuf,
+    /// Leave out the first SECONDS (the training window, as the paper does).
+    #[arg(long, default_value_t = 0.0, value_name = "SECONDS")]
+    pub skip_seconds: f64,
+    /// With the scene and the model: the distance of each GMM mean from its target's centroid.
+    #[arg(long, value_name = "FILE", requires_all = ["model", "scene"])]
+    pub targets: Option<PathBuf>,
+    /// The model (model.json) for --targets.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// The scene for --targets.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}

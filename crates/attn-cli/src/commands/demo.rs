@@ -1,0 +1,96 @@
+//! `attn demo`: simulate an office session, run the pipeline, show what it found.
+
+use std::io::Write;
+
+use anyhow::Result;
+use attn_sim::{Preset, SimParams, simulate};
+
+use crate::cli::{DemoArgs, TrackFormat};
+use crate::commands::Outcome;
+use crate::commands::eval::{mean_displacement, score};
+use crate::commands::simulate::{labels, write_scenario};
+use crate::context::Ctx;
+use crate::options::Pipeline;
+
+pub fn run(ctx: &Ctx, args: DemoArgs) -> Result<Outcome> {
+    let params = SimParams { minutes: args.minutes, ..SimParams::new(Preset::Office, args.seed) };
+    let s = simulate(&params).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let input = args.out.join("input");
+    let pose_file = write_scenario(&input, &s, false, false)?;
+    ctx.note(format!(
+        "simulated a {:.0}-minute office session (seed {}) into {}",
+        args.minutes,
+        args.seed,
+        input.display()
+    ));
+    // from the files, as a user would
+    let log = attn_io::poses::read_poses(&pose_file, &attn_io::poses::PoseOptions::default())?.remove(0);
+    let scene = attn_io::cloud::read_cloud(&input.join("scene.ply"))?;
+    let targets = attn_io::targets::read_targets(&input.join("targets.json"))?.targets;
+    let index = std::sync::Arc::new(attn_core::PointCloud::new(&scene.points)?);
+    let Pipeline { fov, protocol, .. } = crate::options::default_pipeline(index.bounds())?;
+    let start = std::time::Instant::now();
+    let result = attn_core::run_protocol(index.clone(), fov.check()?, &log.poses, &targets, &protocol)?;
+    let took = start.elapsed();
+    let report = log.report.clone();
+    let inputs = crate::output::Inputs {
+        poses_file: &pose_file,
+        pose_source: &log.source,
+        head_axes: log.head_axes.to_string(),
+        scene_file: &input.join("scene.ply"),
+        points: &scene.points,
+        finite_points: index.len(),
+        fov: &fov,
+        poses: &log.poses,
+        config: serde_json::json!({"demo": true, "fov": fov}),
+        report: &report,
+    };
+    let written = crate::output::write_all(&args.out, &inputs, &result, TrackFormat::Csv, true)?;
+    let track = crate::output::track_table(&result);
+    let e = score(&track, &labels(&s), protocol.train_seconds);
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "attn demo: {} frames of head poses, {} scene points, tracked in {:.2} s",
+        log.poses.len(),
+        scene.points.len(),
+        took.as_secs_f64()
+    )?;
+    if let Some(m) = &result.model {
+        writeln!(out, "\ntargets found (GMM, K = {} by BIC) against the scene's objects:", m.k())?;
+        let d = mean_displacement(m, &targets, &scene.points);
+        for t in &targets {
+            let found = m.components.iter().filter(|c| c.name == t.name).count();
+            let dist = d
+                .iter()
+                .find(|(n, _)| *n == t.name)
+                .map_or_else(|| "not found".to_owned(), |(_, v)| format!("mean {:.1} cm from its centroid", v * 100.0));
+            writeln!(out, "  {:<10} {} component(s), {dist}", t.name, found)?;
+        }
+        let none = m.components.iter().filter(|c| c.name == "none").count();
+        writeln!(out, "  {:<10} {none} component(s) on walls, desk and floor", "none")?;
+    }
+    writeln!(out, "\ndwell per target:")?;
+    crate::output::print_report(&result, &mut out)?;
+    writeln!(out, "\nagreement with the truth after the {:.0} s training window:", protocol.train_seconds)?;
+    writeln!(
+        out,
+        "  accuracy {:.3}, Cohen's κ {:.3} on frames with a trustworthy pose (κ {:.3} on all)",
+        e.accuracy_valid, e.kappa_valid, e.kappa
+    )?;
+    writeln!(
+        out,
+        "  head-tracker failure {:.1} %, tracker failure {:.1} %, framework failure {:.1} %",
+        e.head_tracker_failure_pct, e.tracker_failure_pct, e.framework_failure_pct
+    )?;
+    for t in &e.targets {
+        writeln!(out, "  {:<10} κ {:.3}  recall {:.3}", t.name, t.kappa_valid, t.recall)?;
+    }
+    writeln!(out, "\nwrote {}", written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))?;
+    writeln!(
+        out,
+        "open {} in Foxglove to see the attention map, the targets and the head",
+        args.out.join("viz.mcap").display()
+    )?;
+    Ok(Outcome::Success)
+}

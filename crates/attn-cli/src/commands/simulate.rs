@@ -1,0 +1,105 @@
+//! `attn simulate`: a scenario with ground truth, in the formats of real logs.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use attn_core::eval::Label;
+use attn_sim::{Behaviour, Preset, Scenario, SimParams, simulate};
+
+use crate::cli::SimulateArgs;
+use crate::commands::Outcome;
+use crate::context::Ctx;
+
+/// The labels of a scenario (one per frame).
+pub fn labels(s: &Scenario) -> Vec<Label> {
+    s.frames
+        .t_ns
+        .iter()
+        .zip(&s.frames.label)
+        .zip(&s.frames.pose_valid)
+        .map(|((&t, l), &v)| Label {
+            timestamp_ns: t,
+            target: l.map_or_else(|| "none".to_owned(), |k| s.targets[k].name.clone()),
+            pose_valid: v,
+        })
+        .collect()
+}
+
+/// Writes a scenario into `dir`: poses (mcap PoseStamped, TF or OpenFace CSV), scene.ply,
+/// targets.json, labels.csv. Returns the pose file.
+pub fn write_scenario(dir: &Path, s: &Scenario, tf: bool, openface: bool) -> Result<std::path::PathBuf> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let poses = s.frames.measured_poses();
+    let pose_file = if openface {
+        let p = dir.join("poses.csv");
+        let cam: nalgebra::Isometry3<f64> = nalgebra::convert(s.camera);
+        attn_io::write::write_openface_csv(&p, &poses, &cam)?;
+        let q = cam.rotation;
+        let camera = serde_json::json!({"position": [cam.translation.x, cam.translation.y, cam.translation.z], "orientation_xyzw": [q.i, q.j, q.k, q.w]});
+        attn_io::write::write_json(&dir.join("camera.json"), &camera)?;
+        p
+    } else if tf {
+        let p = dir.join("poses.mcap");
+        attn_io::write::write_tf_chain(&p, "world", "base", "head", &poses)?;
+        p
+    } else {
+        let p = dir.join("poses.mcap");
+        attn_io::write::write_pose_stamped(&p, "/head/pose", "world", &poses, 5_000_000)?;
+        p
+    };
+    attn_io::cloud::write_ply(&dir.join("scene.ply"), &s.points, None)?;
+    attn_io::targets::write_targets(
+        &dir.join("targets.json"),
+        &attn_io::targets::Targets { frame_id: "world".into(), targets: s.targets.clone() },
+    )?;
+    attn_io::write::write_labels(&dir.join("labels.csv"), &labels(s))?;
+    Ok(pose_file)
+}
+
+pub fn run(_ctx: &Ctx, args: SimulateArgs) -> Result<Outcome> {
+    let preset: Preset = args.preset.parse().map_err(|e: attn_sim::SimError| anyhow::anyhow!("--preset: {e}"))?;
+    let openface = match args.format.as_str() {
+        "mcap" => false,
+        "openface" => true,
+        other => bail!("--format `{other}`: expected mcap or openface"),
+    };
+    let mut params = SimParams { minutes: args.minutes, hz: args.hz, ..SimParams::new(preset, args.seed) };
+    if args.ideal {
+        params.behaviour = Behaviour::ideal();
+    }
+    let start = std::time::Instant::now();
+    let s = simulate(&params).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let took = start.elapsed();
+    let pose_file = write_scenario(&args.out, &s, args.tf, openface)?;
+    let valid = s.frames.pose_valid.iter().filter(|v| **v).count();
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "{:?} seed {}: {} frames at {} Hz ({} with a trustworthy pose), {} scene points, {} targets ({}), simulated in {:.0} ms",
+        preset,
+        args.seed,
+        s.frames.t_ns.len(),
+        args.hz,
+        valid,
+        s.points.len(),
+        s.targets.len(),
+        s.targets.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", "),
+        took.as_secs_f64() * 1e3
+    )?;
+    writeln!(
+        out,
+        "wrote {}, scene.ply, targets.json, labels.csv in {}",
+        pose_file.file_name().map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+        args.out.display()
+    )?;
+    if openface {
+        writeln!(
+            out,
+            "read it with: attn run --poses {} --camera-pose {} ...",
+            pose_file.display(),
+            args.out.join("camera.json").display()
+        )?;
+    }
+    Ok(Outcome::Success)
+}

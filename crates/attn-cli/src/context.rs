@@ -1,0 +1,69 @@
+//! What every command shares: verbosity, colour, whether to draw progress bars.
+
+use std::io::IsTerminal;
+
+use crate::cli::{Color, GlobalArgs};
+
+/// The context of a command.
+#[derive(Debug, Clone)]
+pub struct Ctx {
+    /// `-q`: only errors.
+    pub quiet: bool,
+    /// Progress bars (stderr is a terminal and not quiet).
+    pub progress: bool,
+    /// Colour on stdout.
+    pub color: bool,
+}
+
+impl Ctx {
+    pub fn new(g: &GlobalArgs) -> Self {
+        let tty = std::io::stderr().is_terminal();
+        let color = match g.color {
+            Color::Always => true,
+            Color::Never => false,
+            Color::Auto => std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
+        };
+        Ctx { quiet: g.quiet, progress: tty && !g.quiet, color }
+    }
+
+    /// A progress bar over `len` steps (hidden unless stderr is a terminal).
+    pub fn bar(&self, len: u64, what: &str) -> indicatif::ProgressBar {
+        if !self.progress {
+            return indicatif::ProgressBar::hidden();
+        }
+        let bar = indicatif::ProgressBar::new(len);
+        if let Ok(style) = indicatif::ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {eta}") {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_message(what.to_owned());
+        bar
+    }
+
+    /// A note on stderr, unless quiet.
+    pub fn note(&self, text: impl AsRef<str>) {
+        if !self.quiet {
+            eprintln!("{}", text.as_ref());
+        }
+    }
+}
+
+/// Logging on stderr: warnings by default, `-v` info, `-vv` debug, `-vvv` trace, `-q` errors.
+pub fn init_logging(g: &GlobalArgs) {
+    let level = if g.quiet {
+        log::LevelFilter::Error
+    } else {
+        match g.verbose {
+            0 => log::LevelFilter::Warn,
+            1 => log::LevelFilter::Info,
+            2 => log::LevelFilter::Debug,
+            _ => log::LevelFilter::Trace,
+        }
+    };
+    env_logger::Builder::new().filter_level(level).format_target(false).format_timestamp(None).init();
+}
+
+/// Whether an error is a closed stdout (`attn inspect x | head`), which is not a failure.
+pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain()
+        .any(|e| e.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
+}

@@ -1,0 +1,389 @@
+//! Option groups shared by the commands, and their conversion to the core's parameters.
+//!
+//! The defaults here are attn's defaults (chosen by evaluation, docs/evaluation.md); `--paper`
+//! switches to Veronese et al.'s configuration.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use attn_core::gmm::WeightModel;
+use attn_core::{
+    Accumulation, Components, Envelope, Evidence, FovParams, GmmParams, HeadAxes, HmmParams, Kernel, MapParams,
+    OcclusionParams, ProtocolParams, Refit, TrackerParams,
+};
+use attn_io::poses::{PoseOptions, TimeSource};
+use clap::{Args, ValueEnum};
+
+/// Where the head poses come from.
+#[derive(Debug, Clone, Args)]
+pub struct PoseArgs {
+    /// The head-pose log: .mcap (ROS 2 or Foxglove), OpenFace .csv, or a pose table .csv/.jsonl.
+    #[arg(long, value_name = "FILE")]
+    pub poses: PathBuf,
+    /// MCAP: the topic with the poses (default: the one pose-like topic in the file).
+    #[arg(long, value_name = "TOPIC")]
+    pub topic: Option<String>,
+    /// MCAP: read a TF tree and use this frame as the head (for example `head` or `base_link`).
+    #[arg(long, value_name = "FRAME")]
+    pub frame: Option<String>,
+    /// MCAP with --frame: the world frame (default: the root of the head frame's tree).
+    #[arg(long, value_name = "FRAME", requires = "frame")]
+    pub world_frame: Option<String>,
+    /// MCAP: stamp frames with the message header (the measurement) or the log time.
+    #[arg(long, value_enum, default_value_t = TimeArg::Header)]
+    pub time: TimeArg,
+    /// The axes of the source's head frame [default: rep103 for MCAP, openface for OpenFace, optical for pose tables].
+    #[arg(long, value_enum)]
+    pub head_axes: Option<AxesArg>,
+    /// OpenFace: the camera's pose in the world, `x,y,z,qx,qy,qz,qw` (metres; camera in optical axes), or a JSON file.
+    #[arg(long, value_name = "POSE")]
+    pub camera_pose: Option<String>,
+    /// OpenFace: frames with a lower confidence are "no pose".
+    #[arg(long, default_value_t = 0.5, value_name = "C")]
+    pub min_confidence: f64,
+    /// OpenFace with several faces: the face to track (default: every face, each in its own folder).
+    #[arg(long, value_name = "ID")]
+    pub face_id: Option<u32>,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum TimeArg {
+    Header,
+    Log,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum AxesArg {
+    /// ROS REP 103 / Foxglove: x forward, y left, z up.
+    Rep103,
+    /// Camera-style: z forward, x right, y down.
+    Optical,
+    /// OpenFace: the pose's −z is the line of sight, y down.
+    Openface,
+}
+
+impl From<AxesArg> for HeadAxes {
+    fn from(a: AxesArg) -> Self {
+        match a {
+            AxesArg::Rep103 => HeadAxes::Rep103,
+            AxesArg::Optical => HeadAxes::Optical,
+            AxesArg::Openface => HeadAxes::OpenFace,
+        }
+    }
+}
+
+impl PoseArgs {
+    pub fn options(&self) -> Result<PoseOptions> {
+        let camera_pose = match &self.camera_pose {
+            Some(text) => Some(attn_io::targets::parse_camera_pose(text).context("reading --camera-pose")?),
+            None => None,
+        };
+        Ok(PoseOptions {
+            topic: self.topic.clone(),
+            frame: self.frame.clone(),
+            world_frame: self.world_frame.clone(),
+            time: match self.time {
+                TimeArg::Header => TimeSource::Header,
+                TimeArg::Log => TimeSource::Log,
+            },
+            head_axes: self.head_axes.map(HeadAxes::from),
+            camera_pose,
+            min_confidence: self.min_confidence,
+            ..PoseOptions::default()
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum EnvelopeArg {
+    Pyramid,
+    Cone,
+    Cylinder,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum KernelArg {
+    Gaussian,
+    Uniform,
+    Taper,
+}
+
+/// The field of view.
+#[derive(Debug, Clone, Args)]
+pub struct FovArgs {
+    /// The envelope: a pyramid (α_h × α_v), a cone (α) or a cylinder (radius).
+    #[arg(long, value_enum, default_value_t = EnvelopeArg::Pyramid)]
+    pub envelope: EnvelopeArg,
+    /// Full aperture in degrees (horizontal for the pyramid).
+    #[arg(long, default_value_t = 60.0, value_name = "DEG")]
+    pub aperture_deg: f64,
+    /// Pyramid: vertical aperture in degrees [default: --aperture-deg].
+    #[arg(long, value_name = "DEG")]
+    pub aperture_v_deg: Option<f64>,
+    /// Cylinder radius, metres.
+    #[arg(long, default_value_t = 0.15, value_name = "M")]
+    pub radius: f64,
+    /// How attention spreads over the envelope.
+    #[arg(long, value_enum, default_value_t = KernelArg::Gaussian)]
+    pub kernel: KernelArg,
+    /// Gaussian kernel: τ, the envelope's aperture over the Gaussian's (Veronese's τ).
+    #[arg(long, default_value_t = 8.0)]
+    pub tau: f64,
+    /// Near plane, metres.
+    #[arg(long, default_value_t = 0.05, value_name = "M")]
+    pub near: f64,
+    /// Far plane, metres.
+    #[arg(long, default_value_t = 5.0, value_name = "M")]
+    pub far: f64,
+    /// Points hidden behind a nearer surface get no attention (a depth buffer; about twice the cost).
+    #[arg(long)]
+    pub occlusion: bool,
+    /// Occlusion: depth-buffer cells per side.
+    #[arg(long, default_value_t = 128, value_name = "N", requires = "occlusion")]
+    pub occlusion_resolution: u32,
+}
+
+impl FovArgs {
+    pub fn params(&self) -> Result<FovParams> {
+        let envelope = match self.envelope {
+            EnvelopeArg::Pyramid => {
+                Envelope::pyramid_deg(self.aperture_deg, self.aperture_v_deg.unwrap_or(self.aperture_deg))
+            }
+            EnvelopeArg::Cone => Envelope::cone_deg(self.aperture_deg),
+            EnvelopeArg::Cylinder => Envelope::cylinder(self.radius),
+        };
+        let kernel = match self.kernel {
+            KernelArg::Gaussian => Kernel::Gaussian { tau: self.tau },
+            KernelArg::Uniform => Kernel::Uniform,
+            KernelArg::Taper => Kernel::Taper,
+        };
+        let p = FovParams::new(envelope).kernel(kernel).near(self.near).far(self.far);
+        p.check().context("checking the field of view")?;
+        Ok(p)
+    }
+
+    pub fn occlusion(&self) -> Option<OcclusionParams> {
+        self.occlusion.then(|| OcclusionParams { resolution: self.occlusion_resolution, ..OcclusionParams::default() })
+    }
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ModeArg {
+    Cumulative,
+    Immediate,
+    Decay,
+    Window,
+}
+
+/// How the attention map accumulates.
+#[derive(Debug, Clone, Args)]
+pub struct MapArgs {
+    /// Temporal accumulation of the map.
+    #[arg(long, value_enum, default_value_t = ModeArg::Cumulative)]
+    pub mode: ModeArg,
+    /// Decay mode: half-life, seconds.
+    #[arg(long, default_value_t = 2.0, value_name = "S")]
+    pub half_life: f64,
+    /// Window mode: width, seconds.
+    #[arg(long, default_value_t = 1.0, value_name = "S")]
+    pub window: f64,
+}
+
+impl MapArgs {
+    pub fn accumulation(&self) -> Accumulation {
+        match self.mode {
+            ModeArg::Cumulative => Accumulation::Cumulative,
+            ModeArg::Immediate => Accumulation::Immediate,
+            ModeArg::Decay => Accumulation::Decay { half_life: self.half_life },
+            ModeArg::Window => Accumulation::Window { width: self.window },
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum WeightModelArg {
+    /// A point of weight w counts as w points (a proper EM).
+    Repeated,
+    /// Veronese eq. 10 literally.
+    Grouped,
+}
+
+/// The weighted GMM.
+#[derive(Debug, Clone, Args)]
+pub struct GmmArgs {
+    /// Exactly K components (default: choose K by BIC over --k-range).
+    #[arg(long, value_name = "K", conflicts_with = "k_range")]
+    pub k: Option<usize>,
+    /// The range of K tried by BIC, `MIN-MAX`.
+    #[arg(long, value_name = "MIN-MAX", default_value = defaults::K_RANGE)]
+    pub k_range: String,
+    /// How attention weights enter the mixture.
+    #[arg(long, value_enum, default_value_t = WeightModelArg::Repeated)]
+    pub weight_model: WeightModelArg,
+    /// Seed of the k-means++ initialisation.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Initialisations per K; the best fit is kept.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub n_init: usize,
+    /// Add a uniform background component over the scene's bounding box.
+    #[arg(long)]
+    pub background: bool,
+}
+
+impl GmmArgs {
+    pub fn params(&self, bounds: ([f32; 3], [f32; 3])) -> Result<GmmParams> {
+        let components = match self.k {
+            Some(k) => Components::Fixed(k),
+            None => {
+                let (a, b) = self
+                    .k_range
+                    .split_once(['-', ':'])
+                    .with_context(|| format!("--k-range `{}`: expected MIN-MAX, for example 2-8", self.k_range))?;
+                let (min, max) = (a.trim().parse::<usize>(), b.trim().parse::<usize>());
+                let (Ok(min), Ok(max)) = (min, max) else {
+                    bail!("--k-range `{}`: expected MIN-MAX, for example 2-8", self.k_range)
+                };
+                Components::Bic { min, max }
+            }
+        };
+        let mut p = GmmParams::new(components)
+            .weight_model(match self.weight_model {
+                WeightModelArg::Repeated => WeightModel::Repeated,
+                WeightModelArg::Grouped => WeightModel::Grouped,
+            })
+            .seed(self.seed)
+            .n_init(self.n_init);
+        if self.background {
+            let pad = 0.01;
+            let (lo, hi) = bounds;
+            p = p.background(lo.map(|v| f64::from(v) - pad), hi.map(|v| f64::from(v) + pad));
+        }
+        p.check().context("checking the GMM options")?;
+        Ok(p)
+    }
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum EvidenceArg {
+    /// Veronese eq. 15: Σ v log N.
+    Raw,
+    /// Eq. 15 with the frame's attention normalised to sum 1.
+    Normalized,
+    /// Each attended point votes for its most probable component (robust).
+    Vote,
+}
+
+/// The per-frame tracker and the protocol.
+#[derive(Debug, Clone, Args)]
+pub struct TrackArgs {
+    /// How a frame's attention becomes evidence for each target.
+    #[arg(long, value_enum, default_value_t = defaults::EVIDENCE)]
+    pub evidence: EvidenceArg,
+    /// Smooth the target over time with a sticky HMM (suppresses brief glances).
+    #[arg(long, default_value_t = defaults::HMM, action = clap::ArgAction::Set, value_name = "BOOL")]
+    pub hmm: bool,
+    /// HMM: dwell time constant, seconds.
+    #[arg(long, default_value_t = 0.5, value_name = "S")]
+    pub dwell: f64,
+    /// HMM: the largest log-likelihood ratio one frame may contribute, nats.
+    #[arg(long, default_value_t = 1.0, value_name = "NATS")]
+    pub max_evidence: f64,
+    /// Use the GMM's background component as a "none" state (needs --background).
+    #[arg(long)]
+    pub background_state: bool,
+}
+
+impl TrackArgs {
+    pub fn params(&self) -> TrackerParams {
+        TrackerParams::paper()
+            .evidence(match self.evidence {
+                EvidenceArg::Raw => Evidence::Raw,
+                EvidenceArg::Normalized => Evidence::Normalized,
+                EvidenceArg::Vote => Evidence::Vote,
+            })
+            .background(self.background_state)
+            .hmm(self.hmm.then_some(HmmParams { dwell: self.dwell, max_evidence: self.max_evidence }))
+    }
+}
+
+/// The protocol: training window and refits.
+#[derive(Debug, Clone, Args)]
+pub struct ProtocolArgs {
+    /// Length of the training window: the GMM is fitted on the first SECONDS of the log.
+    #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
+    pub train_seconds: f64,
+    /// Refit every SECONDS after the training window, warm-started (0: fit once, as the paper).
+    #[arg(long, default_value_t = defaults::REFIT_EVERY, value_name = "SECONDS")]
+    pub refit_every: f64,
+}
+
+impl ProtocolArgs {
+    pub fn refit(&self) -> Refit {
+        if self.refit_every > 0.0 { Refit::Every { seconds: self.refit_every } } else { Refit::Once }
+    }
+}
+
+/// The defaults that evaluation chose (docs/evaluation.md).
+pub mod defaults {
+    use super::EvidenceArg;
+    /// The K range tried by BIC.
+    pub const K_RANGE: &str = "2-12";
+    /// The evidence.
+    pub const EVIDENCE: EvidenceArg = EvidenceArg::Vote;
+    /// The HMM filter.
+    pub const HMM: bool = true;
+    /// Refit period, seconds (0 = fit once).
+    pub const REFIT_EVERY: f64 = 30.0;
+}
+
+/// Everything `run` needs, as core parameters.
+pub struct Pipeline {
+    pub fov: FovParams,
+    pub map: MapParams,
+    pub protocol: ProtocolParams,
+}
+
+/// Builds the pipeline's parameters; `--paper` overrides the tracker and protocol choices with
+/// the paper's: eq. 15 with raw evidence, no HMM, fit once, K by BIC over 2–8.
+pub fn pipeline(
+    fov: &FovArgs,
+    gmm: &GmmArgs,
+    track: &TrackArgs,
+    protocol: &ProtocolArgs,
+    paper: bool,
+    bounds: ([f32; 3], [f32; 3]),
+) -> Result<Pipeline> {
+    let fov_params = fov.params()?;
+    let mut map = MapParams::new(Accumulation::Cumulative);
+    map.occlusion = fov.occlusion();
+    let mut p = ProtocolParams::paper();
+    p.train_seconds = protocol.train_seconds;
+    p.map = map;
+    if paper {
+        p.gmm = GmmParams { components: Components::Bic { min: 2, max: 8 }, ..gmm.params(bounds)? };
+    } else {
+        p.gmm = gmm.params(bounds)?;
+        p.tracker = track.params();
+        p.refit = protocol.refit();
+    }
+    Ok(Pipeline { fov: fov_params, map, protocol: p })
+}
+
+/// The pipeline with every default (what `attn run` does without options).
+pub fn default_pipeline(bounds: ([f32; 3], [f32; 3])) -> Result<Pipeline> {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Defaults {
+        #[command(flatten)]
+        fov: FovArgs,
+        #[command(flatten)]
+        gmm: GmmArgs,
+        #[command(flatten)]
+        track: TrackArgs,
+        #[command(flatten)]
+        protocol: ProtocolArgs,
+    }
+    let d = Defaults::try_parse_from(["attn"]).map_err(|e| anyhow::anyhow!("{e}"))?;
+    pipeline(&d.fov, &d.gmm, &d.track, &d.protocol, false, bounds)
+}

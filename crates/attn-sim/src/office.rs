@@ -1,0 +1,190 @@
+//! The `office` preset (Veronese et al.'s study): a person seated at a desk with a screen on the
+//! left, question sheets in front, a building-blocks object on the right, keyboard and mouse.
+
+use attn_core::{NamedTarget, TargetShape};
+use nalgebra::Vector3;
+use rand::Rng;
+use rand_distr::{Distribution, LogNormal};
+use rand_pcg::Pcg64;
+
+use crate::behaviour::Fixation;
+use crate::surfaces::box_surface;
+
+/// The seated person's eye.
+pub const EYE: [f64; 3] = [0.0, 0.0, 1.2];
+
+/// An object of the desk: its boxes (for points) and its target volume.
+struct Object {
+    name: &'static str,
+    boxes: Vec<(Vector3<f64>, Vector3<f64>, f64)>,
+    target: TargetShape,
+    /// Selection weight, mean dwell (s), whether it is read.
+    weight: f64,
+    dwell_s: f64,
+    reading: bool,
+}
+
+pub(crate) struct Office {
+    pub(crate) points: Vec<[f32; 3]>,
+    pub(crate) targets: Vec<NamedTarget>,
+    objects: Vec<Object>,
+}
+
+fn jitter(rng: &mut Pcg64, amount: f64) -> f64 {
+    rng.random_range(-amount..=amount)
+}
+
+/// The volume around a box (2 cm margin), turned as the box.
+fn around(center: Vector3<f64>, size: Vector3<f64>, yaw: f64) -> TargetShape {
+    TargetShape::box_with_yaw(center.into(), (size + Vector3::repeat(0.04)).into(), yaw.to_degrees())
+}
+
+pub(crate) fn build(rng: &mut Pcg64) -> Office {
+    let eye = Vector3::from(EYE);
+    let mut objects = Vec::new();
+    // screen on the left, facing the person
+    let sc = Vector3::new(-0.5 + jitter(rng, 0.06), 0.75 + jitter(rng, 0.05), 1.05 + jitter(rng, 0.03));
+    let d = sc - eye;
+    let yaw = (-d.x).atan2(d.y);
+    let ss = Vector3::new(0.55, 0.03, 0.34);
+    objects.push(Object {
+        name: "screen",
+        boxes: vec![(sc, ss, yaw)],
+        target: around(sc, ss, yaw),
+        weight: 0.30,
+        dwell_s: 4.0,
+        reading: false,
+    });
+    // the question sheets in front
+    let hc = Vector3::new(jitter(rng, 0.05), 0.42 + jitter(rng, 0.03), 0.755);
+    let hs = Vector3::new(0.30, 0.21, 0.01);
+    objects.push(Object {
+        name: "sheet",
+        boxes: vec![(hc, hs, 0.0)],
+        target: around(hc, hs, 0.0),
+        weight: 0.30,
+        dwell_s: 5.0,
+        reading: true,
+    });
+    // the building blocks on the right: six small cubes
+    let bc = Vector3::new(0.45 + jitter(rng, 0.06), 0.55 + jitter(rng, 0.05), 0.75);
+    let cubes: Vec<(Vector3<f64>, Vector3<f64>, f64)> =
+        [(-0.05, -0.03, 0), (0.0, -0.03, 0), (0.05, -0.03, 0), (-0.025, 0.03, 0), (0.025, 0.03, 0), (0.0, 0.0, 1)]
+            .iter()
+            .map(|&(x, y, level): &(f64, f64, i32)| {
+                (bc + Vector3::new(x, y, 0.025 + 0.05 * f64::from(level)), Vector3::repeat(0.05), 0.3)
+            })
+            .collect();
+    objects.push(Object {
+        name: "blocks",
+        boxes: cubes,
+        target: TargetShape::box_with_yaw((bc + Vector3::new(0.0, 0.0, 0.05)).into(), [0.2, 0.16, 0.12], 17.0),
+        weight: 0.25,
+        dwell_s: 4.0,
+        reading: false,
+    });
+    // keyboard and mouse
+    let kc = Vector3::new(-0.22, 0.45, 0.76);
+    let ks = Vector3::new(0.44, 0.14, 0.025);
+    objects.push(Object {
+        name: "keyboard",
+        boxes: vec![(kc, ks, 0.35)],
+        target: around(kc, ks, 0.35),
+        weight: 0.10,
+        dwell_s: 1.2,
+        reading: false,
+    });
+    let mc = Vector3::new(0.2, 0.36, 0.765);
+    let ms = Vector3::new(0.06, 0.10, 0.035);
+    objects.push(Object {
+        name: "mouse",
+        boxes: vec![(mc, ms, 0.0)],
+        target: around(mc, ms, 0.0),
+        weight: 0.05,
+        dwell_s: 0.8,
+        reading: false,
+    });
+
+    let mut points = Vec::new();
+    for o in &objects {
+        for &(c, s, y) in &o.boxes {
+            box_surface(c, s, y, 0.02, rng, &mut points);
+        }
+    }
+    // the desk, the room
+    box_surface(Vector3::new(0.0, 0.6, 0.735), Vector3::new(1.6, 0.8, 0.03), 0.0, 0.04, rng, &mut points);
+    box_surface(Vector3::new(0.0, 1.8, 1.25), Vector3::new(4.0, 0.02, 2.5), 0.0, 0.06, rng, &mut points);
+    box_surface(Vector3::new(-1.6, 0.6, 1.25), Vector3::new(0.02, 2.8, 2.5), 0.0, 0.06, rng, &mut points);
+    box_surface(Vector3::new(1.6, 0.6, 1.25), Vector3::new(0.02, 2.8, 2.5), 0.0, 0.06, rng, &mut points);
+    box_surface(Vector3::new(0.0, 0.6, 0.0), Vector3::new(3.2, 2.8, 0.02), 0.0, 0.08, rng, &mut points);
+    let targets = objects
+        .iter()
+        .map(|o| NamedTarget {
+            name: o.name.into(),
+            shape: o.target.clone(),
+            action: o.reading.then(|| "reading".to_owned()),
+        })
+        .collect();
+    Office { points, targets, objects }
+}
+
+/// A random point inside a target box (where the eyes rest on it).
+fn gaze_on(target: &TargetShape, rng: &mut Pcg64) -> Vector3<f64> {
+    match target {
+        TargetShape::Box { center, size, rotation_xyzw: [x, y, z, w] } => {
+            let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(*w, *x, *y, *z));
+            // stay in the inner 60 % so that the point is on the object, not its margin
+            let local =
+                Vector3::new(jitter(rng, 0.3 * size[0]), jitter(rng, 0.3 * size[1]), jitter(rng, 0.3 * size[2]));
+            Vector3::from(*center) + q * local
+        }
+        TargetShape::Sphere { center, radius } => {
+            Vector3::from(*center) + Vector3::new(jitter(rng, 0.5), jitter(rng, 0.5), jitter(rng, 0.5)) * *radius
+        }
+    }
+}
+
+/// The fixation plan: targets by weight, never the same twice in a row, log-normal dwell times,
+/// occasional glances at the walls. With `late_blocks`, the blocks are left alone for the first
+/// `late_s` seconds (a session where an object is barely seen in the training window).
+pub(crate) fn plan(
+    office: &Office,
+    duration_s: f64,
+    glance_probability: f64,
+    late_blocks: Option<f64>,
+    rng: &mut Pcg64,
+) -> Vec<Fixation> {
+    let mut out = Vec::new();
+    let mut t = 0.0;
+    let mut last: Option<usize> = None;
+    while t < duration_s {
+        if rng.random::<f64>() < glance_probability && last.is_some() {
+            let gaze = Vector3::new(rng.random_range(-1.4..1.4), 1.79, rng.random_range(1.3..2.2));
+            out.push(Fixation { start_s: t, target: None, gaze, reading: false });
+            t += rng.random_range(0.4..0.9);
+            last = None;
+            continue;
+        }
+        let allowed = |j: usize| {
+            Some(j) != last && !(office.objects[j].name == "blocks" && late_blocks.is_some_and(|late| t < late))
+        };
+        let total: f64 = (0..office.objects.len()).filter(|&j| allowed(j)).map(|j| office.objects[j].weight).sum();
+        let mut u = rng.random::<f64>() * total;
+        let mut pick = 0;
+        for j in (0..office.objects.len()).filter(|&j| allowed(j)) {
+            pick = j;
+            if u < office.objects[j].weight {
+                break;
+            }
+            u -= office.objects[j].weight;
+        }
+        let o = &office.objects[pick];
+        let dwell = LogNormal::new(o.dwell_s.ln() - 0.125, 0.5)
+            .map_or(o.dwell_s, |d| d.sample(rng))
+            .clamp(0.4, 4.0 * o.dwell_s);
+        out.push(Fixation { start_s: t, target: Some(pick), gaze: gaze_on(&o.target, rng), reading: o.reading });
+        t += dwell;
+        last = Some(pick);
+    }
+    out
+}
