@@ -11,7 +11,7 @@ pub struct Ctx {
     pub quiet: bool,
     /// Progress bars (stderr is a terminal and not quiet).
     pub progress: bool,
-    /// Colour on stdout.
+    /// Colour in messages on stderr.
     pub color: bool,
 }
 
@@ -21,7 +21,7 @@ impl Ctx {
         let color = match g.color {
             Color::Always => true,
             Color::Never => false,
-            Color::Auto => std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
+            Color::Auto => tty && std::env::var_os("NO_COLOR").is_none(),
         };
         Ctx { quiet: g.quiet, progress: tty && !g.quiet, color }
     }
@@ -37,6 +37,11 @@ impl Ctx {
         }
         bar.set_message(what.to_owned());
         bar
+    }
+
+    /// The prefix of an error message (red when colour is on).
+    pub fn error_prefix(&self) -> &'static str {
+        if self.color { "\x1b[1;31mattn: error:\x1b[0m" } else { "attn: error:" }
     }
 
     /// A note on stderr, unless quiet.

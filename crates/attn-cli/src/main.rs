@@ -26,7 +26,7 @@ fn main() -> ExitCode {
         Ok(commands::Outcome::Warnings) => ExitCode::from(3),
         Err(err) if context::is_broken_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("attn: error: {err:#}");
+            eprintln!("{} {err:#}", ctx.error_prefix());
             ExitCode::FAILURE
         }
     }

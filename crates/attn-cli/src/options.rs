@@ -340,7 +340,6 @@ pub mod defaults {
 /// Everything `run` needs, as core parameters.
 pub struct Pipeline {
     pub fov: FovParams,
-    pub map: MapParams,
     pub protocol: ProtocolParams,
 }
 
@@ -367,7 +366,7 @@ pub fn pipeline(
         p.tracker = track.params();
         p.refit = protocol.refit();
     }
-    Ok(Pipeline { fov: fov_params, map, protocol: p })
+    Ok(Pipeline { fov: fov_params, protocol: p })
 }
 
 /// The pipeline with every default (what `attn run` does without options).

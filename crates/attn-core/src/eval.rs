@@ -213,7 +213,7 @@ pub fn evaluate(labels: &[Label], predicted: &[Predicted], skip_until_ns: u64, t
         kappa_valid: confusion_valid.kappa(),
         head_tracker_failure_pct: 100.0 * ratio(invalid, frames),
         tracker_failure_pct: 100.0 * ratio(wrong(&confusion_valid), confusion_valid.total()),
-        framework_failure_pct: 100.0 * ratio(wrong(&confusion) + 0, confusion.total()),
+        framework_failure_pct: 100.0 * ratio(wrong(&confusion), confusion.total()),
         targets,
         confusion_valid,
         confusion,

@@ -37,7 +37,7 @@ pub enum Start {
     /// Start from a model fitted before (no training window); refits, if any, start from it.
     Model {
         /// The model.
-        model: GaussianMixture,
+        model: Box<GaussianMixture>,
     },
     /// Track the named targets directly, without a GMM (posterior ∝ attention mass on each).
     NamedTargets,
@@ -156,7 +156,7 @@ pub fn run_protocol_with_progress(
         for pose in poses.iter().take_while(|p| p.timestamp_ns < train_end) {
             map.update(pose)?;
             trained += 1;
-            if trained % 256 == 0 {
+            if trained.is_multiple_of(256) {
                 progress(trained, total + trained);
             }
         }
@@ -172,7 +172,7 @@ pub fn run_protocol_with_progress(
         }
         Start::Model { model } => {
             model.validate()?;
-            Some(model.clone())
+            Some((**model).clone())
         }
         Start::NamedTargets => None,
     };
@@ -230,7 +230,7 @@ pub fn run_protocol_with_progress(
             }
         }
         let frame = tracker.update(pose)?;
-        if i % 256 == 0 {
+        if i.is_multiple_of(256) {
             progress(trained + i, total + trained);
         }
         let state_names = tracker.state_names();

@@ -8,7 +8,7 @@ use attn_io::poses::{PoseOptions, read_poses};
 
 use crate::util::shared;
 
-fn nearest<'a>(log: &'a [attn_core::HeadPose], t: u64) -> &'a attn_core::HeadPose {
+fn nearest(log: &[attn_core::HeadPose], t: u64) -> &attn_core::HeadPose {
     let i = log.partition_point(|p| p.timestamp_ns < t);
     let candidates = [i.saturating_sub(1), i.min(log.len() - 1)];
     candidates.iter().map(|&k| &log[k]).min_by_key(|p| p.timestamp_ns.abs_diff(t)).unwrap()

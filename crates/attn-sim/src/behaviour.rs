@@ -136,17 +136,27 @@ impl Frames {
     }
 }
 
-/// Renders fixations into frames at `hz` from `eye(t)` (the eye position over time).
+/// The session's clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Length, seconds.
+    pub duration_s: f64,
+    /// Frame rate.
+    pub hz: f64,
+    /// Time of the first frame, ns.
+    pub start_ns: u64,
+}
+
+/// Renders fixations into frames from `eye(t)` (the eye position over time).
 pub fn render(
     fixations: &[Fixation],
-    duration_s: f64,
-    hz: f64,
-    start_ns: u64,
+    timing: Timing,
     eye: &dyn Fn(f64) -> Vector3<f64>,
     rest: (f64, f64),
     behaviour: &Behaviour,
     rng: &mut Pcg64,
 ) -> Frames {
+    let Timing { duration_s, hz, start_ns } = timing;
     let n = (duration_s * hz).floor() as usize;
     let b = behaviour;
     // the head's target angles for each fixation

@@ -32,7 +32,7 @@ use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
-pub use behaviour::{Behaviour, Fixation, Frames, head_rotation, yaw_pitch};
+pub use behaviour::{Behaviour, Fixation, Frames, Timing, head_rotation, yaw_pitch};
 
 /// A scenario preset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -136,6 +136,7 @@ pub fn simulate(params: &SimParams) -> Result<Scenario, SimError> {
     let mut rng = Pcg64::seed_from_u64(params.seed);
     let duration = params.minutes * 60.0;
     let b = &params.behaviour;
+    let timing = behaviour::Timing { duration_s: duration, hz: params.hz, start_ns: params.start_ns };
     match params.preset {
         Preset::Office => {
             let office = office::build(&mut rng);
@@ -147,7 +148,7 @@ pub fn simulate(params: &SimParams) -> Result<Scenario, SimError> {
             };
             let rest = behaviour::yaw_pitch(&(Vector3::new(0.0, 0.6, 0.95) - eye));
             let frames =
-                behaviour::render(&fixations, duration, params.hz, params.start_ns, &eye_at, rest, b, &mut rng);
+                behaviour::render(&fixations, timing, &eye_at, rest, b, &mut rng);
             let mut points = office.points;
             surfaces::add_noise(&mut points, params.scene_noise_m, &mut rng);
             // the webcam on top of the screen area, looking back at the person
@@ -166,11 +167,7 @@ pub fn simulate(params: &SimParams) -> Result<Scenario, SimError> {
             // the head's rest direction follows the walk: render with a rest of "ahead"; the
             // decoupling gains act towards it
             let eye_at = |t: f64| search.eye(t);
-            let frames = behaviour::render(
-                &fixations,
-                duration,
-                params.hz,
-                params.start_ns,
+            let frames = behaviour::render(&fixations, timing,
                 &eye_at,
                 rest,
                 &Behaviour { head_gain_yaw: 1.0, ..b.clone() },

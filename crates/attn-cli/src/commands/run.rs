@@ -26,7 +26,7 @@ pub fn run(ctx: &Ctx, args: RunArgs) -> Result<Outcome> {
         let text = std::fs::read_to_string(m).with_context(|| format!("reading the model {}", m.display()))?;
         let model: attn_core::GaussianMixture =
             serde_json::from_str(&text).with_context(|| format!("parsing the model {}", m.display()))?;
-        pipe.protocol.start = Start::Model { model };
+        pipe.protocol.start = Start::Model { model: Box::new(model) };
     } else if args.no_gmm {
         pipe.protocol.start = Start::NamedTargets;
     }

@@ -1,0 +1,178 @@
+//! The `attn` process at its boundary: exit codes, help, errors on stderr, files written.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn attn(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_attn")).args(args).output().expect("attn runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn shared(name: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data").join(name);
+    if p.exists() {
+        Some(p)
+    } else {
+        eprintln!("skipped: {} not found (the shared data folder is only present in CI)", p.display());
+        None
+    }
+}
+
+fn simulate(dir: &Path, extra: &[&str]) {
+    let out = dir.to_str().unwrap();
+    let mut args = vec!["simulate", "--preset", "office", "--seed", "4", "--minutes", "2.5", "--out", out];
+    args.extend_from_slice(extra);
+    let o = attn(&args);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
+#[test]
+fn help_teaches_every_command() {
+    let o = attn(&["--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    let help = text(&o.stdout);
+    for c in ["demo", "run", "map", "fit", "track", "inspect", "simulate", "eval"] {
+        assert!(help.contains(c), "{help}");
+    }
+    for c in ["run", "map", "fit", "track", "inspect", "simulate", "eval", "demo"] {
+        let o = attn(&[c, "--help"]);
+        assert!(o.status.success());
+        assert!(text(&o.stdout).contains("Example"), "{c} --help has examples");
+    }
+    let run = text(&attn(&["run", "--help"]).stdout);
+    assert!(run.contains("--head-axes") && run.contains("rep103") && run.contains("--aperture-deg"));
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(attn(&["run"]).status.code(), Some(2));
+    assert_eq!(attn(&["frobnicate"]).status.code(), Some(2));
+    assert_eq!(attn(&["run", "--poses", "a", "--scene", "b", "--out", "c", "--envelope", "sphere"]).status.code(), Some(2));
+}
+
+#[test]
+fn errors_are_one_line_naming_the_file_and_exit_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nope.mcap");
+    let o = attn(&["inspect", missing.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(err.starts_with("attn: error: ") && err.contains("nope.mcap"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let Some(talker) = shared("mcap/talker.mcap") else { return };
+    let scene = dir.path().join("s.xyz");
+    std::fs::write(&scene, "0 0 0\n1 1 1\n").unwrap();
+    let o = attn(&["run", "--poses", talker.to_str().unwrap(), "--scene", scene.to_str().unwrap(), "--out", dir.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(err.contains("/topic (std_msgs/msg/String, cdr, 10 messages)") && err.contains("talker.mcap"), "{err}");
+    let o = attn(&["inspect", talker.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert!(text(&o.stdout).contains("rcl_interfaces/msg/Log"));
+}
+
+#[test]
+fn simulate_run_and_eval_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = dir.path().join("sim");
+    simulate(&sim, &[]);
+    for f in ["poses.mcap", "scene.ply", "targets.json", "labels.csv"] {
+        assert!(sim.join(f).exists(), "{f}");
+    }
+    let out = dir.path().join("out");
+    let p = |f: &str| sim.join(f).to_str().unwrap().to_owned();
+    let o = attn(&["run", "--poses", &p("poses.mcap"), "--scene", &p("scene.ply"), "--targets", &p("targets.json"), "--train-seconds", "40", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in ["track.csv", "model.json", "summary.json", "attention_map.ply", "viz.mcap"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let track = std::fs::read_to_string(out.join("track.csv")).unwrap();
+    let header = track.lines().next().unwrap();
+    assert!(header.starts_with("timestamp_ns,target,confidence,state,p_screen,p_sheet,p_blocks"), "{header}");
+    assert!(header.ends_with(",p_none"));
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["data_loss"]["lost"], false);
+    assert!(summary["targets"].as_array().unwrap().iter().any(|t| t["name"] == "screen" && t["dwell_s"].as_f64().unwrap() > 10.0));
+    let o = attn(&["eval", "--track", out.join("track.csv").to_str().unwrap(), "--labels", &p("labels.csv"), "--skip-seconds", "40", "--json"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let screen = e["targets"].as_array().unwrap().iter().find(|t| t["name"] == "screen").unwrap();
+    assert!(screen["recall"].as_f64().unwrap() > 0.7, "{screen}");
+    // the steps one by one: map, fit, track
+    let map = dir.path().join("map.ply");
+    let o = attn(&["map", "--poses", &p("poses.mcap"), "--scene", &p("scene.ply"), "--until", "40", "--out", map.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let model = dir.path().join("model.json");
+    let o = attn(&["fit", "--map", map.to_str().unwrap(), "--targets", &p("targets.json"), "--out", model.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("screen"));
+    let t2 = dir.path().join("t2");
+    let o = attn(&["track", "--poses", &p("poses.mcap"), "--scene", &p("scene.ply"), "--model", model.to_str().unwrap(), "--targets", &p("targets.json"), "--out", t2.to_str().unwrap(), "--format", "jsonl"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(t2.join("track.jsonl").exists());
+    // named targets without a GMM
+    let t3 = dir.path().join("t3");
+    let o = attn(&["track", "--poses", &p("poses.mcap"), "--scene", &p("scene.ply"), "--targets", &p("targets.json"), "--out", t3.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
+#[test]
+fn openface_and_tf_sessions_read_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let of = dir.path().join("of");
+    simulate(&of, &["--format", "openface"]);
+    let cam = of.join("camera.json");
+    let o = attn(&["inspect", of.join("poses.csv").to_str().unwrap()]);
+    assert!(o.status.success() && text(&o.stdout).contains("OpenFace"), "{}", text(&o.stdout));
+    let out = dir.path().join("of_out");
+    let o = attn(&[
+        "run", "--poses", of.join("poses.csv").to_str().unwrap(), "--camera-pose", cam.to_str().unwrap(), "--scene",
+        of.join("scene.ply").to_str().unwrap(), "--targets", of.join("targets.json").to_str().unwrap(), "--train-seconds", "40",
+        "--out", out.to_str().unwrap(), "--no-viz",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let tf = dir.path().join("tf");
+    simulate(&tf, &["--tf"]);
+    let o = attn(&["inspect", tf.join("poses.mcap").to_str().unwrap()]);
+    assert!(text(&o.stdout).contains("/tf_static"));
+    let out = dir.path().join("tf_out");
+    let o = attn(&[
+        "run", "--poses", tf.join("poses.mcap").to_str().unwrap(), "--frame", "head", "--scene", tf.join("scene.ply").to_str().unwrap(),
+        "--train-seconds", "40", "--out", out.to_str().unwrap(), "--no-viz",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
+#[test]
+fn skipped_input_exits_3_and_says_so_in_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = dir.path().join("sim");
+    simulate(&sim, &[]);
+    // the poses as a pose table with one broken row
+    let csv = dir.path().join("poses.csv");
+    let mut rows = String::from("timestamp_ns,x,y,z,qx,qy,qz,qw\n");
+    for k in 0..900u64 {
+        rows += &format!("{},0,0,1.2,{},0,0,{}\n", 1_000_000_000 + k * 33_333_333, -0.5f64.sqrt() * 0.0 - 0.5, 0.866);
+    }
+    rows += "999999999999,oops,0,0,0,0,0,1\n";
+    std::fs::write(&csv, rows).unwrap();
+    let out = dir.path().join("out");
+    let o = attn(&["run", "--poses", csv.to_str().unwrap(), "--scene", sim.join("scene.ply").to_str().unwrap(), "--train-seconds", "10", "--out", out.to_str().unwrap(), "--no-viz"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["data_loss"]["lost"], true);
+    assert!(summary["data_loss"]["skipped"].to_string().contains("oops"));
+}
+
+#[test]
+fn demo_exits_0() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = attn(&["demo", "--minutes", "1.5", "--out", dir.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let stdout = text(&o.stdout);
+    assert!(stdout.contains("Cohen's κ") && stdout.contains("screen"), "{stdout}");
+}
