@@ -10,8 +10,8 @@ use std::sync::Arc;
 use attn_core::eval::{Label, Predicted, evaluate};
 use attn_core::gmm::WeightModel;
 use attn_core::{
-    Accumulation, Components, Envelope, Evidence, FovParams, GmmParams, HmmParams, Kernel, MapParams, OcclusionParams, PointCloud,
-    ProtocolParams, Refit, TrackerParams, run_protocol,
+    Accumulation, Components, Envelope, Evidence, FovParams, GmmParams, HmmParams, Kernel, MapParams, OcclusionParams,
+    PointCloud, ProtocolParams, Refit, TrackerParams, run_protocol,
 };
 use attn_sim::{Preset, SimParams, simulate};
 
@@ -38,21 +38,85 @@ fn configs() -> Vec<Config> {
     };
     let mut v = vec![
         Config { name: "paper (eq. 15, K 2–8, fit once)", fov, protocol: paper.clone() },
-        Config { name: "paper + normalised evidence", fov, protocol: { let mut p = paper.clone(); p.tracker = p.tracker.evidence(Evidence::Normalized); p } },
-        Config { name: "paper + background class", fov, protocol: { let mut p = paper.clone(); p.gmm = p.gmm.background([-5.0, -5.0, -1.0], [15.0, 15.0, 4.0]); p.tracker = p.tracker.background(true); p } },
-        Config { name: "paper + HMM (normalised)", fov, protocol: { let mut p = paper.clone(); p.tracker = p.tracker.evidence(Evidence::Normalized).hmm(Some(HmmParams::default())); p } },
-        Config { name: "paper + refit every 30 s", fov, protocol: { let mut p = paper.clone(); p.refit = Refit::Every { seconds: 30.0 }; p } },
-        Config { name: "paper + grouped GMM (eq. 10)", fov, protocol: { let mut p = paper.clone(); p.gmm = p.gmm.weight_model(WeightModel::Grouped); p } },
-        Config { name: "votes", fov, protocol: { let mut p = paper.clone(); p.tracker = p.tracker.evidence(Evidence::Vote); p } },
-        Config { name: "votes + K 2–12", fov, protocol: with(&|p| { p.tracker = p.tracker.hmm(None); p.refit = Refit::Once; }) },
+        Config {
+            name: "paper + normalised evidence",
+            fov,
+            protocol: {
+                let mut p = paper.clone();
+                p.tracker = p.tracker.evidence(Evidence::Normalized);
+                p
+            },
+        },
+        Config {
+            name: "paper + background class",
+            fov,
+            protocol: {
+                let mut p = paper.clone();
+                p.gmm = p.gmm.background([-5.0, -5.0, -1.0], [15.0, 15.0, 4.0]);
+                p.tracker = p.tracker.background(true);
+                p
+            },
+        },
+        Config {
+            name: "paper + HMM (normalised)",
+            fov,
+            protocol: {
+                let mut p = paper.clone();
+                p.tracker = p.tracker.evidence(Evidence::Normalized).hmm(Some(HmmParams::default()));
+                p
+            },
+        },
+        Config {
+            name: "paper + refit every 30 s",
+            fov,
+            protocol: {
+                let mut p = paper.clone();
+                p.refit = Refit::Every { seconds: 30.0 };
+                p
+            },
+        },
+        Config {
+            name: "paper + grouped GMM (eq. 10)",
+            fov,
+            protocol: {
+                let mut p = paper.clone();
+                p.gmm = p.gmm.weight_model(WeightModel::Grouped);
+                p
+            },
+        },
+        Config {
+            name: "votes",
+            fov,
+            protocol: {
+                let mut p = paper.clone();
+                p.tracker = p.tracker.evidence(Evidence::Vote);
+                p
+            },
+        },
+        Config {
+            name: "votes + K 2–12",
+            fov,
+            protocol: with(&|p| {
+                p.tracker = p.tracker.hmm(None);
+                p.refit = Refit::Once;
+            }),
+        },
         Config { name: "votes + K 2–12 + HMM", fov, protocol: with(&|p| p.refit = Refit::Once) },
         Config { name: "votes + K 2–12 + HMM + refit 30 s", fov, protocol: best.clone() },
-        Config { name: "… + occlusion", fov, protocol: with(&|p| p.map = MapParams::new(Accumulation::Cumulative).occlusion(OcclusionParams::default())) },
+        Config {
+            name: "… + occlusion",
+            fov,
+            protocol: with(&|p| p.map = MapParams::new(Accumulation::Cumulative).occlusion(OcclusionParams::default())),
+        },
         Config { name: "… cone 60°", fov: FovParams::new(Envelope::cone_deg(60.0)), protocol: best.clone() },
         Config { name: "… τ = 4", fov: fov.kernel(Kernel::Gaussian { tau: 4.0 }), protocol: best.clone() },
         Config { name: "… τ = 12", fov: fov.kernel(Kernel::Gaussian { tau: 12.0 }), protocol: best.clone() },
         Config { name: "… uniform kernel", fov: fov.kernel(Kernel::Uniform), protocol: best.clone() },
-        Config { name: "… grouped GMM", fov, protocol: with(&|p| p.gmm = p.gmm.clone().weight_model(WeightModel::Grouped)) },
+        Config {
+            name: "… grouped GMM",
+            fov,
+            protocol: with(&|p| p.gmm = p.gmm.clone().weight_model(WeightModel::Grouped)),
+        },
     ];
     v.retain(|c| std::env::var("ATTN_EVAL_ONLY").map_or(true, |f| c.name.contains(&f)));
     v
@@ -84,8 +148,17 @@ fn main() {
             let s = simulate(&SimParams { minutes, ..SimParams::new(preset, seed) }).unwrap();
             let cloud = Arc::new(PointCloud::new(&s.points).unwrap());
             let poses = s.frames.measured_poses();
-            let labels: Vec<Label> = s.frames.t_ns.iter().zip(&s.frames.label).zip(&s.frames.pose_valid)
-                .map(|((&t, l), &v)| Label { timestamp_ns: t, target: l.map_or("none".into(), |k| s.targets[k].name.clone()), pose_valid: v })
+            let labels: Vec<Label> = s
+                .frames
+                .t_ns
+                .iter()
+                .zip(&s.frames.label)
+                .zip(&s.frames.pose_valid)
+                .map(|((&t, l), &v)| Label {
+                    timestamp_ns: t,
+                    target: l.map_or("none".into(), |k| s.targets[k].name.clone()),
+                    pose_valid: v,
+                })
                 .collect();
             let skip = s.frames.t_ns[0] + 60_000_000_000;
             for (c, tally) in configs.iter().zip(&mut tallies) {
@@ -97,7 +170,12 @@ fn main() {
                         continue;
                     }
                 };
-                let predicted: Vec<Predicted> = r.frames.iter().zip(&r.target_names).map(|(f, &n)| Predicted { timestamp_ns: f.timestamp_ns, target: r.names[n].clone() }).collect();
+                let predicted: Vec<Predicted> = r
+                    .frames
+                    .iter()
+                    .zip(&r.target_names)
+                    .map(|(f, &n)| Predicted { timestamp_ns: f.timestamp_ns, target: r.names[n].clone() })
+                    .collect();
                 let e = evaluate(&labels, &predicted, skip, 16_000_000);
                 tally.kappa_valid.push(e.kappa_valid);
                 tally.tracker_failure.push(e.tracker_failure_pct);
@@ -108,26 +186,48 @@ fn main() {
                 }
                 if let Some(m) = &r.model {
                     for t in &s.targets {
-                        let inside: Vec<[f64; 3]> = s.points.iter().map(|p| p.map(f64::from)).filter(|p| t.shape.contains(*p)).collect();
-                        if inside.is_empty() { continue; }
+                        let inside: Vec<[f64; 3]> =
+                            s.points.iter().map(|p| p.map(f64::from)).filter(|p| t.shape.contains(*p)).collect();
+                        if inside.is_empty() {
+                            continue;
+                        }
                         let c = [0, 1, 2].map(|a| inside.iter().map(|p| p[a]).sum::<f64>() / inside.len() as f64);
-                        let d = m.components.iter().filter(|x| x.name == t.name).map(|x| ((0..3).map(|a| (x.mean[a] - c[a]).powi(2)).sum::<f64>()).sqrt()).min_by(f64::total_cmp);
+                        let d = m
+                            .components
+                            .iter()
+                            .filter(|x| x.name == t.name)
+                            .map(|x| ((0..3).map(|a| (x.mean[a] - c[a]).powi(2)).sum::<f64>()).sqrt())
+                            .min_by(f64::total_cmp);
                         tally.displacement.entry(t.name.clone()).or_default().push(d.unwrap_or(f64::NAN));
                     }
                 }
             }
             eprintln!("{preset:?} seed {seed} done");
         }
-        let names: Vec<String> = tallies.iter().flat_map(|t| t.per_target.keys().cloned()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+        let names: Vec<String> = tallies
+            .iter()
+            .flat_map(|t| t.per_target.keys().cloned())
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
         println!("### {preset:?}\n");
-        print!("| configuration | κ (valid poses) | tracker failure % | framework failure % | head-tracker failure % |");
+        print!(
+            "| configuration | κ (valid poses) | tracker failure % | framework failure % | head-tracker failure % |"
+        );
         for n in &names {
             print!(" recall {n} |");
         }
         println!();
         println!("|---|---|---|---|---|{}", "---|".repeat(names.len()));
         for (c, t) in configs.iter().zip(&tallies) {
-            print!("| {} | {:.3} | {:.2} | {:.2} | {:.2} |", c.name, mean(&t.kappa_valid), mean(&t.tracker_failure), mean(&t.framework_failure), mean(&t.head_failure));
+            print!(
+                "| {} | {:.3} | {:.2} | {:.2} | {:.2} |",
+                c.name,
+                mean(&t.kappa_valid),
+                mean(&t.tracker_failure),
+                mean(&t.framework_failure),
+                mean(&t.head_failure)
+            );
             for n in &names {
                 print!(" {:.2} |", mean(t.per_target.get(n).map_or(&[][..], |v| &v[..])));
             }
@@ -135,10 +235,19 @@ fn main() {
         }
         println!();
         if preset == Preset::Office {
-            println!("GMM mean to target centroid (cm; mean over seeds where the target got a component, count in brackets):\n");
-            let tnames: Vec<String> = tallies.iter().flat_map(|t| t.displacement.keys().cloned()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+            println!(
+                "GMM mean to target centroid (cm; mean over seeds where the target got a component, count in brackets):\n"
+            );
+            let tnames: Vec<String> = tallies
+                .iter()
+                .flat_map(|t| t.displacement.keys().cloned())
+                .collect::<std::collections::BTreeSet<_>>()
+                .into_iter()
+                .collect();
             print!("| configuration |");
-            for n in &tnames { print!(" {n} |"); }
+            for n in &tnames {
+                print!(" {n} |");
+            }
             println!("\n|---|{}", "---|".repeat(tnames.len()));
             for (c, t) in configs.iter().zip(&tallies) {
                 print!("| {} |", c.name);

@@ -5,7 +5,7 @@ mod eval;
 mod fit;
 mod inspect;
 mod map;
-mod run;
+pub mod run;
 mod simulate;
 mod track;
 
@@ -43,7 +43,7 @@ pub fn dispatch(ctx: &Ctx, command: Command) -> Result<Outcome> {
 }
 
 /// Shared loading steps.
-pub(crate) mod load {
+pub mod load {
     use std::path::Path;
     use std::sync::Arc;
 

@@ -2,13 +2,8 @@
 
 use std::process::ExitCode;
 
+use attn_cli::{cli, commands, context};
 use clap::Parser;
-
-mod cli;
-mod commands;
-mod context;
-mod options;
-mod output;
 
 fn main() -> ExitCode {
     let args = cli::Args::parse();

@@ -338,6 +338,7 @@ pub mod defaults {
 }
 
 /// Everything `run` needs, as core parameters.
+#[derive(Debug)]
 pub struct Pipeline {
     pub fov: FovParams,
     pub protocol: ProtocolParams,

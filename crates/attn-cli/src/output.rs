@@ -32,6 +32,7 @@ pub fn track_table(r: &ProtocolResult) -> TrackTable {
 }
 
 /// What a run read, for the summary.
+#[derive(Debug)]
 pub struct Inputs<'a> {
     pub poses_file: &'a Path,
     pub pose_source: &'a str,

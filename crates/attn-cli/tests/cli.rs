@@ -51,7 +51,10 @@ fn help_teaches_every_command() {
 fn usage_errors_exit_2() {
     assert_eq!(attn(&["run"]).status.code(), Some(2));
     assert_eq!(attn(&["frobnicate"]).status.code(), Some(2));
-    assert_eq!(attn(&["run", "--poses", "a", "--scene", "b", "--out", "c", "--envelope", "sphere"]).status.code(), Some(2));
+    assert_eq!(
+        attn(&["run", "--poses", "a", "--scene", "b", "--out", "c", "--envelope", "sphere"]).status.code(),
+        Some(2)
+    );
 }
 
 #[test]
@@ -66,7 +69,15 @@ fn errors_are_one_line_naming_the_file_and_exit_1() {
     let Some(talker) = shared("mcap/talker.mcap") else { return };
     let scene = dir.path().join("s.xyz");
     std::fs::write(&scene, "0 0 0\n1 1 1\n").unwrap();
-    let o = attn(&["run", "--poses", talker.to_str().unwrap(), "--scene", scene.to_str().unwrap(), "--out", dir.path().to_str().unwrap()]);
+    let o = attn(&[
+        "run",
+        "--poses",
+        talker.to_str().unwrap(),
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     let err = text(&o.stderr);
     assert!(err.contains("/topic (std_msgs/msg/String, cdr, 10 messages)") && err.contains("talker.mcap"), "{err}");
@@ -85,7 +96,19 @@ fn simulate_run_and_eval_end_to_end() {
     }
     let out = dir.path().join("out");
     let p = |f: &str| sim.join(f).to_str().unwrap().to_owned();
-    let o = attn(&["run", "--poses", &p("poses.mcap"), "--scene", &p("scene.ply"), "--targets", &p("targets.json"), "--train-seconds", "40", "--out", out.to_str().unwrap()]);
+    let o = attn(&[
+        "run",
+        "--poses",
+        &p("poses.mcap"),
+        "--scene",
+        &p("scene.ply"),
+        "--targets",
+        &p("targets.json"),
+        "--train-seconds",
+        "40",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     for f in ["track.csv", "model.json", "summary.json", "attention_map.ply", "viz.mcap"] {
         assert!(out.join(f).exists(), "{f}");
@@ -94,29 +117,87 @@ fn simulate_run_and_eval_end_to_end() {
     let header = track.lines().next().unwrap();
     assert!(header.starts_with("timestamp_ns,target,confidence,state,p_screen,p_sheet,p_blocks"), "{header}");
     assert!(header.ends_with(",p_none"));
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["data_loss"]["lost"], false);
-    assert!(summary["targets"].as_array().unwrap().iter().any(|t| t["name"] == "screen" && t["dwell_s"].as_f64().unwrap() > 10.0));
-    let o = attn(&["eval", "--track", out.join("track.csv").to_str().unwrap(), "--labels", &p("labels.csv"), "--skip-seconds", "40", "--json"]);
+    assert!(
+        summary["targets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|t| t["name"] == "screen" && t["dwell_s"].as_f64().unwrap() > 10.0)
+    );
+    let o = attn(&[
+        "eval",
+        "--track",
+        out.join("track.csv").to_str().unwrap(),
+        "--labels",
+        &p("labels.csv"),
+        "--skip-seconds",
+        "40",
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let screen = e["targets"].as_array().unwrap().iter().find(|t| t["name"] == "screen").unwrap();
     assert!(screen["recall"].as_f64().unwrap() > 0.7, "{screen}");
     // the steps one by one: map, fit, track
     let map = dir.path().join("map.ply");
-    let o = attn(&["map", "--poses", &p("poses.mcap"), "--scene", &p("scene.ply"), "--until", "40", "--out", map.to_str().unwrap()]);
+    let o = attn(&[
+        "map",
+        "--poses",
+        &p("poses.mcap"),
+        "--scene",
+        &p("scene.ply"),
+        "--until",
+        "40",
+        "--out",
+        map.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let model = dir.path().join("model.json");
-    let o = attn(&["fit", "--map", map.to_str().unwrap(), "--targets", &p("targets.json"), "--out", model.to_str().unwrap()]);
+    let o = attn(&[
+        "fit",
+        "--map",
+        map.to_str().unwrap(),
+        "--targets",
+        &p("targets.json"),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(text(&o.stdout).contains("screen"));
     let t2 = dir.path().join("t2");
-    let o = attn(&["track", "--poses", &p("poses.mcap"), "--scene", &p("scene.ply"), "--model", model.to_str().unwrap(), "--targets", &p("targets.json"), "--out", t2.to_str().unwrap(), "--format", "jsonl"]);
+    let o = attn(&[
+        "track",
+        "--poses",
+        &p("poses.mcap"),
+        "--scene",
+        &p("scene.ply"),
+        "--model",
+        model.to_str().unwrap(),
+        "--targets",
+        &p("targets.json"),
+        "--out",
+        t2.to_str().unwrap(),
+        "--format",
+        "jsonl",
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(t2.join("track.jsonl").exists());
     // named targets without a GMM
     let t3 = dir.path().join("t3");
-    let o = attn(&["track", "--poses", &p("poses.mcap"), "--scene", &p("scene.ply"), "--targets", &p("targets.json"), "--out", t3.to_str().unwrap()]);
+    let o = attn(&[
+        "track",
+        "--poses",
+        &p("poses.mcap"),
+        "--scene",
+        &p("scene.ply"),
+        "--targets",
+        &p("targets.json"),
+        "--out",
+        t3.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
 
@@ -130,9 +211,20 @@ fn openface_and_tf_sessions_read_back() {
     assert!(o.status.success() && text(&o.stdout).contains("OpenFace"), "{}", text(&o.stdout));
     let out = dir.path().join("of_out");
     let o = attn(&[
-        "run", "--poses", of.join("poses.csv").to_str().unwrap(), "--camera-pose", cam.to_str().unwrap(), "--scene",
-        of.join("scene.ply").to_str().unwrap(), "--targets", of.join("targets.json").to_str().unwrap(), "--train-seconds", "40",
-        "--out", out.to_str().unwrap(), "--no-viz",
+        "run",
+        "--poses",
+        of.join("poses.csv").to_str().unwrap(),
+        "--camera-pose",
+        cam.to_str().unwrap(),
+        "--scene",
+        of.join("scene.ply").to_str().unwrap(),
+        "--targets",
+        of.join("targets.json").to_str().unwrap(),
+        "--train-seconds",
+        "40",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-viz",
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let tf = dir.path().join("tf");
@@ -141,8 +233,18 @@ fn openface_and_tf_sessions_read_back() {
     assert!(text(&o.stdout).contains("/tf_static"));
     let out = dir.path().join("tf_out");
     let o = attn(&[
-        "run", "--poses", tf.join("poses.mcap").to_str().unwrap(), "--frame", "head", "--scene", tf.join("scene.ply").to_str().unwrap(),
-        "--train-seconds", "40", "--out", out.to_str().unwrap(), "--no-viz",
+        "run",
+        "--poses",
+        tf.join("poses.mcap").to_str().unwrap(),
+        "--frame",
+        "head",
+        "--scene",
+        tf.join("scene.ply").to_str().unwrap(),
+        "--train-seconds",
+        "40",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-viz",
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
@@ -161,9 +263,21 @@ fn skipped_input_exits_3_and_says_so_in_the_summary() {
     rows += "999999999999,oops,0,0,0,0,0,1\n";
     std::fs::write(&csv, rows).unwrap();
     let out = dir.path().join("out");
-    let o = attn(&["run", "--poses", csv.to_str().unwrap(), "--scene", sim.join("scene.ply").to_str().unwrap(), "--train-seconds", "10", "--out", out.to_str().unwrap(), "--no-viz"]);
+    let o = attn(&[
+        "run",
+        "--poses",
+        csv.to_str().unwrap(),
+        "--scene",
+        sim.join("scene.ply").to_str().unwrap(),
+        "--train-seconds",
+        "10",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-viz",
+    ]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["data_loss"]["lost"], true);
     assert!(summary["data_loss"]["skipped"].to_string().contains("oops"));
 }

@@ -1,1 +1,45 @@
+//! attn's Python bindings: the `attn._attn` extension module of the `attn` wheel.
+//!
+//! The wrappers are thin: every algorithm lives in attn-core, every format in attn-io, and
+//! `attn.run` calls the CLI's own pipeline (attn-cli's library). Inputs are extracted while the
+//! GIL is held; the engine then runs with the GIL released (`py.detach`). Errors are mapped in
+//! `errors.rs` only.
 
+mod errors;
+mod geometry;
+mod io;
+mod map;
+mod model;
+mod threads;
+mod tracker;
+
+use pyo3::prelude::*;
+
+/// attn: where a person's visual attention goes (the compiled core; import `attn`).
+#[pymodule]
+fn _attn(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("AttnError", py.get_type::<errors::AttnError>())?;
+    m.add("FormatError", py.get_type::<errors::FormatError>())?;
+    m.add("FitError", py.get_type::<errors::FitError>())?;
+    m.add_class::<geometry::PyPointCloud>()?;
+    m.add_class::<geometry::PyPyramid>()?;
+    m.add_class::<geometry::PyCone>()?;
+    m.add_class::<geometry::PyCylinder>()?;
+    m.add_class::<geometry::PyGaussian>()?;
+    m.add_class::<geometry::PyUniform>()?;
+    m.add_class::<geometry::PyTaper>()?;
+    m.add_class::<map::PyAttentionMap>()?;
+    m.add_class::<map::PyFrameStats>()?;
+    m.add_class::<model::PyGaussianMixture>()?;
+    m.add_class::<tracker::PyTracker>()?;
+    m.add_class::<io::PyRunResult>()?;
+    m.add_function(wrap_pyfunction!(model::fit_gmm, m)?)?;
+    m.add_function(wrap_pyfunction!(io::read_poses, m)?)?;
+    m.add_function(wrap_pyfunction!(io::read_cloud, m)?)?;
+    m.add_function(wrap_pyfunction!(io::run, m)?)?;
+    m.add_function(wrap_pyfunction!(threads::num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(threads::_after_fork, m)?)?;
+    Ok(())
+}

@@ -147,8 +147,7 @@ pub fn simulate(params: &SimParams) -> Result<Scenario, SimError> {
                 eye + Vector3::new(0.01 * (0.31 * t).sin(), 0.008 * (0.23 * t).sin(), 0.005 * (0.17 * t).sin())
             };
             let rest = behaviour::yaw_pitch(&(Vector3::new(0.0, 0.6, 0.95) - eye));
-            let frames =
-                behaviour::render(&fixations, timing, &eye_at, rest, b, &mut rng);
+            let frames = behaviour::render(&fixations, timing, &eye_at, rest, b, &mut rng);
             let mut points = office.points;
             surfaces::add_noise(&mut points, params.scene_noise_m, &mut rng);
             // the webcam on top of the screen area, looking back at the person
@@ -167,7 +166,9 @@ pub fn simulate(params: &SimParams) -> Result<Scenario, SimError> {
             // the head's rest direction follows the walk: render with a rest of "ahead"; the
             // decoupling gains act towards it
             let eye_at = |t: f64| search.eye(t);
-            let frames = behaviour::render(&fixations, timing,
+            let frames = behaviour::render(
+                &fixations,
+                timing,
                 &eye_at,
                 rest,
                 &Behaviour { head_gain_yaw: 1.0, ..b.clone() },

@@ -1,9 +1,10 @@
 //! `attn run`: the protocol end to end.
 
 use std::io::Write;
+use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use attn_core::{Start, run_protocol_with_progress};
+use attn_core::{HeadPose, ProtocolResult, Start, run_protocol_with_progress};
 
 use crate::cli::RunArgs;
 use crate::commands::{Outcome, load};
@@ -11,7 +12,41 @@ use crate::context::Ctx;
 use crate::options::pipeline;
 use crate::output::{Inputs, print_report, write_all};
 
+/// The protocol's result on one person's poses.
+#[derive(Debug)]
+pub struct FaceRun {
+    /// OpenFace's `face_id`, when the log tracks several faces.
+    pub face_id: Option<u32>,
+    /// The input frames, in attn's head frame.
+    pub poses: Vec<HeadPose>,
+    /// What the protocol produced.
+    pub result: ProtocolResult,
+    /// The files written (empty when not writing).
+    pub written: Vec<PathBuf>,
+    /// Whether some input was skipped.
+    pub lost: bool,
+}
+
 pub fn run(ctx: &Ctx, args: RunArgs) -> Result<Outcome> {
+    let runs = execute(ctx, &args, true)?;
+    let several = runs.len() > 1;
+    let mut out = std::io::stdout().lock();
+    for r in &runs {
+        if several {
+            writeln!(out, "face {}:", r.face_id.unwrap_or(0))?;
+        }
+        if let Some(m) = &r.result.model {
+            writeln!(out, "model: K = {} ({}), {} refits", m.k(), m.names().join(", "), r.result.refits.len())?;
+        }
+        print_report(&r.result, &mut out)?;
+        writeln!(out, "wrote {}", r.written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))?;
+    }
+    Ok(Outcome::from_loss(runs.iter().any(|r| r.lost)))
+}
+
+/// Reads the inputs, runs the protocol on each person's poses and, if `write`, writes the
+/// outputs into `args.out` (one sub-folder per face when there are several).
+pub fn execute(ctx: &Ctx, args: &RunArgs, write: bool) -> Result<Vec<FaceRun>> {
     let logs = load::poses(ctx, &args.poses)?;
     let (cloud, index) = load::scene(ctx, &args.scene)?;
     let targets = match &args.targets {
@@ -36,9 +71,9 @@ pub fn run(ctx: &Ctx, args: RunArgs) -> Result<Outcome> {
         "refit": pipe.protocol.refit, "map": pipe.protocol.map, "start": match &pipe.protocol.start {
             Start::Train => "train", Start::Model { .. } => "model", Start::NamedTargets => "named_targets" },
         "paper": args.paper }});
-    let mut lost = cloud.report.lost_data();
     let several = logs.len() > 1;
-    for log in &logs {
+    let mut runs = Vec::with_capacity(logs.len());
+    for log in logs {
         let dir = match (several, log.face_id) {
             (true, Some(f)) => args.out.join(format!("face_{f}")),
             _ => args.out.clone(),
@@ -52,32 +87,27 @@ pub fn run(ctx: &Ctx, args: RunArgs) -> Result<Outcome> {
             .with_context(|| format!("running the protocol on {}", args.poses.poses.display()))?;
         bar.finish_and_clear();
         let report = load::merged(&[&log.report, &cloud.report]);
-        lost |= report.lost_data();
-        let inputs = Inputs {
-            poses_file: &args.poses.poses,
-            pose_source: &log.source,
-            head_axes: log.head_axes.to_string(),
-            scene_file: &args.scene,
-            points: &cloud.points,
-            finite_points: index.len(),
-            fov: &pipe.fov,
-            poses: &log.poses,
-            config: config.clone(),
-            report: &report,
+        let written = if write {
+            let inputs = Inputs {
+                poses_file: &args.poses.poses,
+                pose_source: &log.source,
+                head_axes: log.head_axes.to_string(),
+                scene_file: &args.scene,
+                points: &cloud.points,
+                finite_points: index.len(),
+                fov: &pipe.fov,
+                poses: &log.poses,
+                config: config.clone(),
+                report: &report,
+            };
+            write_all(&dir, &inputs, &result, args.format, !args.no_viz)?
+        } else {
+            Vec::new()
         };
-        let written = write_all(&dir, &inputs, &result, args.format, !args.no_viz)?;
-        let mut out = std::io::stdout().lock();
-        if several {
-            writeln!(out, "face {}:", log.face_id.unwrap_or(0))?;
-        }
-        if let Some(m) = &result.model {
-            writeln!(out, "model: K = {} ({}), {} refits", m.k(), m.names().join(", "), result.refits.len())?;
-        }
-        print_report(&result, &mut out)?;
-        writeln!(out, "wrote {}", written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))?;
         if report.lost_data() {
             ctx.note(format!("warning: input was skipped ({report}); summary.json lists it"));
         }
+        runs.push(FaceRun { face_id: log.face_id, poses: log.poses, result, written, lost: report.lost_data() });
     }
-    Ok(Outcome::from_loss(lost))
+    Ok(runs)
 }
