@@ -18,6 +18,10 @@ if [ "${ATTN_WHEEL_PROFILE:-dev}" = release ]; then profile=(--release); fi
 "$venv/bin/maturin" build --quiet "${profile[@]}" --manifest-path crates/attn-py/Cargo.toml --out target/wheels
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check target/wheels/attn-*.whl
 
+# the CLI, for the tests that compare attn.run with `attn run`
+cargo build --quiet -p attn-cli
+export ATTN_BIN="$PWD/target/debug/attn"
+
 cd crates/attn-py
 "../../$venv/bin/python" -m pytest -q tests
 "../../$venv/bin/python" -m mypy.stubtest attn._attn --allowlist tests/stubtest_allowlist.txt

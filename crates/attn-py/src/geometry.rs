@@ -75,7 +75,7 @@ impl PyPointCloud {
         }
         let flat: Vec<f32> = out.into_iter().flatten().collect();
         let n = flat.len() / 3;
-        Ok(PyArray1::from_vec(py, flat).reshape([n, 3])?)
+        PyArray1::from_vec(py, flat).reshape([n, 3])
     }
 
     fn __repr__(&self) -> String {
@@ -111,7 +111,7 @@ pub struct PyPyramid {
 #[pymethods]
 impl PyPyramid {
     #[new]
-    #[pyo3(signature = (aperture_deg = 60.0, *, vertical_deg = None, near = FovParams::DEFAULT_NEAR, far = FovParams::DEFAULT_FAR))]
+    #[pyo3(signature = (aperture_deg = 60.0, *, vertical_deg = None, near = 0.05, far = 5.0))]
     fn new(aperture_deg: f64, vertical_deg: Option<f64>, near: f64, far: f64) -> PyResult<Self> {
         let p = PyPyramid { aperture_deg, vertical_deg: vertical_deg.unwrap_or(aperture_deg), near, far };
         fov_params(&p.envelope(), near, far, Kernel::default())?;
@@ -149,7 +149,7 @@ pub struct PyCone {
 #[pymethods]
 impl PyCone {
     #[new]
-    #[pyo3(signature = (aperture_deg = 60.0, *, near = FovParams::DEFAULT_NEAR, far = FovParams::DEFAULT_FAR))]
+    #[pyo3(signature = (aperture_deg = 60.0, *, near = 0.05, far = 5.0))]
     fn new(aperture_deg: f64, near: f64, far: f64) -> PyResult<Self> {
         fov_params(&Envelope::cone_deg(aperture_deg), near, far, Kernel::default())?;
         Ok(PyCone { aperture_deg, near, far })
@@ -177,7 +177,7 @@ pub struct PyCylinder {
 #[pymethods]
 impl PyCylinder {
     #[new]
-    #[pyo3(signature = (radius = Envelope::DEFAULT_RADIUS, *, near = FovParams::DEFAULT_NEAR, far = FovParams::DEFAULT_FAR))]
+    #[pyo3(signature = (radius = 0.15, *, near = 0.05, far = 5.0))]
     fn new(radius: f64, near: f64, far: f64) -> PyResult<Self> {
         fov_params(&Envelope::cylinder(radius), near, far, Kernel::default())?;
         Ok(PyCylinder { radius, near, far })
@@ -200,7 +200,7 @@ pub struct PyGaussian {
 #[pymethods]
 impl PyGaussian {
     #[new]
-    #[pyo3(signature = (tau = Kernel::DEFAULT_TAU))]
+    #[pyo3(signature = (tau = 8.0))]
     fn new(tau: f64) -> PyResult<Self> {
         if !(tau.is_finite() && tau > 0.0) {
             return Err(PyValueError::new_err(format!("tau must be a positive number, got {tau}")));

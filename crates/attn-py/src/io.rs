@@ -1,6 +1,6 @@
 //! `read_poses`, `read_cloud` and `run`: attn's file formats and the CLI's pipeline.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use attn_core::FrameStatus;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
@@ -16,7 +16,7 @@ use crate::model::PyGaussianMixture;
 struct Argv(Vec<String>);
 
 impl Argv {
-    fn path(&mut self, flag: &str, p: &PathBuf) {
+    fn path(&mut self, flag: &str, p: &Path) {
         self.0.push(flag.to_owned());
         self.0.push(p.to_string_lossy().into_owned());
     }

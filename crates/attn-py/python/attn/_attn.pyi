@@ -5,8 +5,33 @@ from typing import Any, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import final
 
 __version__: str
+__all__ = [
+    "__version__",
+    "AttnError",
+    "FormatError",
+    "FitError",
+    "PointCloud",
+    "Pyramid",
+    "Cone",
+    "Cylinder",
+    "Gaussian",
+    "Uniform",
+    "Taper",
+    "AttentionMap",
+    "FrameStats",
+    "GaussianMixture",
+    "Tracker",
+    "RunResult",
+    "fit_gmm",
+    "read_poses",
+    "read_cloud",
+    "run",
+    "num_threads",
+    "_after_fork",
+]
 
 _Path = Union[str, os.PathLike[str]]
 _Points = npt.ArrayLike
@@ -17,6 +42,7 @@ class AttnError(Exception): ...
 class FormatError(AttnError): ...
 class FitError(AttnError): ...
 
+@final
 class PointCloud:
     def __new__(cls, points: _Points) -> PointCloud: ...
     def __len__(self) -> int: ...
@@ -30,6 +56,7 @@ class PointCloud:
     def bounds(self) -> tuple[list[float], list[float]]: ...
     def points(self) -> npt.NDArray[np.float32]: ...
 
+@final
 class Pyramid:
     def __new__(
         cls, aperture_deg: float = 60.0, *, vertical_deg: Optional[float] = None, near: float = 0.05, far: float = 5.0
@@ -43,6 +70,7 @@ class Pyramid:
     @property
     def far(self) -> float: ...
 
+@final
 class Cone:
     def __new__(cls, aperture_deg: float = 60.0, *, near: float = 0.05, far: float = 5.0) -> Cone: ...
     @property
@@ -52,6 +80,7 @@ class Cone:
     @property
     def far(self) -> float: ...
 
+@final
 class Cylinder:
     def __new__(cls, radius: float = 0.15, *, near: float = 0.05, far: float = 5.0) -> Cylinder: ...
     @property
@@ -61,17 +90,21 @@ class Cylinder:
     @property
     def far(self) -> float: ...
 
+@final
 class Gaussian:
     def __new__(cls, tau: float = 8.0) -> Gaussian: ...
     @property
     def tau(self) -> float: ...
 
+@final
 class Uniform:
     def __new__(cls) -> Uniform: ...
 
+@final
 class Taper:
     def __new__(cls) -> Taper: ...
 
+@final
 class FrameStats:
     @property
     def timestamp_ns(self) -> int: ...
@@ -86,6 +119,7 @@ class FrameStats:
     @property
     def compute_seconds(self) -> float: ...
 
+@final
 class AttentionMap:
     def __new__(
         cls,
@@ -114,6 +148,7 @@ class AttentionMap:
     def frames(self) -> tuple[int, int, int]: ...
     def __len__(self) -> int: ...
 
+@final
 class GaussianMixture:
     @staticmethod
     def from_json(text: str) -> GaussianMixture: ...
@@ -149,7 +184,7 @@ def fit_gmm(
     weights: npt.ArrayLike,
     *,
     k: Optional[int] = None,
-    k_range: tuple[int, int] = (2, 12),
+    k_range: tuple[int, int] = ...,
     seed: int = 0,
     n_init: int = 1,
     weight_model: str = "repeated",
@@ -160,6 +195,7 @@ def fit_gmm(
     max_iterations: Optional[int] = None,
 ) -> GaussianMixture: ...
 
+@final
 class Tracker:
     def __new__(
         cls,
@@ -220,6 +256,7 @@ def read_poses(
 ) -> dict[str, Any]: ...
 def read_cloud(path: _Path) -> npt.NDArray[np.float32]: ...
 
+@final
 class RunResult:
     @property
     def track(self) -> dict[str, Any]: ...

@@ -1,0 +1,80 @@
+"""Files and the CLI's pipeline from Python: read_poses, read_cloud, run, and the CLI itself."""
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import read_track_csv
+
+import attn
+
+
+def test_run_equals_the_cli(office: Path, attn_bin: Path, tmp_path: Path):
+    out = tmp_path / "cli"
+    subprocess.run(
+        [str(attn_bin), "-q", "run", "--poses", str(office / "poses.mcap"), "--scene", str(office / "scene.ply"),
+         "--targets", str(office / "targets.json"), "--train-seconds", "40", "--out", str(out)],
+        check=True,
+    )
+    rows = read_track_csv(out / "track.csv")
+    r = attn.run(office / "poses.mcap", office / "scene.ply", targets=office / "targets.json", train_seconds=40)
+    track = r.track
+    assert len(rows) == len(track["timestamp_ns"]) == r.frames[0]
+    assert [int(x["timestamp_ns"]) for x in rows] == track["timestamp_ns"].tolist()
+    assert [x["target"] for x in rows] == track["target"]
+    assert [x["state"] for x in rows] == track["state"]
+    np.testing.assert_array_equal([float(x["confidence"]) for x in rows], track["confidence"])
+    for name in r.names:
+        np.testing.assert_array_equal([float(x[f"p_{name}"]) for x in rows], track[f"p_{name}"])
+    cli_model = attn.GaussianMixture.from_json((out / "model.json").read_text())
+    assert r.model is not None
+    np.testing.assert_array_equal(cli_model.means, r.model.means)
+    assert set(r.names) - {"none"} <= {"screen", "sheet", "blocks", "keyboard", "mouse"}
+    assert r.written == [] and not r.lost_data
+
+
+def test_run_writes_the_cli_outputs_and_passes_options(office: Path, tmp_path: Path):
+    r = attn.run(office / "poses.mcap", office / "scene.ply", targets=office / "targets.json",
+                 out=tmp_path / "o", options=["--no-viz", "--no-gmm"])
+    names = sorted(Path(p).name for p in r.written)
+    assert names == ["attention_map.ply", "summary.json", "track.csv"]
+    assert r.model is None
+    dwell = {t["name"]: t["dwell_s"] for t in r.targets}
+    assert set(dwell) == {"screen", "sheet", "blocks", "keyboard", "mouse"}
+    with pytest.raises(ValueError, match="unexpected argument"):
+        attn.run(office / "poses.mcap", office / "scene.ply", options=["--frobnicate"])
+
+
+def test_read_poses_then_update_many_equals_the_runs_map(office: Path):
+    poses = attn.read_poses(office / "poses.mcap")
+    assert poses["head_axes"] == "rep103" and "PoseStamped" in poses["source"]
+    t = poses["timestamp_ns"]
+    assert t.dtype == np.uint64 and (np.diff(t.astype(np.int64)) >= 0).all()
+    valid = poses["valid"]
+    assert np.isnan(poses["position"][~valid]).all() and np.isfinite(poses["position"][valid]).all()
+    np.testing.assert_allclose(np.linalg.norm(poses["orientation"][valid], axis=1), 1.0, rtol=1e-6)
+    points = attn.read_cloud(office / "scene.ply")
+    assert points.dtype == np.float32 and points.shape[1] == 3
+    amap = attn.AttentionMap(attn.PointCloud(points), attn.Pyramid())
+    amap.update_many(np.hstack([poses["position"], poses["orientation"]]), t, head_axes="optical")
+    r = attn.run(office / "poses.mcap", office / "scene.ply", options=["--k", "3"])
+    np.testing.assert_allclose(amap.values(), r.attention_map, rtol=2e-5, atol=1e-6)
+
+
+def test_file_errors(tmp_path: Path):
+    with pytest.raises(FileNotFoundError):
+        attn.read_poses(tmp_path / "missing.mcap")
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"this is not an mcap file at all")
+    with pytest.raises(attn.FormatError, match="MCAP"):
+        attn.read_poses(bad)
+    csv = tmp_path / "x.csv"
+    csv.write_text("a,b,c\n1,2,3\n")
+    with pytest.raises(attn.AttnError):
+        attn.read_poses(csv)
+    ply = tmp_path / "x.ply"
+    ply.write_text("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nend_header\n1\n")
+    with pytest.raises(attn.FormatError):
+        attn.read_cloud(ply)
+    assert issubclass(attn.FormatError, attn.AttnError)
