@@ -109,7 +109,30 @@ fn configs() -> Vec<Config> {
             protocol: with(&|p| p.map = MapParams::new(Accumulation::Cumulative).occlusion(OcclusionParams::default())),
         },
         Config { name: "… cone 60°", fov: FovParams::new(Envelope::cone_deg(60.0)), protocol: best.clone() },
+        Config { name: "… τ = 2", fov: fov.kernel(Kernel::Gaussian { tau: 2.0 }), protocol: best.clone() },
+        Config { name: "… τ = 3", fov: fov.kernel(Kernel::Gaussian { tau: 3.0 }), protocol: best.clone() },
         Config { name: "… τ = 4", fov: fov.kernel(Kernel::Gaussian { tau: 4.0 }), protocol: best.clone() },
+        Config { name: "… τ = 6", fov: fov.kernel(Kernel::Gaussian { tau: 6.0 }), protocol: best.clone() },
+        Config {
+            name: "… τ = 4, no HMM",
+            fov: fov.kernel(Kernel::Gaussian { tau: 4.0 }),
+            protocol: with(&|p| p.tracker = p.tracker.hmm(None)),
+        },
+        Config {
+            name: "… τ = 4, fit once",
+            fov: fov.kernel(Kernel::Gaussian { tau: 4.0 }),
+            protocol: with(&|p| p.refit = Refit::Once),
+        },
+        Config {
+            name: "… τ = 4 + occlusion",
+            fov: fov.kernel(Kernel::Gaussian { tau: 4.0 }),
+            protocol: with(&|p| p.map = MapParams::new(Accumulation::Cumulative).occlusion(OcclusionParams::default())),
+        },
+        Config {
+            name: "… τ = 3 + occlusion",
+            fov: fov.kernel(Kernel::Gaussian { tau: 3.0 }),
+            protocol: with(&|p| p.map = MapParams::new(Accumulation::Cumulative).occlusion(OcclusionParams::default())),
+        },
         Config { name: "… τ = 12", fov: fov.kernel(Kernel::Gaussian { tau: 12.0 }), protocol: best.clone() },
         Config { name: "… uniform kernel", fov: fov.kernel(Kernel::Uniform), protocol: best.clone() },
         Config {
@@ -118,6 +141,7 @@ fn configs() -> Vec<Config> {
             protocol: with(&|p| p.gmm = p.gmm.clone().weight_model(WeightModel::Grouped)),
         },
     ];
+    // ATTN_EVAL_ONLY=τ runs only the configurations whose name contains "τ"
     v.retain(|c| std::env::var("ATTN_EVAL_ONLY").map_or(true, |f| c.name.contains(&f)));
     v
 }

@@ -207,10 +207,12 @@ pub fn render(
         // the head turns from the previous fixation's angles, starting at this one's start
         let (yaw, pitch) = if k > 0 {
             let (py, pp) = head_angles(&fixations[k - 1], &e);
-            let angle = ((ty - py).powi(2) + (tp - pp).powi(2)).sqrt().to_degrees();
+            // turn the short way round: the yaws may differ by more than π across the ±π seam
+            let dy = (ty - py + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            let angle = (dy.powi(2) + (tp - pp).powi(2)).sqrt().to_degrees();
             let duration = b.turn_base_s + angle / b.turn_speed_deg_s;
             let s = minimum_jerk((t - f.start_s) / duration);
-            (py + s * (ty - py), pp + s * (tp - pp))
+            (py + s * dy, pp + s * (tp - pp))
         } else {
             (ty, tp)
         };

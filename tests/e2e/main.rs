@@ -1,0 +1,195 @@
+//! End to end: the simulator's files, the CLI's commands (in-process, through `attn_cli`), the
+//! readers, and the evaluation, checked against independent truths: the simulator's labels,
+//! geometry, and scikit-learn's `cohen_kappa_score` (frozen in tests/reference/).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+
+use attn_cli::{cli, commands, context};
+use attn_core::eval::{Confusion, Label, Predicted, evaluate};
+use attn_sim::{Behaviour, Preset, SimParams, simulate};
+use clap::Parser;
+
+/// Runs `attn ARGS…` in-process, as the binary would.
+fn attn(args: &[&str]) {
+    let parsed = cli::Args::try_parse_from(std::iter::once("attn").chain(args.iter().copied()))
+        .unwrap_or_else(|e| panic!("bad arguments {args:?}: {e}"));
+    let ctx = context::Ctx { quiet: true, progress: false, color: false };
+    let outcome = commands::dispatch(&ctx, parsed.command).unwrap_or_else(|e| panic!("attn {args:?}: {e:#}"));
+    assert_eq!(outcome, commands::Outcome::Success, "attn {args:?} skipped input");
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn simulate_to(dir: &Path, preset: &str, seed: u32, minutes: f64) {
+    attn(&[
+        "simulate",
+        "--preset",
+        preset,
+        "--seed",
+        &seed.to_string(),
+        "--minutes",
+        &minutes.to_string(),
+        "--out",
+        s(dir),
+    ]);
+}
+
+fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| (p.file_name().unwrap().into(), std::fs::read(&p).unwrap()))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn the_simulator_is_deterministic_for_a_seed() {
+    let tmp = tempfile::tempdir().unwrap();
+    for preset in ["office", "search"] {
+        let (a, b, c) = (
+            tmp.path().join(format!("{preset}a")),
+            tmp.path().join(format!("{preset}b")),
+            tmp.path().join(format!("{preset}c")),
+        );
+        simulate_to(&a, preset, 4, 0.5);
+        simulate_to(&b, preset, 4, 0.5);
+        simulate_to(&c, preset, 5, 0.5);
+        let (fa, fb, fc) = (files(&a), files(&b), files(&c));
+        let names: Vec<_> = fa.iter().map(|(n, _)| n.to_str().unwrap().to_owned()).collect();
+        assert_eq!(names, ["labels.csv", "poses.mcap", "scene.ply", "targets.json"], "{preset}");
+        assert_eq!(fa, fb, "{preset}: the same seed wrote different files");
+        // another seed changes the session (and the layout)
+        assert_ne!(fa[0].1, fc[0].1, "{preset}: seeds 4 and 5 gave the same labels");
+        assert_ne!(fa[1].1, fc[1].1, "{preset}: seeds 4 and 5 gave the same poses");
+    }
+}
+
+/// Whether a ray from `eye` along `dir` meets `shape`, sampling every 2 mm up to 15 m (the search
+/// room is 10 × 10 m).
+fn ray_hits(shape: &attn_core::TargetShape, eye: [f64; 3], dir: [f64; 3], margin: f64) -> bool {
+    (0..7500).any(|k| {
+        let t = k as f64 * 0.002;
+        let p = [0, 1, 2].map(|a| eye[a] + t * dir[a]);
+        // a point just inside the surface counts: step the sample `margin` further along the ray
+        shape.contains(p) || shape.contains([0, 1, 2].map(|a| p[a] + margin * dir[a]))
+    })
+}
+
+#[test]
+fn with_an_ideal_head_the_line_of_sight_meets_the_labelled_target() {
+    for (preset, seed) in [(Preset::Office, 1), (Preset::Office, 2), (Preset::Search, 1)] {
+        let sc = simulate(&SimParams { minutes: 2.0, behaviour: Behaviour::ideal(), ..SimParams::new(preset, seed) })
+            .unwrap();
+        let f = &sc.frames;
+        let t0 = f.t_ns[0];
+        let (mut checked, mut hits, mut first_miss) = (0, 0, None);
+        for (n, fx) in sc.fixations.iter().enumerate() {
+            let Some(k) = fx.target else { continue };
+            let end = sc.fixations.get(n + 1).map_or(f64::INFINITY, |x| x.start_s);
+            // frames of the fixation once the head turn (≤ 1.4 s for the widest turns) is over
+            for i in 0..f.t_ns.len() {
+                let t = (f.t_ns[i] - t0) as f64 * 1e-9;
+                if t < fx.start_s + 1.5 || t >= end {
+                    continue;
+                }
+                assert_eq!(f.label[i], Some(k), "frame {i} inside a fixation on {k}");
+                assert!(f.pose_valid[i] && f.measured[i].is_some(), "an ideal tracker always has a valid pose");
+                let pose = attn_core::HeadPose::new(f.t_ns[i], f.truth[i]);
+                let eye = pose.eye().unwrap();
+                let dir = pose.line_of_sight().unwrap();
+                let (eye, dir) = ([eye.x, eye.y, eye.z].map(f64::from), [dir.x, dir.y, dir.z].map(f64::from));
+                checked += 1;
+                if ray_hits(&sc.targets[k].shape, eye, dir, 0.01) {
+                    hits += 1;
+                } else if first_miss.is_none() {
+                    first_miss =
+                        Some(format!("t = {t:.2} s, fixation {n} on {} from {:.2} s", sc.targets[k].name, fx.start_s));
+                }
+            }
+        }
+        assert!(checked > 50, "{preset:?}: only {checked} resting frames");
+        assert_eq!(
+            hits,
+            checked,
+            "{preset:?} seed {seed}: {} of {checked} labelled frames look elsewhere",
+            checked - hits
+        );
+    }
+}
+
+#[test]
+fn kappa_matches_scikit_learn() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/kappa_sklearn.json");
+    let reference: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let cases = reference["cases"].as_array().unwrap();
+    assert!(cases.len() >= 8);
+    for case in cases {
+        let strings =
+            |k: &str| case[k].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_owned()).collect::<Vec<_>>();
+        let (truth, predicted) = (strings("truth"), strings("predicted"));
+        let c = Confusion::from_pairs(&[], truth.iter().map(String::as_str).zip(predicted.iter().map(String::as_str)));
+        let name = case["name"].as_str().unwrap();
+        assert!(
+            (c.kappa() - case["kappa"].as_f64().unwrap()).abs() < 1e-12,
+            "{name}: κ {} vs {}",
+            c.kappa(),
+            case["kappa"]
+        );
+        assert!((c.accuracy() - case["accuracy"].as_f64().unwrap()).abs() < 1e-12, "{name}");
+        // the same through `evaluate`, frames matched by timestamp
+        let labels: Vec<Label> = truth
+            .iter()
+            .enumerate()
+            .map(|(i, t)| Label { timestamp_ns: i as u64 * 1000, target: t.clone(), pose_valid: true })
+            .collect();
+        let pred: Vec<Predicted> = predicted
+            .iter()
+            .enumerate()
+            .map(|(i, p)| Predicted { timestamp_ns: i as u64 * 1000 + 3, target: p.clone() })
+            .collect();
+        let e = evaluate(&labels, &pred, 0, 10);
+        assert!((e.kappa_valid - case["kappa"].as_f64().unwrap()).abs() < 1e-12, "{name}");
+    }
+}
+
+/// Simulate → `attn run` (default configuration) → score, the way a user would.
+#[test]
+fn simulate_run_eval_clears_the_kappa_floor() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sim = tmp.path().join("sim");
+    simulate_to(&sim, "office", 1, 3.0);
+    let out = tmp.path().join("out");
+    attn(&[
+        "run",
+        "--poses",
+        s(&sim.join("poses.mcap")),
+        "--scene",
+        s(&sim.join("scene.ply")),
+        "--targets",
+        s(&sim.join("targets.json")),
+        "--out",
+        s(&out),
+        "--no-viz",
+    ]);
+    let track = attn_io::write::read_track(&out.join("track.csv")).unwrap();
+    let labels = attn_io::write::read_labels(&sim.join("labels.csv")).unwrap();
+    let predicted: Vec<Predicted> =
+        track.rows.iter().map(|r| Predicted { timestamp_ns: r.timestamp_ns, target: r.target.clone() }).collect();
+    let skip = labels[0].timestamp_ns + 60_000_000_000;
+    let e = evaluate(&labels, &predicted, skip, 16_000_000);
+    // a dropout sends no message, so its frames have no row; every other frame has one
+    let dropped = labels.iter().filter(|l| l.timestamp_ns >= skip && !l.pose_valid).count() as u64;
+    assert!(e.matched + dropped >= e.frames, "{} of {} frames have no track row", e.frames - e.matched, e.frames);
+    assert!(e.kappa_valid > KAPPA_FLOOR, "κ = {:.3} (floor {KAPPA_FLOOR})", e.kappa_valid);
+    let screen = e.targets.iter().find(|t| t.name == "screen").unwrap();
+    assert!(screen.recall > 0.8, "screen recall {:.2}", screen.recall);
+}
+
+/// The default configuration measures κ ≈ KAPPA_MEASURED on this session (docs/evaluation.md has
+/// the averages over seeds); the floor leaves room for platform rounding, not for regressions.
+const KAPPA_FLOOR: f64 = 0.5;
