@@ -3,146 +3,64 @@
 //! `attn eval` scores (the first 60 s, the training window, are left out).
 //!
 //! `cargo run --release -p attn-cli --example evaluate -- [SEEDS] [MINUTES] > table.md`
+//!
+//! Each configuration is a set of `attn run` options, turned into parameters by the CLI's own
+//! code (`attn_cli::options::pipeline_from_args`), so the rows are what those commands do.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::sync::Arc;
 
+use attn_cli::options::pipeline_from_args;
 use attn_core::eval::{Label, Predicted, evaluate};
-use attn_core::gmm::WeightModel;
-use attn_core::{
-    Accumulation, Components, Envelope, Evidence, FovParams, GmmParams, HmmParams, Kernel, MapParams, OcclusionParams,
-    PointCloud, ProtocolParams, Refit, TrackerParams, run_protocol,
-};
+use attn_core::{PointCloud, run_protocol};
 use attn_sim::{Preset, SimParams, simulate};
 
+/// A configuration: `attn run`'s options, exactly as a user would type them.
 struct Config {
-    name: &'static str,
-    fov: FovParams,
-    protocol: ProtocolParams,
+    flags: &'static [&'static str],
+    paper: bool,
+}
+
+impl Config {
+    fn name(&self) -> String {
+        match (self.paper, self.flags.is_empty()) {
+            (true, true) => "`--paper`".to_owned(),
+            (true, false) => format!("`--paper {}`", self.flags.join(" ")),
+            (false, true) => "**defaults**".to_owned(),
+            (false, false) => format!("`{}`", self.flags.join(" ")),
+        }
+    }
 }
 
 fn configs() -> Vec<Config> {
-    let fov = FovParams::default();
-    let paper = ProtocolParams::paper();
-    let best = {
-        let mut p = ProtocolParams::paper();
-        p.gmm = GmmParams::new(Components::Bic { min: 2, max: 12 });
-        p.tracker = TrackerParams::paper().evidence(Evidence::Vote).hmm(Some(HmmParams::default()));
-        p.refit = Refit::Every { seconds: 30.0 };
-        p
-    };
-    let with = |f: &dyn Fn(&mut ProtocolParams)| {
-        let mut p = best.clone();
-        f(&mut p);
-        p
-    };
+    let paper = |flags| Config { flags, paper: true };
+    let attn = |flags| Config { flags, paper: false };
     let mut v = vec![
-        Config { name: "paper (eq. 15, K 2–8, fit once)", fov, protocol: paper.clone() },
-        Config {
-            name: "paper + normalised evidence",
-            fov,
-            protocol: {
-                let mut p = paper.clone();
-                p.tracker = p.tracker.evidence(Evidence::Normalized);
-                p
-            },
-        },
-        Config {
-            name: "paper + background class",
-            fov,
-            protocol: {
-                let mut p = paper.clone();
-                p.gmm = p.gmm.background([-5.0, -5.0, -1.0], [15.0, 15.0, 4.0]);
-                p.tracker = p.tracker.background(true);
-                p
-            },
-        },
-        Config {
-            name: "paper + HMM (normalised)",
-            fov,
-            protocol: {
-                let mut p = paper.clone();
-                p.tracker = p.tracker.evidence(Evidence::Normalized).hmm(Some(HmmParams::default()));
-                p
-            },
-        },
-        Config {
-            name: "paper + refit every 30 s",
-            fov,
-            protocol: {
-                let mut p = paper.clone();
-                p.refit = Refit::Every { seconds: 30.0 };
-                p
-            },
-        },
-        Config {
-            name: "paper + grouped GMM (eq. 10)",
-            fov,
-            protocol: {
-                let mut p = paper.clone();
-                p.gmm = p.gmm.weight_model(WeightModel::Grouped);
-                p
-            },
-        },
-        Config {
-            name: "votes",
-            fov,
-            protocol: {
-                let mut p = paper.clone();
-                p.tracker = p.tracker.evidence(Evidence::Vote);
-                p
-            },
-        },
-        Config {
-            name: "votes + K 2–12",
-            fov,
-            protocol: with(&|p| {
-                p.tracker = p.tracker.hmm(None);
-                p.refit = Refit::Once;
-            }),
-        },
-        Config { name: "votes + K 2–12 + HMM", fov, protocol: with(&|p| p.refit = Refit::Once) },
-        Config { name: "votes + K 2–12 + HMM + refit 30 s", fov, protocol: best.clone() },
-        Config {
-            name: "… + occlusion",
-            fov,
-            protocol: with(&|p| p.map = MapParams::new(Accumulation::Cumulative).occlusion(OcclusionParams::default())),
-        },
-        Config { name: "… cone 60°", fov: FovParams::new(Envelope::cone_deg(60.0)), protocol: best.clone() },
-        Config { name: "… τ = 2", fov: fov.kernel(Kernel::Gaussian { tau: 2.0 }), protocol: best.clone() },
-        Config { name: "… τ = 3", fov: fov.kernel(Kernel::Gaussian { tau: 3.0 }), protocol: best.clone() },
-        Config { name: "… τ = 4", fov: fov.kernel(Kernel::Gaussian { tau: 4.0 }), protocol: best.clone() },
-        Config { name: "… τ = 6", fov: fov.kernel(Kernel::Gaussian { tau: 6.0 }), protocol: best.clone() },
-        Config {
-            name: "… τ = 4, no HMM",
-            fov: fov.kernel(Kernel::Gaussian { tau: 4.0 }),
-            protocol: with(&|p| p.tracker = p.tracker.hmm(None)),
-        },
-        Config {
-            name: "… τ = 4, fit once",
-            fov: fov.kernel(Kernel::Gaussian { tau: 4.0 }),
-            protocol: with(&|p| p.refit = Refit::Once),
-        },
-        Config {
-            name: "… τ = 4 + occlusion",
-            fov: fov.kernel(Kernel::Gaussian { tau: 4.0 }),
-            protocol: with(&|p| p.map = MapParams::new(Accumulation::Cumulative).occlusion(OcclusionParams::default())),
-        },
-        Config {
-            name: "… τ = 3 + occlusion",
-            fov: fov.kernel(Kernel::Gaussian { tau: 3.0 }),
-            protocol: with(&|p| p.map = MapParams::new(Accumulation::Cumulative).occlusion(OcclusionParams::default())),
-        },
-        Config { name: "… τ = 12", fov: fov.kernel(Kernel::Gaussian { tau: 12.0 }), protocol: best.clone() },
-        Config { name: "… uniform kernel", fov: fov.kernel(Kernel::Uniform), protocol: best.clone() },
-        Config {
-            name: "… grouped GMM",
-            fov,
-            protocol: with(&|p| p.gmm = p.gmm.clone().weight_model(WeightModel::Grouped)),
-        },
+        paper(&[]),
+        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8", "--refit-every", "0"]),
+        attn(&["--tau", "8", "--evidence", "normalized", "--k-range", "2-8", "--refit-every", "0"]),
+        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8", "--refit-every", "0", "--background", "--background-state"]),
+        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8", "--refit-every", "0", "--weight-model", "grouped"]),
+        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8", "--refit-every", "0", "--hmm", "true"]),
+        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8"]),
+        attn(&["--tau", "8", "--k-range", "2-8", "--refit-every", "0"]),
+        attn(&["--tau", "8"]),
+        attn(&[]),
+        attn(&["--hmm", "true"]),
+        attn(&["--refit-every", "0"]),
+        attn(&["--k-range", "2-8"]),
+        attn(&["--evidence", "normalized"]),
+        attn(&["--weight-model", "grouped"]),
+        attn(&["--background", "--background-state"]),
+        attn(&["--occlusion"]),
+        attn(&["--envelope", "cone"]),
+        attn(&["--tau", "3"]),
+        attn(&["--tau", "6"]),
+        attn(&["--kernel", "uniform"]),
+        attn(&["--kernel", "taper"]),
     ];
-    // ATTN_EVAL_ONLY=τ runs only the configurations whose name contains "τ"
-    v.retain(|c| std::env::var("ATTN_EVAL_ONLY").map_or(true, |f| c.name.contains(&f)));
+    // ATTN_EVAL_ONLY=tau runs only the configurations whose flags contain "tau"
+    v.retain(|c| std::env::var("ATTN_EVAL_ONLY").map_or(true, |f| c.name().contains(&f)));
     v
 }
 
@@ -186,11 +104,12 @@ fn main() {
                 .collect();
             let skip = s.frames.t_ns[0] + 60_000_000_000;
             for (c, tally) in configs.iter().zip(&mut tallies) {
-                let fov = c.fov.check().unwrap();
-                let r = match run_protocol(cloud.clone(), fov, &poses, &s.targets, &c.protocol) {
+                let pipe = pipeline_from_args(c.flags, c.paper, cloud.bounds()).unwrap();
+                let fov = pipe.fov.check().unwrap();
+                let r = match run_protocol(cloud.clone(), fov, &poses, &s.targets, &pipe.protocol) {
                     Ok(r) => r,
                     Err(e) => {
-                        eprintln!("{preset:?} seed {seed} {}: {e}", c.name);
+                        eprintln!("{preset:?} seed {seed} {}: {e}", c.name());
                         continue;
                     }
                 };
@@ -246,7 +165,7 @@ fn main() {
         for (c, t) in configs.iter().zip(&tallies) {
             print!(
                 "| {} | {:.3} | {:.2} | {:.2} | {:.2} |",
-                c.name,
+                c.name(),
                 mean(&t.kappa_valid),
                 mean(&t.tracker_failure),
                 mean(&t.framework_failure),
@@ -274,7 +193,7 @@ fn main() {
             }
             println!("\n|---|{}", "---|".repeat(tnames.len()));
             for (c, t) in configs.iter().zip(&tallies) {
-                print!("| {} |", c.name);
+                print!("| {} |", c.name());
                 for n in &tnames {
                     let v = t.displacement.get(n).cloned().unwrap_or_default();
                     let found: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();

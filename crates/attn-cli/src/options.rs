@@ -126,9 +126,9 @@ pub struct FovArgs {
     /// How attention spreads over the envelope.
     #[arg(long, value_enum, default_value_t = KernelArg::Gaussian)]
     pub kernel: KernelArg,
-    /// Gaussian kernel: τ, the envelope's aperture over the Gaussian's (Veronese's τ).
-    #[arg(long, default_value_t = 8.0)]
-    pub tau: f64,
+    /// Gaussian kernel: τ, the envelope's aperture over the Gaussian's (Veronese's τ) [default: 4; 8 with --paper].
+    #[arg(long)]
+    pub tau: Option<f64>,
     /// Near plane, metres.
     #[arg(long, default_value_t = 0.05, value_name = "M")]
     pub near: f64,
@@ -144,7 +144,14 @@ pub struct FovArgs {
 }
 
 impl FovArgs {
+    /// The field of view with attn's defaults.
     pub fn params(&self) -> Result<FovParams> {
+        self.params_for(false)
+    }
+
+    /// The field of view; `paper` makes the paper's τ the default.
+    pub fn params_for(&self, paper: bool) -> Result<FovParams> {
+        let tau = self.tau.unwrap_or(if paper { Kernel::DEFAULT_TAU } else { defaults::TAU });
         let envelope = match self.envelope {
             EnvelopeArg::Pyramid => {
                 Envelope::pyramid_deg(self.aperture_deg, self.aperture_v_deg.unwrap_or(self.aperture_deg))
@@ -153,7 +160,7 @@ impl FovArgs {
             EnvelopeArg::Cylinder => Envelope::cylinder(self.radius),
         };
         let kernel = match self.kernel {
-            KernelArg::Gaussian => Kernel::Gaussian { tau: self.tau },
+            KernelArg::Gaussian => Kernel::Gaussian { tau },
             KernelArg::Uniform => Kernel::Uniform,
             KernelArg::Taper => Kernel::Taper,
         };
@@ -332,7 +339,9 @@ pub mod defaults {
     /// The evidence.
     pub const EVIDENCE: EvidenceArg = EvidenceArg::Vote;
     /// The HMM filter.
-    pub const HMM: bool = true;
+    pub const HMM: bool = false;
+    /// The Gaussian kernel's τ (the paper's is 8).
+    pub const TAU: f64 = 4.0;
     /// Refit period, seconds (0 = fit once).
     pub const REFIT_EVERY: f64 = 30.0;
 }
@@ -354,7 +363,7 @@ pub fn pipeline(
     paper: bool,
     bounds: ([f32; 3], [f32; 3]),
 ) -> Result<Pipeline> {
-    let fov_params = fov.params()?;
+    let fov_params = fov.params_for(paper)?;
     let mut map = MapParams::new(Accumulation::Cumulative);
     map.occlusion = fov.occlusion();
     let mut p = ProtocolParams::paper();
@@ -372,9 +381,15 @@ pub fn pipeline(
 
 /// The pipeline with every default (what `attn run` does without options).
 pub fn default_pipeline(bounds: ([f32; 3], [f32; 3])) -> Result<Pipeline> {
+    pipeline_from_args(&[], false, bounds)
+}
+
+/// The pipeline `attn run` builds from these options (any of `attn run --help`'s field-of-view,
+/// mixture, tracker and protocol options, for example `["--tau", "6"]`), with or without `--paper`.
+pub fn pipeline_from_args(args: &[&str], paper: bool, bounds: ([f32; 3], [f32; 3])) -> Result<Pipeline> {
     use clap::Parser;
     #[derive(Parser)]
-    struct Defaults {
+    struct Options {
         #[command(flatten)]
         fov: FovArgs,
         #[command(flatten)]
@@ -384,6 +399,7 @@ pub fn default_pipeline(bounds: ([f32; 3], [f32; 3])) -> Result<Pipeline> {
         #[command(flatten)]
         protocol: ProtocolArgs,
     }
-    let d = Defaults::try_parse_from(["attn"]).map_err(|e| anyhow::anyhow!("{e}"))?;
-    pipeline(&d.fov, &d.gmm, &d.track, &d.protocol, false, bounds)
+    let d = Options::try_parse_from(std::iter::once("attn").chain(args.iter().copied()))
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    pipeline(&d.fov, &d.gmm, &d.track, &d.protocol, paper, bounds)
 }
