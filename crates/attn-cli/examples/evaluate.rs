@@ -112,18 +112,7 @@ fn main() {
             let s = simulate(&SimParams { minutes, ..SimParams::new(preset, seed) }).unwrap();
             let cloud = Arc::new(PointCloud::new(&s.points).unwrap());
             let poses = s.frames.measured_poses();
-            let labels: Vec<Label> = s
-                .frames
-                .t_ns
-                .iter()
-                .zip(&s.frames.label)
-                .zip(&s.frames.pose_valid)
-                .map(|((&t, l), &v)| Label {
-                    timestamp_ns: t,
-                    target: l.map_or("none".into(), |k| s.targets[k].name.clone()),
-                    pose_valid: v,
-                })
-                .collect();
+            let labels: Vec<Label> = attn_cli::commands::simulate::labels(&s);
             let skip = s.frames.t_ns[0] + 60_000_000_000;
             for (c, tally) in configs.iter().zip(&mut tallies) {
                 let pipe = pipeline_from_args(c.flags, c.paper, cloud.bounds()).unwrap();

@@ -6,7 +6,7 @@ mod fit;
 mod inspect;
 mod map;
 pub mod run;
-mod simulate;
+pub mod simulate;
 mod track;
 
 use anyhow::Result;
