@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use attn_cli::options::pipeline_from_args;
 use attn_core::eval::{Label, Predicted, evaluate};
-use attn_core::{PointCloud, run_protocol};
+use attn_core::{PointCloud, Start, run_protocol};
 use attn_sim::{Preset, SimParams, simulate};
 
 /// A configuration: `attn run`'s options, exactly as a user would type them.
@@ -76,13 +76,17 @@ fn configs() -> Vec<Config> {
         attn(&["--background", "--background-state"]),
         attn(&["--occlusion"]),
         attn(&["--envelope", "cone"]),
-        attn(&["--tau", "3"]),
+        attn(&["--tau", "2"]),
+        attn(&["--tau", "4"]),
         attn(&["--tau", "6"]),
         attn(&["--kernel", "uniform"]),
         attn(&["--kernel", "taper"]),
+        attn(&["--tau", "4", "--background", "--background-state"]),
+        attn(&["--no-gmm"]),
+        attn(&["--no-gmm", "--hmm", "true"]),
     ];
-    // ATTN_EVAL_ONLY=tau runs only the configurations whose flags contain "tau"
-    v.retain(|c| std::env::var("ATTN_EVAL_ONLY").map_or(true, |f| c.name().contains(&f)));
+    // ATTN_EVAL_ONLY='tau|no-gmm' runs only the configurations whose flags contain "tau" or "no-gmm"
+    v.retain(|c| std::env::var("ATTN_EVAL_ONLY").map_or(true, |f| f.split('|').any(|f| c.name().contains(f))));
     v
 }
 
@@ -115,7 +119,13 @@ fn main() {
             let labels: Vec<Label> = attn_cli::commands::simulate::labels(&s);
             let skip = s.frames.t_ns[0] + 60_000_000_000;
             for (c, tally) in configs.iter().zip(&mut tallies) {
-                let pipe = pipeline_from_args(c.flags, c.paper, cloud.bounds()).unwrap();
+                // `--no-gmm` is an option of `attn run` itself (track the named targets directly)
+                let no_gmm = c.flags.contains(&"--no-gmm");
+                let flags: Vec<&str> = c.flags.iter().copied().filter(|f| *f != "--no-gmm").collect();
+                let mut pipe = pipeline_from_args(&flags, c.paper, cloud.bounds()).unwrap();
+                if no_gmm {
+                    pipe.protocol.start = Start::NamedTargets;
+                }
                 let fov = pipe.fov.check().unwrap();
                 let r = match run_protocol(cloud.clone(), fov, &poses, &s.targets, &pipe.protocol) {
                     Ok(r) => r,

@@ -126,7 +126,7 @@ pub struct FovArgs {
     /// How attention spreads over the envelope.
     #[arg(long, value_enum, default_value_t = KernelArg::Gaussian)]
     pub kernel: KernelArg,
-    /// Gaussian kernel: τ, the envelope's aperture over the Gaussian's (Veronese's τ) [default: 4; 8 with --paper].
+    /// Gaussian kernel: τ, the envelope's aperture over the Gaussian's (Veronese's τ) [default: 3; 8 with --paper].
     #[arg(long)]
     pub tau: Option<f64>,
     /// Near plane, metres.
@@ -341,7 +341,7 @@ pub mod defaults {
     /// The HMM filter.
     pub const HMM: bool = false;
     /// The Gaussian kernel's τ (the paper's is 8).
-    pub const TAU: f64 = 4.0;
+    pub const TAU: f64 = 3.0;
     /// Refit period, seconds (0 = fit once).
     pub const REFIT_EVERY: f64 = 30.0;
 }
