@@ -1,7 +1,7 @@
 """Plot an attention map and the per-frame posterior with matplotlib (saved as PNG).
 
     cargo run --release -p attn-cli -- demo            # writes attn-demo/ (or use your own files)
-    python crates/attn-py/examples/plot_attention.py attn-demo
+    python crates/attn-py/examples/plot_attention.py attn-demo/input
 
 Needs the attn wheel and matplotlib (`pip install matplotlib`). Writes attention_map.png and
 posterior.png next to the inputs.
@@ -19,7 +19,7 @@ import numpy as np
 import attn
 
 # %% Inputs: a head-pose log, the scene, and (optionally) named targets
-folder = Path(sys.argv[1] if len(sys.argv) > 1 else "attn-demo")
+folder = Path(sys.argv[1] if len(sys.argv) > 1 else "attn-demo/input")
 poses_file, scene_file, targets_file = folder / "poses.mcap", folder / "scene.ply", folder / "targets.json"
 points = attn.read_cloud(scene_file)
 print(f"{len(points):,} scene points from {scene_file}")
