@@ -18,8 +18,10 @@ if [ "${ATTN_WHEEL_PROFILE:-dev}" = release ]; then profile=(--release); fi
 "$venv/bin/maturin" build --quiet "${profile[@]}" --manifest-path crates/attn-py/Cargo.toml --out target/wheels
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check target/wheels/attn-*.whl
 
-# the CLI, for the tests that compare attn.run with `attn run`
-cargo build --quiet -p attn-cli
+# the CLI, for the tests that compare attn.run with `attn run`: `cargo test --no-run` builds the
+# binary with the same features as `cargo test --workspace` (a no-op right after it), where
+# `cargo build -p attn-cli` would resolve features differently and rebuild half the workspace
+cargo test --workspace --no-run --quiet
 export ATTN_BIN="$PWD/target/debug/attn"
 
 cd crates/attn-py
