@@ -14,8 +14,8 @@ use clap::Parser;
 fn attn(args: &[&str]) {
     let parsed = cli::Args::try_parse_from(std::iter::once("attn").chain(args.iter().copied()))
         .unwrap_or_else(|e| panic!("bad arguments {args:?}: {e}"));
-    let ctx = context::Ctx { quiet: true, progress: false, color: false };
-    let outcome = commands::dispatch(&ctx, parsed.command).unwrap_or_else(|e| panic!("attn {args:?}: {e:#}"));
+    let outcome =
+        commands::dispatch(&context::Ctx::quiet(), parsed.command).unwrap_or_else(|e| panic!("attn {args:?}: {e:#}"));
     assert_eq!(outcome, commands::Outcome::Success, "attn {args:?} skipped input");
 }
 

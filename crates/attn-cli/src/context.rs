@@ -26,6 +26,11 @@ impl Ctx {
         Ctx { quiet: g.quiet, progress: tty && !g.quiet, color }
     }
 
+    /// No notes, no progress bars, no colour: for running commands as a library.
+    pub fn quiet() -> Self {
+        Ctx { quiet: true, progress: false, color: false }
+    }
+
     /// A progress bar over `len` steps (hidden unless stderr is a terminal).
     pub fn bar(&self, len: u64, what: &str) -> indicatif::ProgressBar {
         if !self.progress {

@@ -34,8 +34,7 @@ pub fn run_pipeline(args: &[String], write: bool) -> anyhow::Result<Vec<FaceRun>
         argv.extend(["--out".to_owned(), ".".to_owned()]);
     }
     let parsed = RunOnly::try_parse_from(&argv).map_err(|e| anyhow::anyhow!("{}", e.render()))?;
-    let ctx = context::Ctx { quiet: true, progress: false, color: false };
-    commands::run::execute(&ctx, &parsed.run, write)
+    commands::run::execute(&context::Ctx::quiet(), &parsed.run, write)
 }
 
 /// Reads a pose log as `attn run` would, from the pose options of `attn run --help`
@@ -53,6 +52,5 @@ pub fn read_pose_logs(args: &[String]) -> anyhow::Result<Vec<attn_io::poses::Pos
         poses: options::PoseArgs,
     }
     let parsed = PosesOnly::try_parse_from(args).map_err(|e| anyhow::anyhow!("{}", e.render()))?;
-    let ctx = context::Ctx { quiet: true, progress: false, color: false };
-    commands::load::poses(&ctx, &parsed.poses)
+    commands::load::poses(&context::Ctx::quiet(), &parsed.poses)
 }

@@ -17,7 +17,10 @@ fn shared(name: &str) -> Option<PathBuf> {
     if p.exists() {
         Some(p)
     } else {
-        eprintln!("skipped: {} not found (the shared data folder is only present in CI)", p.display());
+        eprintln!(
+            "skipped: {} not found (the shared data folder ../shared/data is not beside this checkout)",
+            p.display()
+        );
         None
     }
 }

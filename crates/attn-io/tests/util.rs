@@ -11,7 +11,10 @@ pub fn shared(name: &str) -> Option<PathBuf> {
     if path.exists() {
         Some(path)
     } else {
-        eprintln!("skipped: {} not found (the shared data folder is only present in CI)", path.display());
+        eprintln!(
+            "skipped: {} not found (the shared data folder ../shared/data is not beside this checkout)",
+            path.display()
+        );
         None
     }
 }

@@ -68,14 +68,12 @@ impl PyPointCloud {
     /// points are NaN).
     fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let c = &self.inner;
-        let mut out = vec![[f32::NAN; 3]; c.input_len()];
+        let mut flat = vec![f32::NAN; 3 * c.input_len()];
         for (i, &orig) in c.original_index().iter().enumerate() {
             let p = c.point(i);
-            out[orig as usize] = [p.x, p.y, p.z];
+            flat[3 * orig as usize..][..3].copy_from_slice(&[p.x, p.y, p.z]);
         }
-        let flat: Vec<f32> = out.into_iter().flatten().collect();
-        let n = flat.len() / 3;
-        PyArray1::from_vec(py, flat).reshape([n, 3])
+        PyArray1::from_vec(py, flat).reshape([c.input_len(), 3])
     }
 
     fn __repr__(&self) -> String {

@@ -43,7 +43,7 @@ def test_gaussian_kernel_matches_numpy():
     # points within float rounding of the envelope's faces may fall either way
     edge = np.abs(np.abs(pts[:, :2]).max(axis=1) - pts[:, 2] * np.tan(np.radians(30))) < 1e-5
     np.testing.assert_allclose(v[~edge], ref[~edge], rtol=1e-4, atol=1e-6)
-    assert stats.points_in_view == pytest.approx(np.count_nonzero(ref > 0) + 0, abs=int(edge.sum()) + 1)
+    assert stats.points_in_view == pytest.approx(np.count_nonzero(ref > 0), abs=int(edge.sum()) + 1)
     assert stats.status == "ok"
 
 
@@ -220,8 +220,17 @@ def test_fork_child_runs_the_engine(tmp_path):
     assert q.get(timeout=5) == amap.update([0, 0, 0], IDENTITY, 1, head_axes="optical").points_in_view
 
 
-def test_python_defaults_are_the_engines():
-    # the signatures spell the core's defaults as literals (so that stubs and help() show them)
+def test_python_defaults_are_the_designs_and_the_engines():
+    # the signatures spell the defaults as literals (so that stubs and help() show them): they
+    # must be DESIGN's values (60° apertures, near 0.05 m, far 5 m, cylinder 0.15 m, τ = 8) ...
     p, c, y = attn.Pyramid(), attn.Cone(), attn.Cylinder()
     assert (p.aperture_deg, p.vertical_deg, p.near, p.far) == (60.0, 60.0, 0.05, 5.0)
     assert (c.aperture_deg, y.radius, attn.Gaussian().tau) == (60.0, 0.15, 8.0)
+    # ... and Gaussian()'s τ must be the engine's own default kernel (kernel=None)
+    cloud = attn.PointCloud(scene(3000))
+    a = attn.AttentionMap(cloud, attn.Pyramid(), mode="immediate")
+    b = attn.AttentionMap(cloud, attn.Pyramid(), kernel=attn.Gaussian(), mode="immediate")
+    for m in (a, b):
+        m.update([0, 0, 0], IDENTITY, 0, head_axes="optical")
+    np.testing.assert_array_equal(a.values(), b.values())
+    assert a.values().max() > 0

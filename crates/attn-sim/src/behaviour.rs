@@ -104,6 +104,11 @@ pub fn head_rotation(yaw: f64, pitch: f64, roll: f64) -> UnitQuat {
     base * UnitQuat::from_axis_angle(&Vec3::z_axis(), roll as f32)
 }
 
+/// An angle difference brought into [−π, π): the short way round.
+fn wrap_pi(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
 fn minimum_jerk(t: f64) -> f64 {
     let t = t.clamp(0.0, 1.0);
     t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
@@ -163,7 +168,7 @@ pub fn render(
     let head_angles = |f: &Fixation, e: &Vector3<f64>| {
         let (gy, gp) = yaw_pitch(&(f.gaze - e));
         let mut dy = gy - rest.0;
-        dy = (dy + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        dy = wrap_pi(dy);
         let gain_p = if f.reading { b.reading_gain_pitch } else { b.head_gain_pitch };
         (rest.0 + b.head_gain_yaw * dy, rest.1 + gain_p * (gp - rest.1))
     };
@@ -208,7 +213,7 @@ pub fn render(
         let (yaw, pitch) = if k > 0 {
             let (py, pp) = head_angles(&fixations[k - 1], &e);
             // turn the short way round: the yaws may differ by more than π across the ±π seam
-            let dy = (ty - py + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            let dy = wrap_pi(ty - py);
             let angle = (dy.powi(2) + (tp - pp).powi(2)).sqrt().to_degrees();
             let duration = b.turn_base_s + angle / b.turn_speed_deg_s;
             let s = minimum_jerk((t - f.start_s) / duration);

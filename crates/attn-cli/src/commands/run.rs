@@ -4,7 +4,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use attn_core::{HeadPose, ProtocolResult, Start, run_protocol_with_progress};
+use attn_core::{ProtocolResult, Start, run_protocol_with_progress};
 
 use crate::cli::RunArgs;
 use crate::commands::{Outcome, load};
@@ -17,8 +17,6 @@ use crate::output::{Inputs, print_report, write_all};
 pub struct FaceRun {
     /// OpenFace's `face_id`, when the log tracks several faces.
     pub face_id: Option<u32>,
-    /// The input frames, in attn's head frame.
-    pub poses: Vec<HeadPose>,
     /// What the protocol produced.
     pub result: ProtocolResult,
     /// The files written (empty when not writing).
@@ -73,7 +71,7 @@ pub fn execute(ctx: &Ctx, args: &RunArgs, write: bool) -> Result<Vec<FaceRun>> {
         "paper": args.paper }});
     let several = logs.len() > 1;
     let mut runs = Vec::with_capacity(logs.len());
-    for log in logs {
+    for log in &logs {
         let dir = match (several, log.face_id) {
             (true, Some(f)) => args.out.join(format!("face_{f}")),
             _ => args.out.clone(),
@@ -107,7 +105,7 @@ pub fn execute(ctx: &Ctx, args: &RunArgs, write: bool) -> Result<Vec<FaceRun>> {
         if report.lost_data() {
             ctx.note(format!("warning: input was skipped ({report}); summary.json lists it"));
         }
-        runs.push(FaceRun { face_id: log.face_id, poses: log.poses, result, written, lost: report.lost_data() });
+        runs.push(FaceRun { face_id: log.face_id, result, written, lost: report.lost_data() });
     }
     Ok(runs)
 }
