@@ -26,4 +26,4 @@ export ATTN_BIN="$PWD/target/debug/attn"
 
 cd crates/attn-py
 "../../$venv/bin/python" -m pytest -q tests
-"../../$venv/bin/python" -m mypy.stubtest attn._attn --allowlist tests/stubtest_allowlist.txt
+"../../$venv/bin/python" -m mypy.stubtest attn._attn
