@@ -37,8 +37,8 @@ fn configs() -> Vec<Config> {
     let attn = |flags| Config { flags, paper: false };
     let mut v = vec![
         paper(&[]),
-        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8", "--refit-every", "0"]),
-        attn(&["--tau", "8", "--evidence", "normalized", "--k-range", "2-8", "--refit-every", "0"]),
+        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8", "--refit-every", "0", "--eye-lead", "0"]),
+        attn(&["--tau", "8", "--evidence", "normalized", "--k-range", "2-8", "--refit-every", "0", "--eye-lead", "0"]),
         attn(&[
             "--tau",
             "8",
@@ -50,6 +50,8 @@ fn configs() -> Vec<Config> {
             "0",
             "--background",
             "--background-state",
+            "--eye-lead",
+            "0",
         ]),
         attn(&[
             "--tau",
@@ -62,9 +64,24 @@ fn configs() -> Vec<Config> {
             "0",
             "--weight-model",
             "grouped",
+            "--eye-lead",
+            "0",
         ]),
-        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8", "--refit-every", "0", "--hmm", "true"]),
-        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8"]),
+        attn(&[
+            "--tau",
+            "8",
+            "--evidence",
+            "raw",
+            "--k-range",
+            "2-8",
+            "--refit-every",
+            "0",
+            "--hmm",
+            "true",
+            "--eye-lead",
+            "0",
+        ]),
+        attn(&["--tau", "8", "--evidence", "raw", "--k-range", "2-8", "--eye-lead", "0"]),
         attn(&["--tau", "8", "--k-range", "2-8", "--refit-every", "0"]),
         attn(&["--tau", "8"]),
         attn(&[]),
@@ -84,6 +101,11 @@ fn configs() -> Vec<Config> {
         attn(&["--tau", "4", "--background", "--background-state"]),
         attn(&["--no-gmm"]),
         attn(&["--no-gmm", "--hmm", "true"]),
+        attn(&["--eye-lead", "0"]),
+        attn(&["--eye-lead", "0.05"]),
+        attn(&["--eye-lead", "0.15"]),
+        attn(&["--eye-lead", "0.2"]),
+        attn(&["--eye-lead", "0.3"]),
     ];
     // ATTN_EVAL_ONLY='tau|no-gmm' runs only the configurations whose flags contain "tau" or "no-gmm"
     v.retain(|c| std::env::var("ATTN_EVAL_ONLY").map_or(true, |f| f.split('|').any(|f| c.name().contains(f))));

@@ -299,6 +299,12 @@ pub struct TrackArgs {
     /// Use the GMM's background component as a "none" state (needs --background).
     #[arg(long)]
     pub background_state: bool,
+    /// How far the eyes lead the head: each frame is tracked from the head pose SECONDS later
+    /// (interpolated), because the eyes reach a new target while the head is still turning
+    /// (0: the frame's own pose, as the paper). Needs the poses that far ahead, so a live
+    /// tracker using it reports each frame SECONDS late.
+    #[arg(long, default_value_t = defaults::EYE_LEAD, value_name = "SECONDS")]
+    pub eye_lead: f64,
 }
 
 impl TrackArgs {
@@ -311,6 +317,14 @@ impl TrackArgs {
             })
             .background(self.background_state)
             .hmm(self.hmm.then_some(HmmParams { dwell: self.dwell, max_evidence: self.max_evidence }))
+    }
+
+    /// `--eye-lead`, checked.
+    pub fn eye_lead(&self) -> Result<f64> {
+        if !(self.eye_lead.is_finite() && (0.0..=10.0).contains(&self.eye_lead)) {
+            bail!("--eye-lead must be between 0 and 10 seconds, got {}", self.eye_lead);
+        }
+        Ok(self.eye_lead)
     }
 }
 
@@ -344,6 +358,8 @@ pub mod defaults {
     pub const TAU: f64 = 3.0;
     /// Refit period, seconds (0 = fit once).
     pub const REFIT_EVERY: f64 = 30.0;
+    /// How far the eyes lead the head, seconds (the paper: 0).
+    pub const EYE_LEAD: f64 = 0.1;
 }
 
 /// Everything `run` needs, as core parameters.
@@ -354,7 +370,7 @@ pub struct Pipeline {
 }
 
 /// Builds the pipeline's parameters; `--paper` overrides the tracker and protocol choices with
-/// the paper's: eq. 15 with raw evidence, no HMM, fit once, K by BIC over 2–8.
+/// the paper's: eq. 15 with raw evidence, no HMM, fit once, K by BIC over 2–8, no eye lead.
 pub fn pipeline(
     fov: &FovArgs,
     gmm: &GmmArgs,
@@ -375,6 +391,7 @@ pub fn pipeline(
         p.gmm = gmm.params(bounds)?;
         p.tracker = track.params();
         p.refit = protocol.refit();
+        p.eye_lead_s = track.eye_lead()?;
     }
     Ok(Pipeline { fov: fov_params, protocol: p })
 }
@@ -402,4 +419,23 @@ pub fn pipeline_from_args(args: &[&str], paper: bool, bounds: ([f32; 3], [f32; 3
     let d = Options::try_parse_from(std::iter::once("attn").chain(args.iter().copied()))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     pipeline(&d.fov, &d.gmm, &d.track, &d.protocol, paper, bounds)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BOUNDS: ([f32; 3], [f32; 3]) = ([0.0; 3], [1.0; 3]);
+
+    #[test]
+    fn the_eye_lead_defaults_to_the_evaluated_value_and_the_paper_has_none() {
+        assert_eq!(default_pipeline(BOUNDS).unwrap().protocol.eye_lead_s, defaults::EYE_LEAD);
+        assert_eq!(pipeline_from_args(&[], true, BOUNDS).unwrap().protocol.eye_lead_s, 0.0);
+        let p = pipeline_from_args(&["--eye-lead", "0.25"], false, BOUNDS).unwrap();
+        assert_eq!(p.protocol.eye_lead_s, 0.25);
+        for bad in ["-0.1", "NaN", "11"] {
+            let e = pipeline_from_args(&["--eye-lead", bad], false, BOUNDS).unwrap_err().to_string();
+            assert!(e.contains("--eye-lead must be between 0 and 10 seconds"), "{bad}: {e}");
+        }
+    }
 }

@@ -58,6 +58,11 @@ pub struct ProtocolParams {
     pub map: MapParams,
     /// Fit on a training window, start from a model, or track named targets.
     pub start: Start,
+    /// How far the eyes lead the head, seconds: each frame is tracked from the head pose this
+    /// long after it ([`crate::lead_poses`]; default 0, the paper's: the head pose of the frame
+    /// itself).
+    #[serde(default)]
+    pub eye_lead_s: f64,
 }
 
 impl ProtocolParams {
@@ -73,6 +78,7 @@ impl ProtocolParams {
             refit: Refit::Once,
             map: MapParams::new(Accumulation::Cumulative),
             start: Start::Train,
+            eye_lead_s: 0.0,
         }
     }
 }
@@ -146,6 +152,13 @@ pub fn run_protocol_with_progress(
     if let Refit::Every { seconds } = params.refit {
         crate::error::check_positive("refit.seconds", seconds)?;
     }
+    let led;
+    let poses = if params.eye_lead_s == 0.0 {
+        poses
+    } else {
+        led = crate::lead_poses(poses, params.eye_lead_s)?;
+        &led[..]
+    };
     let first = poses.first().ok_or(Error::LengthMismatch { what: "poses", expected: 1, found: 0 })?.timestamp_ns;
     let train_end = first.saturating_add((params.train_seconds * 1e9) as u64);
     let map_params = MapParams { accumulation: Accumulation::Cumulative, ..params.map };
@@ -285,8 +298,62 @@ pub fn run_protocol_with_progress(
     })
 }
 
-/// Warm-started refit; with BIC, also tries one more component. `None` when no fit is possible
-/// (for example no new attention).
+/// The component that spreads the most mass along its main axis (weight × largest eigenvalue).
+fn broadest(components: &[Component]) -> Option<usize> {
+    let spread = |c: &Component| {
+        let m = nalgebra::Matrix3::from_fn(|a, b| c.covariance[a][b]);
+        c.weight * m.symmetric_eigenvalues().max()
+    };
+    (0..components.len()).max_by(|&a, &b| spread(&components[a]).total_cmp(&spread(&components[b])))
+}
+
+/// The two halves of [`broadest`]'s component: half its weight each, means one standard
+/// deviation either side along its main axis, the covariance shrunk by ¾ along that axis.
+fn split_broadest(components: &[Component]) -> Option<Vec<Component>> {
+    let c = &components[broadest(components)?];
+    let m = nalgebra::Matrix3::from_fn(|a, b| c.covariance[a][b]);
+    let eigen = m.symmetric_eigen();
+    let (i, &lambda) = eigen.eigenvalues.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+    if !(lambda > 0.0) {
+        return None;
+    }
+    let v = eigen.eigenvectors.column(i).into_owned();
+    let shrunk = m - v * v.transpose() * (0.75 * lambda);
+    let half = |sign: f64, j: usize| Component {
+        name: format!("target_{}", components.len() + j),
+        weight: c.weight / 2.0,
+        mean: std::array::from_fn(|a| c.mean[a] + sign * lambda.sqrt() * v[a]),
+        covariance: std::array::from_fn(|a| std::array::from_fn(|b| shrunk[(a, b)])),
+    };
+    Some(vec![half(1.0, 0), half(-1.0, 1)])
+}
+
+/// The attended point the model explains worst: the largest attention × −log density.
+fn worst_explained(model: &GaussianMixture, points: &[[f32; 3]], values: &[f32]) -> Result<Option<[f64; 3]>> {
+    let mut worst = (f64::NEG_INFINITY, None);
+    let mut r = vec![0.0; model.k()];
+    let mut terms = vec![0.0; model.k()];
+    for (p, &w) in points.iter().zip(values) {
+        if w <= 0.0 {
+            continue;
+        }
+        let x = p.map(f64::from);
+        model.log_densities_into(x, &mut r)?;
+        for ((t, l), c) in terms.iter_mut().zip(&r).zip(&model.components) {
+            *t = l + c.weight.max(1e-300).ln();
+        }
+        let score = f64::from(w) * -crate::gmm::gaussian::logsumexp(&terms);
+        if score > worst.0 {
+            worst = (score, Some(x));
+        }
+    }
+    Ok(worst.1)
+}
+
+/// Warm-started refit; also tries a component seeded where the model explains the attention
+/// worst and a split of its broadest component (as one more component with BIC, or in place of
+/// the lightest). `None` when no fit is possible (for
+/// example no new attention).
 fn refit(
     points: &[[f32; 3]],
     values: &[f32],
@@ -309,47 +376,77 @@ fn refit(
         let p = 10 * m.k() - 1 + usize::from(m.background.is_some());
         -2.0 * m.report.log_likelihood + p as f64 * (m.report.n_points as f64).ln()
     };
+    // A new target (one first looked at after the training window) needs a component of its
+    // own, and EM from a warm start rarely moves one there: the nearest component stretches
+    // over both instead. Two candidates for it: a component seeded at the attended point the
+    // model explains worst, and the two halves of the component that spreads the most mass
+    // along its main axis (SMEM's split move, Ueda et al. 2000). With room under the BIC range's
+    // maximum each is tried as an extra component (kept if BIC improves); otherwise, or if
+    // that is refused, in place of the lightest component (kept if the likelihood improves:
+    // the same K, so the same penalty).
+    let mut candidates: Vec<Vec<Component>> = Vec::new();
+    if let Some(seed) = worst_explained(&best, points, values)? {
+        let spread = best.components.iter().map(|c| c.covariance).fold([[0.0; 3]; 3], |mut acc, c| {
+            for a in 0..3 {
+                for b in 0..3 {
+                    acc[a][b] += c[a][b] / k as f64;
+                }
+            }
+            acc
+        });
+        candidates.push(vec![Component {
+            name: format!("target_{k}"),
+            weight: 1.0 / (k + 1) as f64,
+            mean: seed,
+            covariance: spread,
+        }]);
+    }
+    if let Some(halves) = split_broadest(&best.components) {
+        candidates.push(halves);
+    }
+    let fit_with = |components: &[Component]| {
+        let params =
+            GmmParams { components: Components::Fixed(components.len()), init: given(components), ..gmm.clone() };
+        fit_gmm(points, values, &params).ok()
+    };
+    let mut grown = false;
     if let Components::Bic { max, .. } = gmm.components
         && k < max
     {
-        // seed the new component at the attended point worst explained by the current model
-        let mut worst = (f64::NEG_INFINITY, None);
-        let mut r = vec![0.0; best.k()];
-        for (p, &w) in points.iter().zip(values) {
-            if w <= 0.0 {
-                continue;
+        for candidate in &candidates {
+            // a split replaces its component by the two halves; a seed is added
+            let mut components = best.components.clone();
+            if candidate.len() == 2 {
+                let split = broadest(&components).unwrap_or(0);
+                components.remove(split);
             }
-            let x = p.map(f64::from);
-            best.log_densities_into(x, &mut r)?;
-            let mix = crate::gmm::gaussian::logsumexp(
-                &r.iter().zip(&best.components).map(|(l, c)| l + c.weight.max(1e-300).ln()).collect::<Vec<_>>(),
-            );
-            let score = f64::from(w) * -mix;
-            if score > worst.0 {
-                worst = (score, Some(x));
+            components.extend(candidate.iter().cloned());
+            if components.len() == k + 1
+                && let Some(fitted) = fit_with(&components)
+                && bic(&fitted) < bic(&best)
+            {
+                best = fitted;
+                grown = true;
             }
         }
-        if let Some(seed) = worst.1 {
-            let spread = best.components.iter().map(|c| c.covariance).fold([[0.0; 3]; 3], |mut acc, c| {
-                for a in 0..3 {
-                    for b in 0..3 {
-                        acc[a][b] += c[a][b] / k as f64;
-                    }
-                }
-                acc
-            });
-            let mut grown = best.components.clone();
-            grown.push(Component {
-                name: format!("target_{k}"),
-                weight: 1.0 / (k + 1) as f64,
-                mean: seed,
-                covariance: spread,
-            });
-            let params = GmmParams { components: Components::Fixed(k + 1), init: given(&grown), ..gmm.clone() };
-            if let Ok(candidate) = fit_gmm(points, values, &params)
-                && bic(&candidate) < bic(&best)
+    }
+    if !grown && k >= 2 {
+        let lightest = (0..k).min_by(|&a, &b| best.components[a].weight.total_cmp(&best.components[b].weight));
+        for candidate in &candidates {
+            let Some(lightest) = lightest else { break };
+            let mut components = best.components.clone();
+            if candidate.len() == 2 {
+                // the split's component and the lightest give way to the two halves
+                let Some(split) = broadest(&components).filter(|&j| j != lightest) else { continue };
+                components[split] = candidate[0].clone();
+                components[lightest] = candidate[1].clone();
+            } else {
+                components[lightest] = candidate[0].clone();
+            }
+            if let Some(fitted) = fit_with(&components)
+                && fitted.report.log_likelihood > best.report.log_likelihood
             {
-                best = candidate;
+                best = fitted;
             }
         }
     }

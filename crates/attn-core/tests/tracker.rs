@@ -274,3 +274,45 @@ fn refitting_finds_a_target_first_attended_after_training() {
 fn result_names_index(names: &[String], name: &str) -> usize {
     names.iter().position(|n| n == name).unwrap()
 }
+
+#[test]
+fn a_refit_at_the_largest_k_swaps_a_stray_component_for_a_new_target() {
+    // Training (10 s) sees the screen, the sheet and two glances at the back wall; BIC may use
+    // at most 4 components, so the glances take two and the refits cannot add one for the
+    // blocks, first looked at after training: the sheet's component stretches over them. The
+    // refit's swap (the lightest component given up for a new one, which the other glance's
+    // component covers for) gives the blocks a component.
+    let (pts, centers) = desk_scene();
+    let cloud = Arc::new(PointCloud::new(&pts).unwrap());
+    let fov = FovParams::default().check().unwrap();
+    let targets = desk_targets(&centers);
+    let (mut poses, truth) = late_target_session(&centers);
+    for (frames, spot) in [(150..165, [1.4, 3.0, 2.0]), (240..255, [1.9, 3.0, 2.0])] {
+        for pose in &mut poses[frames] {
+            *pose = HeadPose::new(pose.timestamp_ns, looking(DESK_EYE, spot));
+        }
+    }
+    let mut params = ProtocolParams::paper();
+    params.train_seconds = 10.0;
+    params.gmm = GmmParams::new(Components::Bic { min: 1, max: 4 });
+    params.refit = Refit::Every { seconds: 3.0 };
+    let result = run_protocol(cloud, fov, &poses, &targets, &params).unwrap();
+    let initial = result.initial_model.as_ref().unwrap();
+    let far = |m: &attn_core::GaussianMixture, c: [f32; 3]| {
+        m.components.iter().all(|x| (0..3).map(|a| (x.mean[a] - f64::from(c[a])).powi(2)).sum::<f64>() > 0.04)
+    };
+    assert_eq!(initial.k(), 4, "the glances have components of their own: {:?}", initial.components);
+    assert!(far(initial, centers[2]), "no component on the blocks after training");
+    let last = result.model.as_ref().unwrap();
+    assert_eq!(last.k(), 4);
+    assert!(
+        !far(last, centers[2]),
+        "a component within 20 cm of the blocks after the refits: {:?} {:?}",
+        last.components.iter().map(|c| (c.mean, c.weight)).collect::<Vec<_>>(),
+        initial.components.iter().map(|c| (c.mean, c.weight)).collect::<Vec<_>>()
+    );
+    let blocks = result_names_index(&result.names, "blocks");
+    let second_visit = (600..720).filter(|&i| result.target_names[i] == blocks).count();
+    assert!(second_visit >= 108, "second visit: {second_visit} of 120 frames tracked as the blocks");
+    assert_eq!(truth[600], 2);
+}

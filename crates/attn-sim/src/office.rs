@@ -1,5 +1,6 @@
 //! The `office` preset (Veronese et al.'s study): a person seated at a desk with a screen on the
-//! left, question sheets in front, a building-blocks object on the right, keyboard and mouse.
+//! left, question sheets in front, a building-blocks object on the right, the keyboard in front of
+//! the screen and the mouse right of the sheets.
 
 use attn_core::{NamedTarget, TargetShape};
 use nalgebra::Vector3;
@@ -83,8 +84,10 @@ pub(crate) fn build(rng: &mut Pcg64) -> Office {
         dwell_s: 4.0,
         reading: false,
     });
-    // keyboard and mouse
-    let kc = Vector3::new(-0.22, 0.45, 0.76);
+    // keyboard in front of the screen, turned towards the person; the mouse right of the sheets.
+    // Every object and its target volume keep clear of the others for any seed's jitter (see
+    // the test `objects_do_not_overlap`).
+    let kc = Vector3::new(-0.48, 0.42, 0.76);
     let ks = Vector3::new(0.44, 0.14, 0.025);
     objects.push(Object {
         name: "keyboard",
@@ -94,7 +97,7 @@ pub(crate) fn build(rng: &mut Pcg64) -> Office {
         dwell_s: 1.2,
         reading: false,
     });
-    let mc = Vector3::new(0.2, 0.36, 0.765);
+    let mc = Vector3::new(0.28, 0.30, 0.765);
     let ms = Vector3::new(0.06, 0.10, 0.035);
     objects.push(Object {
         name: "mouse",
@@ -187,4 +190,51 @@ pub(crate) fn plan(
         last = Some(pick);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// A grid of points filling a target volume, corners included.
+    fn fill(target: &TargetShape) -> Vec<[f64; 3]> {
+        let TargetShape::Box { center, size, rotation_xyzw: [x, y, z, w] } = target else {
+            return Vec::new();
+        };
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(*w, *x, *y, *z));
+        let steps = 8;
+        let mut out = Vec::new();
+        for i in 0..=steps {
+            for j in 0..=steps {
+                for k in 0..=steps {
+                    let f = |n: usize, a: usize| (n as f64 / steps as f64 - 0.5) * size[a];
+                    let local = Vector3::new(f(i, 0), f(j, 1), f(k, 2));
+                    out.push((Vector3::from(*center) + q * local).into());
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn objects_do_not_overlap() {
+        // two objects in the same space would make a frame's label a matter of chance: every
+        // target volume (object + margin) stays clear of every other, whatever a seed's jitter
+        for seed in 0..300 {
+            let office = build(&mut Pcg64::seed_from_u64(seed));
+            for (a, ta) in office.targets.iter().enumerate() {
+                for p in fill(&ta.shape) {
+                    for (b, tb) in office.targets.iter().enumerate() {
+                        assert!(
+                            a == b || !tb.shape.contains(p),
+                            "seed {seed}: a point of {}'s volume lies in {}'s",
+                            ta.name,
+                            tb.name
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

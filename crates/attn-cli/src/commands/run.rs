@@ -66,7 +66,7 @@ pub fn execute(ctx: &Ctx, args: &RunArgs, write: bool) -> Result<Vec<FaceRun>> {
     let fov = pipe.fov.check()?;
     let config = serde_json::json!({"fov": pipe.fov, "protocol": {
         "train_seconds": pipe.protocol.train_seconds, "gmm": pipe.protocol.gmm, "tracker": pipe.protocol.tracker,
-        "refit": pipe.protocol.refit, "map": pipe.protocol.map, "start": match &pipe.protocol.start {
+        "refit": pipe.protocol.refit, "eye_lead_s": pipe.protocol.eye_lead_s, "map": pipe.protocol.map, "start": match &pipe.protocol.start {
             Start::Train => "train", Start::Model { .. } => "model", Start::NamedTargets => "named_targets" },
         "paper": args.paper }});
     let several = logs.len() > 1;

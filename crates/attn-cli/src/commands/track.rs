@@ -24,6 +24,7 @@ pub fn run(ctx: &Ctx, args: TrackCmdArgs) -> Result<Outcome> {
     let mut protocol = ProtocolParams::paper();
     protocol.tracker = args.track.params();
     protocol.refit = Refit::Once;
+    protocol.eye_lead_s = args.track.eye_lead()?;
     protocol.map = MapParams { occlusion: args.fov.occlusion(), ..MapParams::default() };
     protocol.start = match &args.model {
         Some(m) => {
@@ -58,7 +59,7 @@ pub fn run(ctx: &Ctx, args: TrackCmdArgs) -> Result<Outcome> {
             finite_points: index.len(),
             fov: &fov_params,
             poses: &log.poses,
-            config: serde_json::json!({"fov": fov_params, "tracker": protocol.tracker}),
+            config: serde_json::json!({"fov": fov_params, "tracker": protocol.tracker, "eye_lead_s": protocol.eye_lead_s}),
             report: &report,
         };
         let written = write_all(&dir, &inputs, &result, args.format, false)?;

@@ -5,6 +5,7 @@
 //! places a field of view at one pose for a frame (world→head transform, culling planes).
 
 mod envelope;
+mod eye_lead;
 mod head_pose;
 mod kernel;
 pub(crate) mod params;
@@ -12,6 +13,7 @@ pub(crate) mod pointwise;
 mod view_frame;
 
 pub use envelope::Envelope;
+pub use eye_lead::{MAX_INTERPOLATION_GAP_S, lead_poses};
 pub use head_pose::{HeadAxes, HeadPose, QUATERNION_NORM_TOLERANCE, UnknownHeadAxes, look_at};
 pub use kernel::Kernel;
 pub use params::{FieldOfView, FovParams};

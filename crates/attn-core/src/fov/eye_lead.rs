@@ -1,0 +1,140 @@
+//! The eyes lead the head: a gaze shift lands on its target while the head is still turning.
+//!
+//! In a natural gaze shift the eyes move first and fast (a saccade of 50–150 ms) and the head
+//! follows, reaching its new orientation several hundred milliseconds later (Freedman & Sparks
+//! 1997; Guitton 1992). A head pose therefore shows where attention *was going*: while the head
+//! turns, the person already looks at the new target. Offline, over a whole log, the simplest
+//! model of this coordination is a fixed lead: the attention of the frame at time `t` is
+//! computed from the head pose at `t + lead`, interpolated between the frames around it.
+//!
+//! [`lead_poses`] rewrites a pose sequence that way and keeps every frame's own timestamp, so a
+//! track written from it lines up with the input frame by frame. A frame whose own pose is
+//! missing (a head-tracker dropout) stays missing. When the pose at `t + lead` is missing — a
+//! "no pose" frame, or a gap of more than [`MAX_INTERPOLATION_GAP_S`] between two frames (a
+//! dropout in a log that sends no message then) — the newest pose at or before it (back to the
+//! frame's own) stands in; at the end of the log, where there is no pose `lead` ahead, the
+//! newest pose of the log does.
+
+use crate::error::{Error, Result};
+use crate::fov::HeadPose;
+
+/// Two frames further apart than this (seconds) are not interpolated between: the gap is a
+/// head-tracker dropout, not a frame interval.
+pub const MAX_INTERPOLATION_GAP_S: f64 = 0.5;
+
+/// Poses advanced by `lead_s` seconds: frame `i` (at `t_i`) gets the pose at `t_i + lead_s`,
+/// linearly interpolated in position and spherically in rotation between the two frames around
+/// that time. `lead_s = 0` returns the poses unchanged.
+///
+/// `poses` must be in time order (as [`crate::run_protocol`] requires).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] when `lead_s` is negative or not finite.
+pub fn lead_poses(poses: &[HeadPose], lead_s: f64) -> Result<Vec<HeadPose>> {
+    if !(lead_s.is_finite() && lead_s >= 0.0) {
+        return Err(Error::InvalidParameter { name: "eye_lead_s", value: lead_s, expected: "finite and ≥ 0" });
+    }
+    let lead_ns = (lead_s * 1e9).round() as u64;
+    if lead_ns == 0 {
+        return Ok(poses.to_vec());
+    }
+    let max_gap_ns = (MAX_INTERPOLATION_GAP_S * 1e9) as u64;
+    let mut out = Vec::with_capacity(poses.len());
+    // `j`: the first frame later than the current frame's `t + lead` (non-decreasing in `i`)
+    let mut j = 0usize;
+    for (i, pose) in poses.iter().enumerate() {
+        let Some(own) = pose.world_from_head else {
+            out.push(*pose);
+            continue;
+        };
+        let target = pose.timestamp_ns.saturating_add(lead_ns);
+        j = j.max(i + 1);
+        while j < poses.len() && poses[j].timestamp_ns <= target {
+            j += 1;
+        }
+        // frames i..j lie at or before `target`; poses[j] (if any) after it
+        let before = (i..j).rev().find_map(|k| poses[k].world_from_head.map(|p| (poses[k].timestamp_ns, p)));
+        let after = poses.get(j).and_then(|p| p.world_from_head.map(|iso| (p.timestamp_ns, iso)));
+        let led = match (before, after) {
+            // both neighbours tracked: interpolate, unless a dropout lies between them
+            (Some((t0, p0)), Some((t1, p1)))
+                if (j == i + 1 || poses[j - 1].world_from_head.is_some()) && t1 - t0 <= max_gap_ns =>
+            {
+                let s = (target - t0) as f64 / (t1 - t0).max(1) as f64;
+                p0.lerp_slerp(&p1, s as f32)
+            }
+            (Some((_, p0)), _) => p0,
+            // not reached: frame i itself is tracked and lies at or before `target`
+            (None, _) => own,
+        };
+        out.push(HeadPose::new(pose.timestamp_ns, led));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Iso3, UnitQuat, Vec3};
+
+    fn yaw_pose(t_ms: u64, yaw_deg: f32) -> HeadPose {
+        let r = UnitQuat::from_axis_angle(&Vec3::y_axis(), yaw_deg.to_radians());
+        HeadPose::new(t_ms * 1_000_000, Iso3::from_parts(Vec3::new(yaw_deg / 100.0, 0.0, 0.0).into(), r))
+    }
+
+    fn yaw_of(p: &HeadPose) -> f32 {
+        p.world_from_head.map_or(f32::NAN, |iso| iso.rotation.scaled_axis().y.to_degrees())
+    }
+
+    #[test]
+    fn a_lead_reads_the_pose_that_much_later_interpolated() {
+        // frames every 100 ms, the head turning 10° per frame; a lead of 150 ms reads half-way
+        // between the frames 100 and 200 ms later: 15° ahead, position likewise
+        let poses: Vec<HeadPose> = (0..6).map(|k| yaw_pose(100 * k, 10.0 * k as f32)).collect();
+        let led = lead_poses(&poses, 0.15).unwrap();
+        assert_eq!(led.len(), poses.len());
+        for (k, p) in led.iter().enumerate().take(4) {
+            assert_eq!(p.timestamp_ns, poses[k].timestamp_ns, "timestamps are kept");
+            assert!((yaw_of(p) - (10.0 * k as f32 + 15.0)).abs() < 1e-3, "frame {k}: {}", yaw_of(p));
+            let x = p.world_from_head.unwrap().translation.vector.x;
+            assert!((x - (10.0 * k as f32 + 15.0) / 100.0).abs() < 1e-5);
+        }
+        // the end of the log: no pose 150 ms ahead, the last pose stands in
+        assert!((yaw_of(&led[4]) - 50.0).abs() < 1e-3);
+        assert!((yaw_of(&led[5]) - 50.0).abs() < 1e-3);
+        // no lead: unchanged
+        assert_eq!(lead_poses(&poses, 0.0).unwrap(), poses);
+    }
+
+    #[test]
+    fn dropouts_stay_dropouts_and_are_not_interpolated_across() {
+        let mut poses: Vec<HeadPose> = (0..6).map(|k| yaw_pose(100 * k, 10.0 * k as f32)).collect();
+        poses[2] = HeadPose::no_pose(200_000_000);
+        let led = lead_poses(&poses, 0.15).unwrap();
+        assert!(led[2].world_from_head.is_none(), "a frame without its own pose stays without");
+        // frame 0 reads 150 ms: between frame 1 (10°) and the dropout: frame 1 stands in
+        assert!((yaw_of(&led[0]) - 10.0).abs() < 1e-3);
+        // frame 1 reads 250 ms: between the dropout and frame 3 — across a gap, so the newest
+        // pose at or before 250 ms that exists (frame 1's own) stands in
+        assert!((yaw_of(&led[1]) - 10.0).abs() < 1e-3);
+        assert!((yaw_of(&led[3]) - 45.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_gap_in_the_log_is_a_dropout_too() {
+        // no message for a second (a log that sends nothing during a dropout): the frame before
+        // the gap keeps its own pose rather than one interpolated towards the far side
+        let poses = [yaw_pose(0, 0.0), yaw_pose(100, 10.0), yaw_pose(1100, 40.0), yaw_pose(1200, 50.0)];
+        let led = lead_poses(&poses, 0.15).unwrap();
+        assert!((yaw_of(&led[0]) - 10.0).abs() < 1e-3);
+        assert!((yaw_of(&led[1]) - 10.0).abs() < 1e-3);
+        assert!((yaw_of(&led[2]) - 50.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_negative_or_nan_lead_is_refused() {
+        let poses = [yaw_pose(0, 0.0)];
+        assert!(lead_poses(&poses, -0.1).is_err());
+        assert!(lead_poses(&poses, f64::NAN).is_err());
+    }
+}
