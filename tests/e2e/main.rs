@@ -190,7 +190,8 @@ fn simulate_run_eval_clears_the_kappa_floor() {
     assert!(screen.recall > 0.8, "screen recall {:.2}", screen.recall);
 }
 
-/// The default configuration measures κ = 0.884 (valid poses) on this session (docs/evaluation.md
-/// has the averages over seeds); `--paper` measures about 0.05. The floor leaves room for
-/// platform rounding and small changes, not for a regression to the paper's evidence.
-const KAPPA_FLOOR: f64 = 0.75;
+/// The default configuration measures κ = 0.935 (valid poses) on this session (docs/evaluation.md
+/// has the averages over seeds); without the eye lead (`--eye-lead 0`) 0.907, and `--paper`
+/// 0.111. The floor leaves room for platform rounding and small changes, not for a
+/// regression to the paper's evidence.
+const KAPPA_FLOOR: f64 = 0.85;

@@ -120,6 +120,8 @@ struct Tally {
     framework_failure: Vec<f64>,
     per_target: std::collections::BTreeMap<String, Vec<f64>>,
     displacement: std::collections::BTreeMap<String, Vec<f64>>,
+    /// 1 for a seed where the target got more than one component.
+    split: std::collections::BTreeMap<String, Vec<f64>>,
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -171,20 +173,13 @@ fn main() {
                     tally.per_target.entry(t.name.clone()).or_default().push(t.recall);
                 }
                 if let Some(m) = &r.model {
+                    // as `attn eval --targets` measures it
+                    let found = attn_cli::commands::eval::mean_displacement(m, &s.targets, &s.points);
                     for t in &s.targets {
-                        let inside: Vec<[f64; 3]> =
-                            s.points.iter().map(|p| p.map(f64::from)).filter(|p| t.shape.contains(*p)).collect();
-                        if inside.is_empty() {
-                            continue;
-                        }
-                        let c = [0, 1, 2].map(|a| inside.iter().map(|p| p[a]).sum::<f64>() / inside.len() as f64);
-                        let d = m
-                            .components
-                            .iter()
-                            .filter(|x| x.name == t.name)
-                            .map(|x| ((0..3).map(|a| (x.mean[a] - c[a]).powi(2)).sum::<f64>()).sqrt())
-                            .min_by(f64::total_cmp);
-                        tally.displacement.entry(t.name.clone()).or_default().push(d.unwrap_or(f64::NAN));
+                        let d = found.iter().find(|(n, _)| *n == t.name).map_or(f64::NAN, |(_, d)| *d);
+                        tally.displacement.entry(t.name.clone()).or_default().push(d);
+                        let split = m.components.iter().filter(|c| c.name == t.name).count() > 1;
+                        tally.split.entry(t.name.clone()).or_default().push(if split { 1.0 } else { 0.0 });
                     }
                 }
             }
@@ -222,7 +217,7 @@ fn main() {
         println!();
         if preset == Preset::Office {
             println!(
-                "GMM mean to target centroid (cm; mean over seeds where the target got a component, count in brackets):\n"
+                "GMM mean to target centroid (cm; mean / largest over the seeds where the target got a component; in brackets how many did, and in how many the target was split over several components, whose weighted mean is then the target's):\n"
             );
             let tnames: Vec<String> = tallies
                 .iter()
@@ -240,7 +235,15 @@ fn main() {
                 for n in &tnames {
                     let v = t.displacement.get(n).cloned().unwrap_or_default();
                     let found: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-                    print!(" {:.1} ({}/{}) |", 100.0 * mean(&found), found.len(), v.len());
+                    let largest = found.iter().copied().fold(f64::NAN, f64::max);
+                    let split = t.split.get(n).map_or(0.0, |v| v.iter().sum::<f64>());
+                    print!(
+                        " {:.1} / {:.1} ({}/{}, {split} split) |",
+                        100.0 * mean(&found),
+                        100.0 * largest,
+                        found.len(),
+                        v.len()
+                    );
                 }
                 println!();
             }

@@ -266,7 +266,7 @@ pub struct EvalArgs {
     /// Leave out the first SECONDS (the training window, as the paper does).
     #[arg(long, default_value_t = 0.0, value_name = "SECONDS")]
     pub skip_seconds: f64,
-    /// With the scene and the model: the distance of each GMM mean from its target's centroid.
+    /// With the scene and the model: the distance of each target's GMM mean (its components' means averaged by weight) from its centroid.
     #[arg(long, value_name = "FILE", requires_all = ["model", "scene"])]
     pub targets: Option<PathBuf>,
     /// The model (model.json) for --targets.

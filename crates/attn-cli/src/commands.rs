@@ -1,7 +1,7 @@
 //! The subcommands: each `run(&Ctx, Args) -> Result<Outcome>`.
 
 mod demo;
-mod eval;
+pub mod eval;
 mod fit;
 mod inspect;
 mod map;

@@ -433,8 +433,8 @@ mod tests {
         assert_eq!(pipeline_from_args(&[], true, BOUNDS).unwrap().protocol.eye_lead_s, 0.0);
         let p = pipeline_from_args(&["--eye-lead", "0.25"], false, BOUNDS).unwrap();
         assert_eq!(p.protocol.eye_lead_s, 0.25);
-        for bad in ["-0.1", "NaN", "11"] {
-            let e = pipeline_from_args(&["--eye-lead", bad], false, BOUNDS).unwrap_err().to_string();
+        for bad in ["--eye-lead=-0.1", "--eye-lead=NaN", "--eye-lead=11"] {
+            let e = pipeline_from_args(&[bad], false, BOUNDS).unwrap_err().to_string();
             assert!(e.contains("--eye-lead must be between 0 and 10 seconds"), "{bad}: {e}");
         }
     }

@@ -314,7 +314,7 @@ fn split_broadest(components: &[Component]) -> Option<Vec<Component>> {
     let m = nalgebra::Matrix3::from_fn(|a, b| c.covariance[a][b]);
     let eigen = m.symmetric_eigen();
     let (i, &lambda) = eigen.eigenvalues.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
-    if !(lambda > 0.0) {
+    if lambda.is_nan() || lambda <= 0.0 {
         return None;
     }
     let v = eigen.eigenvectors.column(i).into_owned();

@@ -21,8 +21,10 @@ pub fn score(track: &attn_io::write::TrackTable, labels: &[attn_core::eval::Labe
     evaluate(labels, &predicted, first.saturating_add((skip_seconds * 1e9) as u64), tolerance)
 }
 
-/// The distance of each GMM mean from its target's centroid (the centroid of the scene points
-/// inside the target), for the targets a component is named after.
+/// The distance of each target's GMM mean from its centroid (the centroid of the scene points
+/// inside the target), for the targets a component is named after. When several components
+/// carry a target's name (a 55 cm screen is often split in two), the target's mean is the mean
+/// of its part of the mixture: their means averaged by weight.
 pub fn mean_displacement(
     model: &attn_core::GaussianMixture,
     targets: &[attn_core::NamedTarget],
@@ -35,15 +37,13 @@ pub fn mean_displacement(
             continue;
         }
         let c = [0, 1, 2].map(|a| inside.iter().map(|p| p[a]).sum::<f64>() / inside.len() as f64);
-        let best = model
-            .components
-            .iter()
-            .filter(|m| m.name == t.name)
-            .map(|m| ((0..3).map(|a| (m.mean[a] - c[a]).powi(2)).sum::<f64>()).sqrt())
-            .min_by(f64::total_cmp);
-        if let Some(d) = best {
-            out.push((t.name.clone(), d));
+        let named: Vec<&attn_core::gmm::Component> = model.components.iter().filter(|m| m.name == t.name).collect();
+        let weight: f64 = named.iter().map(|m| m.weight).sum();
+        if named.is_empty() || weight <= 0.0 {
+            continue;
         }
+        let mean = [0, 1, 2].map(|a| named.iter().map(|m| m.weight * m.mean[a]).sum::<f64>() / weight);
+        out.push((t.name.clone(), ((0..3).map(|a| (mean[a] - c[a]).powi(2)).sum::<f64>()).sqrt()));
     }
     out
 }
