@@ -120,6 +120,8 @@ struct Tally {
     framework_failure: Vec<f64>,
     per_target: std::collections::BTreeMap<String, Vec<f64>>,
     displacement: std::collections::BTreeMap<String, Vec<f64>>,
+    /// The weighted mean of the target's components.
+    combined: std::collections::BTreeMap<String, Vec<f64>>,
     /// 1 for a seed where the target got more than one component.
     split: std::collections::BTreeMap<String, Vec<f64>>,
 }
@@ -176,9 +178,11 @@ fn main() {
                     // as `attn eval --targets` measures it
                     let found = attn_cli::commands::eval::mean_displacement(m, &s.targets, &s.points);
                     for t in &s.targets {
-                        let d = found.iter().find(|(n, _)| *n == t.name).map_or(f64::NAN, |(_, d)| *d);
-                        tally.displacement.entry(t.name.clone()).or_default().push(d);
-                        let split = m.components.iter().filter(|c| c.name == t.name).count() > 1;
+                        let d = found.iter().find(|x| x.name == t.name);
+                        let (nearest, combined) = d.map_or((f64::NAN, f64::NAN), |d| (d.nearest_m, d.combined_m));
+                        tally.displacement.entry(t.name.clone()).or_default().push(nearest);
+                        tally.combined.entry(t.name.clone()).or_default().push(combined);
+                        let split = d.is_some_and(|d| d.components > 1);
                         tally.split.entry(t.name.clone()).or_default().push(if split { 1.0 } else { 0.0 });
                     }
                 }
@@ -216,34 +220,40 @@ fn main() {
         }
         println!();
         if preset == Preset::Office {
-            println!(
-                "GMM mean to target centroid (cm; mean / largest over the seeds where the target got a component; in brackets how many did, and in how many the target was split over several components, whose weighted mean is then the target's):\n"
-            );
             let tnames: Vec<String> = tallies
                 .iter()
                 .flat_map(|t| t.displacement.keys().cloned())
                 .collect::<std::collections::BTreeSet<_>>()
                 .into_iter()
                 .collect();
-            print!("| configuration |");
-            for n in &tnames {
-                print!(" {n} |");
-            }
-            println!("\n|---|{}", "---|".repeat(tnames.len()));
-            for (c, t) in configs.iter().zip(&tallies) {
-                print!("| {} |", c.name());
+            let cell = |v: Option<&Vec<f64>>| {
+                let v = v.cloned().unwrap_or_default();
+                let found: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+                let largest = found.iter().copied().fold(f64::NAN, f64::max);
+                format!("{:.1} / {:.1}", 100.0 * mean(&found), 100.0 * largest)
+            };
+            for (title, nearest) in [
+                ("the nearest component named after the target", true),
+                ("the weighted mean of the components named after the target", false),
+            ] {
+                println!(
+                    "GMM mean to target centroid, {title} (cm; mean / largest over the seeds where the target got a component; in brackets how many did, and in how many it got several):\n"
+                );
+                print!("| configuration |");
                 for n in &tnames {
-                    let v = t.displacement.get(n).cloned().unwrap_or_default();
-                    let found: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-                    let largest = found.iter().copied().fold(f64::NAN, f64::max);
-                    let split = t.split.get(n).map_or(0.0, |v| v.iter().sum::<f64>());
-                    print!(
-                        " {:.1} / {:.1} ({}/{}, {split} split) |",
-                        100.0 * mean(&found),
-                        100.0 * largest,
-                        found.len(),
-                        v.len()
-                    );
+                    print!(" {n} |");
+                }
+                println!("\n|---|{}", "---|".repeat(tnames.len()));
+                for (c, t) in configs.iter().zip(&tallies) {
+                    print!("| {} |", c.name());
+                    for n in &tnames {
+                        let v = if nearest { t.displacement.get(n) } else { t.combined.get(n) };
+                        let seeds = v.map_or(0, Vec::len);
+                        let found = v.map_or(0, |v| v.iter().filter(|x| x.is_finite()).count());
+                        let split = t.split.get(n).map_or(0.0, |v| v.iter().sum::<f64>());
+                        print!(" {} ({found}/{seeds}, {split} split) |", cell(v));
+                    }
+                    println!();
                 }
                 println!();
             }

@@ -137,7 +137,7 @@ pub struct RunArgs {
     /// Track the --targets directly, without a GMM.
     #[arg(long, requires = "targets", conflicts_with = "model")]
     pub no_gmm: bool,
-    /// Use the configuration of Veronese et al.: eq. 15 with raw evidence, τ = 8 (unless --tau), no filter, fit once, K in 2–8; the tracker and refit options are then ignored.
+    /// Use the configuration of Veronese et al.: eq. 15 with raw evidence, τ = 8 (unless --tau), no filter, fit once, K in 2–8, no eye lead; the tracker options (--eye-lead among them) and the refit options are then ignored.
     #[arg(long)]
     pub paper: bool,
     /// Where to write the outputs.

@@ -61,10 +61,7 @@ pub fn run(ctx: &Ctx, args: DemoArgs) -> Result<Outcome> {
         let d = mean_displacement(m, &targets, &scene.points);
         for t in &targets {
             let found = m.components.iter().filter(|c| c.name == t.name).count();
-            let dist = d
-                .iter()
-                .find(|(n, _)| *n == t.name)
-                .map_or_else(|| "not found".to_owned(), |(_, v)| format!("mean {:.1} cm from its centroid", v * 100.0));
+            let dist = d.iter().find(|x| x.name == t.name).map_or_else(|| "not found".to_owned(), ToString::to_string);
             writeln!(out, "  {:<10} {} component(s), {dist}", t.name, found)?;
         }
         let none = m.components.iter().filter(|c| c.name == "none").count();

@@ -21,15 +21,29 @@ pub fn score(track: &attn_io::write::TrackTable, labels: &[attn_core::eval::Labe
     evaluate(labels, &predicted, first.saturating_add((skip_seconds * 1e9) as u64), tolerance)
 }
 
-/// The distance of each target's GMM mean from its centroid (the centroid of the scene points
-/// inside the target), for the targets a component is named after. When several components
-/// carry a target's name (a 55 cm screen is often split in two), the target's mean is the mean
-/// of its part of the mixture: their means averaged by weight.
+/// How far a target's GMM components lie from the target's centroid (the centroid of the scene
+/// points inside the target), metres.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Displacement {
+    /// The target.
+    pub name: String,
+    /// Components named after it.
+    pub components: usize,
+    /// The nearest of their means.
+    pub nearest_m: f64,
+    /// Their means averaged by weight: the mean of the target's part of the mixture. It differs
+    /// from `nearest_m` when the target is split over several components (a 55 cm screen is
+    /// often split in two; the sheets get one component on the page and one where the attention
+    /// of reading lands, beyond it).
+    pub combined_m: f64,
+}
+
+/// [`Displacement`] of every target a component is named after.
 pub fn mean_displacement(
     model: &attn_core::GaussianMixture,
     targets: &[attn_core::NamedTarget],
     points: &[[f32; 3]],
-) -> Vec<(String, f64)> {
+) -> Vec<Displacement> {
     let mut out = Vec::new();
     for t in targets {
         let inside: Vec<[f64; 3]> = points.iter().map(|p| p.map(f64::from)).filter(|p| t.shape.contains(*p)).collect();
@@ -37,15 +51,32 @@ pub fn mean_displacement(
             continue;
         }
         let c = [0, 1, 2].map(|a| inside.iter().map(|p| p[a]).sum::<f64>() / inside.len() as f64);
+        let dist = |m: [f64; 3]| ((0..3).map(|a| (m[a] - c[a]).powi(2)).sum::<f64>()).sqrt();
         let named: Vec<&attn_core::gmm::Component> = model.components.iter().filter(|m| m.name == t.name).collect();
         let weight: f64 = named.iter().map(|m| m.weight).sum();
-        if named.is_empty() || weight <= 0.0 {
-            continue;
-        }
-        let mean = [0, 1, 2].map(|a| named.iter().map(|m| m.weight * m.mean[a]).sum::<f64>() / weight);
-        out.push((t.name.clone(), ((0..3).map(|a| (mean[a] - c[a]).powi(2)).sum::<f64>()).sqrt()));
+        let Some(nearest_m) = named.iter().map(|m| dist(m.mean)).min_by(f64::total_cmp) else { continue };
+        let combined = [0, 1, 2].map(|a| named.iter().map(|m| m.weight * m.mean[a]).sum::<f64>() / weight);
+        let combined_m = if weight > 0.0 { dist(combined) } else { nearest_m };
+        out.push(Displacement { name: t.name.clone(), components: named.len(), nearest_m, combined_m });
     }
     out
+}
+
+impl std::fmt::Display for Displacement {
+    /// "mean 0.7 cm from its centroid", or for a split target "nearest mean 3.7 cm, weighted mean
+    /// 17.4 cm from its centroid".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.components > 1 {
+            write!(
+                f,
+                "nearest mean {:.1} cm, weighted mean {:.1} cm from its centroid",
+                self.nearest_m * 100.0,
+                self.combined_m * 100.0
+            )
+        } else {
+            write!(f, "mean {:.1} cm from its centroid", self.nearest_m * 100.0)
+        }
+    }
 }
 
 pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
@@ -69,9 +100,7 @@ pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
     if args.json {
         let mut v = serde_json::to_value(&e)?;
         if let Some(d) = &displacement {
-            v["gmm_mean_displacement_m"] = serde_json::json!(
-                d.iter().map(|(n, d)| (n.clone(), serde_json::json!(d))).collect::<serde_json::Map<_, _>>()
-            );
+            v["gmm_mean_displacement"] = serde_json::to_value(d)?;
         }
         writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
         return Ok(Outcome::Success);
@@ -114,8 +143,8 @@ pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
         writeln!(out)?;
     }
     if let Some(d) = &displacement {
-        for (name, dist) in d {
-            writeln!(out, "GMM mean of {name}: {:.1} cm from the target's centroid", dist * 100.0)?;
+        for t in d {
+            writeln!(out, "GMM: {} ({} component(s)): {t}", t.name, t.components)?;
         }
     }
     Ok(Outcome::Success)
@@ -123,4 +152,43 @@ pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
 
 fn truncate(s: &str) -> String {
     s.chars().take(9).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use attn_core::gmm::Component;
+    use attn_core::{GaussianMixture, NamedTarget, TargetShape};
+
+    #[test]
+    fn a_split_target_is_measured_by_its_nearest_and_its_weighted_mean() {
+        // the target's points: the corners of a 20 cm square at z = 0, centroid (0, 0, 0)
+        let points = [[-0.1, -0.1, 0.0], [0.1, -0.1, 0.0], [-0.1, 0.1, 0.0], [0.1, 0.1, 0.0], [5.0, 5.0, 5.0]];
+        let target = NamedTarget {
+            name: "screen".into(),
+            shape: TargetShape::box_with_yaw([0.0; 3], [0.3, 0.3, 0.1], 0.0),
+            action: None,
+        };
+        let c = |name: &str, weight: f64, mean: [f64; 3]| Component {
+            name: name.into(),
+            weight,
+            mean,
+            covariance: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]],
+        };
+        // halves at x = −0.12 (weight 0.1) and x = +0.04 (weight 0.3): nearest 4 cm; weighted
+        // mean x = (0.1·−0.12 + 0.3·0.04)/0.4 = 0
+        let model = GaussianMixture::new(
+            vec![c("screen", 0.1, [-0.12, 0.0, 0.0]), c("screen", 0.3, [0.04, 0.0, 0.0]), c("none", 0.6, [5.0; 3])],
+            None,
+        )
+        .unwrap();
+        let d = mean_displacement(&model, std::slice::from_ref(&target), &points);
+        assert_eq!(d.len(), 1);
+        assert_eq!(d[0].components, 2);
+        assert!((d[0].nearest_m - 0.04).abs() < 1e-6 && d[0].combined_m.abs() < 1e-6, "{:?}", d[0]);
+        assert_eq!(d[0].to_string(), "nearest mean 4.0 cm, weighted mean 0.0 cm from its centroid");
+        // a target no component is named after is left out
+        let other = NamedTarget { name: "sheet".into(), ..target };
+        assert!(mean_displacement(&model, &[other], &points).is_empty());
+    }
 }
