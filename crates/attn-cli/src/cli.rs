@@ -275,7 +275,11 @@ pub struct EvalArgs {
     /// The scene for --targets.
     #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
-    /// Print JSON.
+    /// Print JSON: frames, matched, accuracy, kappa, accuracy_valid, kappa_valid,
+    /// head_tracker_failure_pct, tracker_failure_pct, framework_failure_pct, targets (per target:
+    /// name, support, kappa, kappa_valid, precision, recall), confusion and confusion_valid; with
+    /// --targets also gmm_mean_displacement (per target: name, components, nearest_m,
+    /// combined_m — the weighted mean of its components).
     #[arg(long)]
     pub json: bool,
 }
