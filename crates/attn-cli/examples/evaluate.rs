@@ -10,6 +10,7 @@
 
 use std::sync::Arc;
 
+use attn_cli::commands::eval::{Displacement, mean_displacement};
 use attn_cli::options::pipeline_from_args;
 use attn_core::eval::{Label, Predicted, evaluate};
 use attn_core::{PointCloud, Start, run_protocol};
@@ -119,11 +120,8 @@ struct Tally {
     head_failure: Vec<f64>,
     framework_failure: Vec<f64>,
     per_target: std::collections::BTreeMap<String, Vec<f64>>,
-    displacement: std::collections::BTreeMap<String, Vec<f64>>,
-    /// The weighted mean of the target's components.
-    combined: std::collections::BTreeMap<String, Vec<f64>>,
-    /// 1 for a seed where the target got more than one component.
-    split: std::collections::BTreeMap<String, Vec<f64>>,
+    /// Per target and seed, how far its components lie from it (`None`: no component got its name).
+    displacement: std::collections::BTreeMap<String, Vec<Option<Displacement>>>,
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -176,14 +174,10 @@ fn main() {
                 }
                 if let Some(m) = &r.model {
                     // as `attn eval --targets` measures it
-                    let found = attn_cli::commands::eval::mean_displacement(m, &s.targets, &s.points);
+                    let found = mean_displacement(m, &s.targets, &s.points);
                     for t in &s.targets {
-                        let d = found.iter().find(|x| x.name == t.name);
-                        let (nearest, combined) = d.map_or((f64::NAN, f64::NAN), |d| (d.nearest_m, d.combined_m));
-                        tally.displacement.entry(t.name.clone()).or_default().push(nearest);
-                        tally.combined.entry(t.name.clone()).or_default().push(combined);
-                        let split = d.is_some_and(|d| d.components > 1);
-                        tally.split.entry(t.name.clone()).or_default().push(if split { 1.0 } else { 0.0 });
+                        let d = found.iter().find(|x| x.name == t.name).cloned();
+                        tally.displacement.entry(t.name.clone()).or_default().push(d);
                     }
                 }
             }
@@ -226,12 +220,6 @@ fn main() {
                 .collect::<std::collections::BTreeSet<_>>()
                 .into_iter()
                 .collect();
-            let cell = |v: Option<&Vec<f64>>| {
-                let v = v.cloned().unwrap_or_default();
-                let found: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-                let largest = found.iter().copied().fold(f64::NAN, f64::max);
-                format!("{:.1} / {:.1}", 100.0 * mean(&found), 100.0 * largest)
-            };
             for (title, nearest) in [
                 ("the nearest component named after the target", true),
                 ("the weighted mean of the components named after the target", false),
@@ -247,11 +235,18 @@ fn main() {
                 for (c, t) in configs.iter().zip(&tallies) {
                     print!("| {} |", c.name());
                     for n in &tnames {
-                        let v = if nearest { t.displacement.get(n) } else { t.combined.get(n) };
-                        let seeds = v.map_or(0, Vec::len);
-                        let found = v.map_or(0, |v| v.iter().filter(|x| x.is_finite()).count());
-                        let split = t.split.get(n).map_or(0.0, |v| v.iter().sum::<f64>());
-                        print!(" {} ({found}/{seeds}, {split} split) |", cell(v));
+                        let seeds = t.displacement.get(n).map_or(&[][..], |v| &v[..]);
+                        let found: Vec<f64> =
+                            seeds.iter().flatten().map(|d| if nearest { d.nearest_m } else { d.combined_m }).collect();
+                        let largest = found.iter().copied().fold(f64::NAN, f64::max);
+                        let split = seeds.iter().flatten().filter(|d| d.components > 1).count();
+                        print!(
+                            " {:.1} / {:.1} ({}/{}, {split} split) |",
+                            100.0 * mean(&found),
+                            100.0 * largest,
+                            found.len(),
+                            seeds.len()
+                        );
                     }
                     println!();
                 }

@@ -309,7 +309,7 @@ fn broadest(components: &[Component]) -> Option<usize> {
 
 /// The two halves of [`broadest`]'s component: half its weight each, means one standard
 /// deviation either side along its main axis, the covariance shrunk by ¾ along that axis.
-fn split_broadest(components: &[Component]) -> Option<Vec<Component>> {
+fn split_broadest(components: &[Component]) -> Option<[Component; 2]> {
     let c = &components[broadest(components)?];
     let m = nalgebra::Matrix3::from_fn(|a, b| c.covariance[a][b]);
     let eigen = m.symmetric_eigen();
@@ -325,7 +325,7 @@ fn split_broadest(components: &[Component]) -> Option<Vec<Component>> {
         mean: std::array::from_fn(|a| c.mean[a] + sign * lambda.sqrt() * v[a]),
         covariance: std::array::from_fn(|a| std::array::from_fn(|b| shrunk[(a, b)])),
     };
-    Some(vec![half(1.0, 0), half(-1.0, 1)])
+    Some([half(1.0, 0), half(-1.0, 1)])
 }
 
 /// The attended point the model explains worst: the largest attention × −log density.
@@ -350,10 +350,17 @@ fn worst_explained(model: &GaussianMixture, points: &[[f32; 3]], values: &[f32])
     Ok(worst.1)
 }
 
+/// A component proposed for a target the current model has none for.
+enum Candidate {
+    /// A new component at the attended point the model explains worst.
+    Seed(Component),
+    /// The two halves of the broadest component ([`split_broadest`]).
+    Split([Component; 2]),
+}
+
 /// Warm-started refit; also tries a component seeded where the model explains the attention
 /// worst and a split of its broadest component (as one more component with BIC, or in place of
-/// the lightest). `None` when no fit is possible (for
-/// example no new attention).
+/// the lightest). `None` when no fit is possible (for example no new attention).
 fn refit(
     points: &[[f32; 3]],
     values: &[f32],
@@ -384,7 +391,7 @@ fn refit(
     // maximum each is tried as an extra component (kept if BIC improves); otherwise, or if
     // that is refused, in place of the lightest component (kept if the likelihood improves:
     // the same K, so the same penalty).
-    let mut candidates: Vec<Vec<Component>> = Vec::new();
+    let mut candidates = Vec::new();
     if let Some(seed) = worst_explained(&best, points, values)? {
         let spread = best.components.iter().map(|c| c.covariance).fold([[0.0; 3]; 3], |mut acc, c| {
             for a in 0..3 {
@@ -394,15 +401,16 @@ fn refit(
             }
             acc
         });
-        candidates.push(vec![Component {
+        let weight = 1.0 / (k + 1) as f64;
+        candidates.push(Candidate::Seed(Component {
             name: format!("target_{k}"),
-            weight: 1.0 / (k + 1) as f64,
+            weight,
             mean: seed,
             covariance: spread,
-        }]);
+        }));
     }
     if let Some(halves) = split_broadest(&best.components) {
-        candidates.push(halves);
+        candidates.push(Candidate::Split(halves));
     }
     let fit_with = |components: &[Component]| {
         let params =
@@ -414,34 +422,40 @@ fn refit(
         && k < max
     {
         for candidate in &candidates {
-            // a split replaces its component by the two halves; a seed is added
             let mut components = best.components.clone();
-            if candidate.len() == 2 {
-                let split = broadest(&components).unwrap_or(0);
-                components.remove(split);
+            match candidate {
+                Candidate::Seed(seed) => components.push(seed.clone()),
+                Candidate::Split(halves) => {
+                    // the two halves replace the component they split
+                    components.remove(broadest(&components).unwrap_or(0));
+                    components.extend(halves.iter().cloned());
+                }
             }
-            components.extend(candidate.iter().cloned());
-            if components.len() == k + 1
-                && let Some(fitted) = fit_with(&components)
+            if let Some(fitted) = fit_with(&components)
                 && bic(&fitted) < bic(&best)
             {
                 best = fitted;
                 grown = true;
+                break;
             }
         }
     }
-    if !grown && k >= 2 {
-        let lightest = (0..k).min_by(|&a, &b| best.components[a].weight.total_cmp(&best.components[b].weight));
+    let lightest = (0..k).min_by(|&a, &b| best.components[a].weight.total_cmp(&best.components[b].weight));
+    if !grown
+        && k >= 2
+        && let Some(lightest) = lightest
+    {
+        // each candidate is tried against the best model so far, in the lightest's slot
         for candidate in &candidates {
-            let Some(lightest) = lightest else { break };
             let mut components = best.components.clone();
-            if candidate.len() == 2 {
-                // the split's component and the lightest give way to the two halves
-                let Some(split) = broadest(&components).filter(|&j| j != lightest) else { continue };
-                components[split] = candidate[0].clone();
-                components[lightest] = candidate[1].clone();
-            } else {
-                components[lightest] = candidate[0].clone();
+            match candidate {
+                Candidate::Seed(seed) => components[lightest] = seed.clone(),
+                Candidate::Split([first, second]) => {
+                    // the split's component and the lightest give way to the two halves
+                    let Some(split) = broadest(&components).filter(|&j| j != lightest) else { continue };
+                    components[split] = first.clone();
+                    components[lightest] = second.clone();
+                }
             }
             if let Some(fitted) = fit_with(&components)
                 && fitted.report.log_likelihood > best.report.log_likelihood

@@ -55,8 +55,11 @@ pub fn mean_displacement(
         let named: Vec<&attn_core::gmm::Component> = model.components.iter().filter(|m| m.name == t.name).collect();
         let weight: f64 = named.iter().map(|m| m.weight).sum();
         let Some(nearest_m) = named.iter().map(|m| dist(m.mean)).min_by(f64::total_cmp) else { continue };
-        let combined = [0, 1, 2].map(|a| named.iter().map(|m| m.weight * m.mean[a]).sum::<f64>() / weight);
-        let combined_m = if weight > 0.0 { dist(combined) } else { nearest_m };
+        let combined_m = if weight > 0.0 {
+            dist([0, 1, 2].map(|a| named.iter().map(|m| m.weight * m.mean[a]).sum::<f64>() / weight))
+        } else {
+            nearest_m
+        };
         out.push(Displacement { name: t.name.clone(), components: named.len(), nearest_m, combined_m });
     }
     out

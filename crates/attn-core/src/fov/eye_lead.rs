@@ -52,21 +52,22 @@ pub fn lead_poses(poses: &[HeadPose], lead_s: f64) -> Result<Vec<HeadPose>> {
         while j < poses.len() && poses[j].timestamp_ns <= target {
             j += 1;
         }
-        // frames i..j lie at or before `target`; poses[j] (if any) after it
-        let before = (i..j).rev().find_map(|k| poses[k].world_from_head.map(|p| (poses[k].timestamp_ns, p)));
-        let after = poses.get(j).and_then(|p| p.world_from_head.map(|iso| (p.timestamp_ns, iso)));
-        let led = match (before, after) {
-            // both neighbours tracked: interpolate, unless a dropout lies between them
-            (Some((t0, p0)), Some((t1, p1)))
-                if (j == i + 1 || poses[j - 1].world_from_head.is_some()) && t1 - t0 <= max_gap_ns =>
-            {
-                let s = (target - t0) as f64 / (t1 - t0).max(1) as f64;
-                p0.lerp_slerp(&p1, s as f32)
-            }
-            (Some((_, p0)), _) => p0,
-            // not reached: frame i itself is tracked and lies at or before `target`
-            (None, _) => own,
-        };
+        // frames i..j lie at or before `target` (frame i's own pose among them), poses[j] after it
+        let (t0, p0) = (i..j)
+            .rev()
+            .find_map(|k| poses[k].world_from_head.map(|p| (poses[k].timestamp_ns, p)))
+            .unwrap_or((pose.timestamp_ns, own));
+        // interpolate towards poses[j] when it is tracked, follows p0 with no dropout between
+        // them (p0 is then poses[j − 1]) and is not a gap away
+        let next = poses
+            .get(j)
+            .filter(|_| poses[j - 1].world_from_head.is_some())
+            .and_then(|p| p.world_from_head.map(|iso| (p.timestamp_ns, iso)))
+            .filter(|&(t1, _)| t1 - t0 <= max_gap_ns);
+        let led = next.map_or(p0, |(t1, p1)| {
+            let s = (target - t0) as f64 / (t1 - t0).max(1) as f64;
+            p0.lerp_slerp(&p1, s as f32)
+        });
         out.push(HeadPose::new(pose.timestamp_ns, led));
     }
     Ok(out)
