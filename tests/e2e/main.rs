@@ -50,7 +50,7 @@ fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 #[test]
 fn the_simulator_is_deterministic_for_a_seed() {
     let tmp = tempfile::tempdir().unwrap();
-    for preset in ["office", "search"] {
+    for preset in ["office", "search", "family"] {
         let (a, b, c) = (
             tmp.path().join(format!("{preset}a")),
             tmp.path().join(format!("{preset}b")),
@@ -59,9 +59,34 @@ fn the_simulator_is_deterministic_for_a_seed() {
         simulate_to(&a, preset, 4, 0.5);
         simulate_to(&b, preset, 4, 0.5);
         simulate_to(&c, preset, 5, 0.5);
-        let (fa, fb, fc) = (files(&a), files(&b), files(&c));
+        let (mut fa, mut fb, mut fc) = (files(&a), files(&b), files(&c));
+        if preset == "family" {
+            let read = |d: &Path| -> attn_sim::Conditions {
+                serde_json::from_str(&std::fs::read_to_string(d.join("conditions.json")).unwrap()).unwrap()
+            };
+            let (ca, cc) = (read(&a), read(&c));
+            assert_ne!(ca, cc, "seeds 4 and 5 drew the same conditions");
+            for cond in [ca, cc] {
+                assert!((0.6..=1.0).contains(&cond.head_share_yaw) && (0.4..=1.0).contains(&cond.head_share_pitch));
+                assert!(
+                    (0.25 - 1e-9..=4.0 + 1e-9).contains(&cond.background_density)
+                        || cond.object_spacing_m >= 0.03 - 1e-12
+                        || cond.object_spacing_m <= 0.006 + 1e-12
+                );
+                assert!((3..=8).contains(&cond.targets.len()));
+                assert!(cond.targets.iter().all(|t| (0.4..=3.0).contains(&t.distance_m) && t.size_m <= 0.6 + 1e-9));
+            }
+        }
         let names: Vec<_> = fa.iter().map(|(n, _)| n.to_str().unwrap().to_owned()).collect();
-        assert_eq!(names, ["labels.csv", "poses.mcap", "scene.ply", "targets.json"], "{preset}");
+        if preset == "family" {
+            // each draw writes the conditions it drew beside its labels
+            assert_eq!(names, ["conditions.json", "labels.csv", "poses.mcap", "scene.ply", "targets.json"]);
+            fa.remove(0);
+            fb.remove(0);
+            fc.remove(0);
+        } else {
+            assert_eq!(names, ["labels.csv", "poses.mcap", "scene.ply", "targets.json"], "{preset}");
+        }
         assert_eq!(fa, fb, "{preset}: the same seed wrote different files");
         // another seed changes the session (and the layout)
         assert_ne!(fa[0].1, fc[0].1, "{preset}: seeds 4 and 5 gave the same labels");
@@ -82,7 +107,9 @@ fn ray_hits(shape: &attn_core::TargetShape, eye: [f64; 3], dir: [f64; 3], margin
 
 #[test]
 fn with_an_ideal_head_the_line_of_sight_meets_the_labelled_target() {
-    for (preset, seed) in [(Preset::Office, 1), (Preset::Office, 2), (Preset::Search, 1)] {
+    for (preset, seed) in
+        [(Preset::Office, 1), (Preset::Office, 2), (Preset::Search, 1), (Preset::Family, 3), (Preset::Family, 7)]
+    {
         let sc = simulate(&SimParams { minutes: 2.0, behaviour: Behaviour::ideal(), ..SimParams::new(preset, seed) })
             .unwrap();
         let f = &sc.frames;
@@ -195,3 +222,100 @@ fn simulate_run_eval_clears_the_kappa_floor() {
 /// 0.111. The floor leaves room for platform rounding and small changes, not for a
 /// regression to the paper's evidence.
 const KAPPA_FLOOR: f64 = 0.85;
+
+/// Runs `attn run` with its defaults on a scenario written to `dir`, and scores it as `attn eval
+/// --skip-seconds 60` does.
+fn run_and_score(dir: &Path, extra: &[&str]) -> attn_core::eval::Evaluation {
+    run_and_score_poses(dir, &dir.join("poses.mcap"), extra)
+}
+
+fn run_and_score_poses(dir: &Path, poses: &Path, extra: &[&str]) -> attn_core::eval::Evaluation {
+    let (out, scene, targets) = (dir.join("out"), dir.join("scene.ply"), dir.join("targets.json"));
+    let mut args =
+        vec!["run", "--poses", s(poses), "--scene", s(&scene), "--targets", s(&targets), "--out", s(&out), "--no-viz"];
+    args.extend_from_slice(extra);
+    attn(&args);
+    let track = attn_io::write::read_track(&out.join("track.csv")).unwrap();
+    let labels = attn_io::write::read_labels(&dir.join("labels.csv")).unwrap();
+    commands::eval::score(&track, &labels, 60.0)
+}
+
+/// Three draws of the family the defaults were not chosen on (the evaluation selects on seeds
+/// 1–24), each with a floor 0.1 below what the defaults measure (κ on valid poses after 60 s):
+/// - 2001: a 7 cm object beside a background 3.5× denser than the objects, the head making 42 %
+///   of each vertical gaze shift and pointing 12° above the eyes: 0.47 (the `vote` evidence
+///   of the previous defaults: 0.07);
+/// - 2002 with the head turning all the way to each target (head share 1.0): 0.96;
+/// - 2003: 0.73.
+///
+/// docs/evaluation.md has the mean and worst decile over 50 held-out draws.
+#[test]
+fn the_defaults_hold_across_draws_of_the_family() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = Some((1.0, 1.0));
+    let cases = [(2001, None, 0.37), (2002, full, 0.86), (2003, None, 0.63)];
+    let mut found_small_on_dense = false;
+    for (seed, head_share, floor) in cases {
+        let sc = simulate(&SimParams { minutes: 3.0, head_share, ..SimParams::new(Preset::Family, seed) }).unwrap();
+        let c = sc.conditions.clone().unwrap();
+        found_small_on_dense |= c.background_density > 1.0 && c.targets.iter().any(|t| t.size_m <= 0.08);
+        let dir = tmp.path().join(seed.to_string());
+        commands::simulate::write_scenario(&dir, &sc, false, false).unwrap();
+        let e = run_and_score(&dir, &[]);
+        assert!(e.kappa_valid > floor, "seed {seed} ({c:?}): κ = {:.3} (floor {floor})", e.kappa_valid);
+    }
+    assert!(found_small_on_dense, "the draws should include a small object on a dense background");
+}
+
+/// With named targets, sight evidence reads the targets' volumes and the head–eye model, not
+/// the GMM: tracking with `--no-gmm` gives the same track, which the evaluation bench relies on
+/// to choose among configurations quickly.
+#[test]
+fn sight_tracks_the_same_without_a_gmm() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sim");
+    simulate_to(&dir, "family", 5, 2.0);
+    let read = |sub: &str| attn_io::write::read_track(&dir.join(sub).join("track.csv")).unwrap();
+    run_and_score(&dir, &[]);
+    std::fs::rename(dir.join("out"), dir.join("gmm")).unwrap();
+    run_and_score(&dir, &["--no-gmm"]);
+    let (a, b) = (read("gmm"), read("out"));
+    assert_eq!(a.names, b.names);
+    assert_eq!(a.rows, b.rows);
+}
+
+/// track.csv agrees with itself: on frames with evidence the target is the name with the largest
+/// `p_` and the confidence its `p_`; frames without evidence have no target (not `none`).
+#[test]
+fn the_track_agrees_with_itself() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sim");
+    simulate_to(&dir, "office", 2, 1.5);
+    // the poses as a table, where the tracker's dropouts are rows without a pose (NaN)
+    let sc = simulate(&SimParams { minutes: 1.5, ..SimParams::new(Preset::Office, 2) }).unwrap();
+    let table = dir.join("poses.csv");
+    attn_io::poses::write_pose_csv(&table, &sc.frames.measured_poses(), attn_core::HeadAxes::Optical).unwrap();
+    for extra in [&[][..], &["--evidence", "vote"][..], &["--paper"][..]] {
+        run_and_score_poses(&dir, &table, extra);
+        let text = std::fs::read_to_string(dir.join("out/track.csv")).unwrap();
+        // shortest round-trip numbers: no field as long as Rust's fixed notation for 1e-300
+        let longest = text.lines().skip(1).flat_map(|l| l.split(',')).map(str::len).max().unwrap();
+        assert!(longest <= 24, "{extra:?}: a field of {longest} characters");
+        let track = attn_io::write::read_track(&dir.join("out/track.csv")).unwrap();
+        let (mut ok, mut without) = (0, 0);
+        for r in &track.rows {
+            if r.state == "ok" {
+                ok += 1;
+                let (k, &p) = r.posterior.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap();
+                assert_eq!(r.target, track.names[k], "{extra:?} at {}", r.timestamp_ns);
+                assert_eq!(r.confidence, p, "{extra:?} at {}", r.timestamp_ns);
+                assert!((r.posterior.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+            } else {
+                without += 1;
+                assert_eq!(r.target, "", "{extra:?}: a `{}` frame has a target", r.state);
+                assert!(r.posterior.iter().all(|&p| p == 0.0));
+            }
+        }
+        assert!(ok > 1000 && without > 0, "{extra:?}: {ok} frames with evidence, {without} without");
+    }
+}

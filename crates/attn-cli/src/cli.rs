@@ -229,7 +229,8 @@ pub struct InspectArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct SimulateArgs {
-    /// The scenario: office (seated at a desk) or search (walking a room with bottles).
+    /// The scenario: office (seated at a desk), search (walking a room with bottles) or family
+    /// (each seed draws its scene and person from ranges; conditions.json records the draw).
     #[arg(long, default_value = "office")]
     pub preset: String,
     /// The seed: varies the layout, the visit order and the durations.

@@ -277,8 +277,11 @@ pub enum EvidenceArg {
     Raw,
     /// Eq. 15 with the frame's attention normalised to sum 1.
     Normalized,
-    /// Each attended point votes for its most probable component (robust).
+    /// Each attended point votes for its most probable component.
     Vote,
+    /// Where the line of sight passes each region, in angle, with the spread of the eyes about
+    /// the head (--gaze-sd-deg): whatever the regions' sizes, distances and point densities.
+    Sight,
 }
 
 /// The per-frame tracker and the protocol.
@@ -296,6 +299,18 @@ pub struct TrackArgs {
     /// HMM: the largest log-likelihood ratio one frame may contribute, nats.
     #[arg(long, default_value_t = 1.0, value_name = "NATS")]
     pub max_evidence: f64,
+    /// Sight evidence: the standard deviation of the eyes about the head's line of sight, degrees.
+    #[arg(long, default_value_t = defaults::GAZE_SD_DEG, value_name = "DEG")]
+    pub gaze_sd_deg: f64,
+    /// Sight evidence: a target is tracked when the line of sight passes within about SD
+    /// standard deviations of it (otherwise `none`).
+    #[arg(long, default_value_t = defaults::NONE_SD, value_name = "SD")]
+    pub none_sd: f64,
+    /// Sight evidence: fit the head's share of gaze shifts and the eyes' elevation to the
+    /// training window (and at each refit), from where the named targets are; false: the
+    /// eyes look where the head points.
+    #[arg(long, default_value_t = defaults::CALIBRATE_HEAD_EYE, action = clap::ArgAction::Set, value_name = "BOOL")]
+    pub calibrate_head_eye: bool,
     /// Use the GMM's background component as a "none" state (needs --background).
     #[arg(long)]
     pub background_state: bool,
@@ -314,7 +329,11 @@ impl TrackArgs {
                 EvidenceArg::Raw => Evidence::Raw,
                 EvidenceArg::Normalized => Evidence::Normalized,
                 EvidenceArg::Vote => Evidence::Vote,
+                EvidenceArg::Sight => Evidence::Sight,
             })
+            .gaze_sd_deg(self.gaze_sd_deg)
+            .none_sd(self.none_sd)
+            .calibrate_head_eye(self.calibrate_head_eye)
             .background(self.background_state)
             .hmm(self.hmm.then_some(HmmParams { dwell: self.dwell, max_evidence: self.max_evidence }))
     }
@@ -351,7 +370,7 @@ pub mod defaults {
     /// The K range tried by BIC.
     pub const K_RANGE: &str = "2-12";
     /// The evidence.
-    pub const EVIDENCE: EvidenceArg = EvidenceArg::Vote;
+    pub const EVIDENCE: EvidenceArg = EvidenceArg::Sight;
     /// The HMM filter.
     pub const HMM: bool = false;
     /// The Gaussian kernel's τ (the paper's is 8).
@@ -360,6 +379,12 @@ pub mod defaults {
     pub const REFIT_EVERY: f64 = 30.0;
     /// How far the eyes lead the head, seconds (the paper: 0).
     pub const EYE_LEAD: f64 = 0.1;
+    /// Sight evidence: the spread of the eyes about the head, degrees.
+    pub const GAZE_SD_DEG: f64 = attn_core::TrackerParams::DEFAULT_GAZE_SD_DEG;
+    /// Sight evidence: the distance, in standard deviations, beyond which a frame is `none`.
+    pub const NONE_SD: f64 = attn_core::TrackerParams::DEFAULT_NONE_SD;
+    /// Sight evidence: calibrate the head–eye model.
+    pub const CALIBRATE_HEAD_EYE: bool = true;
 }
 
 /// Everything `run` needs, as core parameters.

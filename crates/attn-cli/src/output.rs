@@ -22,7 +22,8 @@ pub fn track_table(r: &ProtocolResult) -> TrackTable {
         .enumerate()
         .map(|(i, f)| TrackRow {
             timestamp_ns: f.timestamp_ns,
-            target: r.names[r.target_names[i]].clone(),
+            // no evidence (no pose, nothing in view): no target, which differs from `none`
+            target: if f.status == FrameStatus::Ok { r.names[r.target_names[i]].clone() } else { String::new() },
             confidence: f.confidence,
             state: f.status.name().to_owned(),
             posterior: r.posteriors[i * width..(i + 1) * width].to_vec(),
@@ -121,10 +122,13 @@ pub fn summary(inputs: &Inputs<'_>, r: &ProtocolResult) -> RunSummary {
         targets: l.targets.clone(),
         none_s: l.none_s,
         unknown_s: l.unknown_s,
+        no_pose_s: l.no_pose_s,
+        gaps: l.gaps,
         duration_s: l.duration_s,
         transitions: serde_json::json!({"names": l.transition_names, "counts": l.transitions}),
         slices: serde_json::to_value(&r.slices).unwrap_or_default(),
         refits: serde_json::to_value(&r.refits).unwrap_or_default(),
+        head_eye: r.head_eye,
         config: inputs.config.clone(),
         data_loss: DataLoss::from(inputs.report),
     }

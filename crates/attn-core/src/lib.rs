@@ -53,4 +53,4 @@ pub use fov::{Envelope, FieldOfView, FovParams, HeadAxes, HeadPose, Kernel, lead
 pub use gmm::{Components, GaussianMixture, GmmParams, fit_gmm};
 pub use protocol::{ProtocolParams, ProtocolResult, Refit, Start, run_protocol, run_protocol_with_progress};
 pub use targets::{NamedTarget, TargetShape};
-pub use tracker::{AttentionLedger, Evidence, HmmParams, TrackFrame, Tracker, TrackerParams};
+pub use tracker::{AttentionLedger, Evidence, HeadEyeModel, HmmParams, TrackFrame, Tracker, TrackerParams};

@@ -117,6 +117,9 @@ pub struct ProtocolResult {
     pub slices: Vec<Slice>,
     /// Refits after the first fit.
     pub refits: Vec<RefitRecord>,
+    /// [`Evidence::Sight`](crate::Evidence::Sight) with calibration: the head–eye model of the
+    /// last fit.
+    pub head_eye: Option<crate::tracker::HeadEyeModel>,
 }
 
 /// Runs the protocol over time-ordered frames.
@@ -200,7 +203,16 @@ pub fn run_protocol_with_progress(
         }
         Ok(t)
     };
+    // Sight evidence: the eyes' line of sight from the head's, fitted to the frames so far
+    let calibrate = params.tracker.evidence == crate::tracker::Evidence::Sight
+        && params.tracker.calibrate_head_eye
+        && !targets.is_empty();
+    let fit_head_eye =
+        |frames: &[HeadPose]| crate::tracker::HeadEyeModel::calibrate(frames, targets, params.tracker.gaze_sd_deg);
+    let train_frames = poses.iter().take_while(|p| p.timestamp_ns < train_end).count().max(1);
+    let mut head_eye = if calibrate { fit_head_eye(&poses[..train_frames]) } else { Default::default() };
     let mut tracker = new_tracker(model.as_ref())?;
+    tracker.set_head_eye(head_eye);
 
     // Output names: named targets first (in the file's order), then discovered components.
     let mut names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
@@ -219,6 +231,12 @@ pub fn run_protocol_with_progress(
     let mut in_view_rows: Vec<Vec<bool>> = Vec::with_capacity(poses.len());
     let mut refits = Vec::new();
     let refit_start = if matches!(params.start, Start::Train) { train_end } else { first };
+    // with refits, the head–eye model is refitted on all the frames so far each time their
+    // time span has doubled since the last fit (with or without a GMM)
+    let mut next_calibration = match (&params.refit, calibrate) {
+        (Refit::Every { .. }, true) => train_end.saturating_add(train_end - first),
+        _ => u64::MAX,
+    };
     let mut next_refit = match (&params.refit, &model) {
         (Refit::Every { seconds }, Some(_)) => refit_start.saturating_add((seconds * 1e9) as u64),
         _ => u64::MAX,
@@ -226,6 +244,11 @@ pub fn run_protocol_with_progress(
     for (i, pose) in poses.iter().enumerate() {
         if i >= trained || !matches!(params.start, Start::Train) {
             map.update(pose)?;
+        }
+        if pose.timestamp_ns >= next_calibration {
+            next_calibration = pose.timestamp_ns.saturating_add(pose.timestamp_ns - first);
+            head_eye = fit_head_eye(&poses[..i]);
+            tracker.set_head_eye(head_eye);
         }
         if pose.timestamp_ns >= next_refit
             && let Refit::Every { seconds } = params.refit
@@ -238,6 +261,7 @@ pub fn run_protocol_with_progress(
                 name_components(&mut refitted, &cloud, &values, targets)?;
                 register(&mut names, Some(&refitted));
                 tracker = new_tracker(Some(&refitted))?;
+                tracker.set_head_eye(head_eye);
                 refits.push(RefitRecord { timestamp_ns: pose.timestamp_ns, k: refitted.k() });
                 model = Some(refitted);
             }
@@ -259,7 +283,17 @@ pub fn run_protocol_with_progress(
                 seen[k] = true;
             }
         }
-        chosen.push(frame.target.map(|j| index(&state_names[j])).filter(|&k| k < names.len()));
+        // the target is the name with the largest posterior (states of one name summed), and
+        // the confidence its posterior, so that track.csv agrees with itself
+        let mut frame = frame;
+        let best = row.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(k, &p)| (k, p));
+        match best {
+            Some((k, p)) if p > 0.0 && frame.status == crate::attention::FrameStatus::Ok => {
+                frame.confidence = p;
+                chosen.push((k < names.len()).then_some(k));
+            }
+            _ => chosen.push(None),
+        }
         rows.push(row);
         in_view_rows.push(seen);
         frames.push(frame);
@@ -273,7 +307,12 @@ pub fn run_protocol_with_progress(
         posteriors.extend(std::iter::repeat_n(0.0, width - 1 - body.len()));
         posteriors.push(none[0]);
     }
-    let mut ledger = AttentionLedger::new(names.clone());
+    // the frame period: the median interval between frames
+    let mut intervals: Vec<u64> =
+        poses.windows(2).map(|w| w[1].timestamp_ns.saturating_sub(w[0].timestamp_ns)).collect();
+    intervals.sort_unstable();
+    let period = intervals.get(intervals.len() / 2).copied().unwrap_or(0);
+    let mut ledger = AttentionLedger::with_period(names.clone(), period);
     for ((frame, target), seen) in frames.iter().zip(&chosen).zip(&in_view_rows) {
         ledger.record(&TrackFrame { target: *target, ..*frame }, seen);
     }
@@ -295,6 +334,7 @@ pub fn run_protocol_with_progress(
         full_map,
         slices,
         refits,
+        head_eye: calibrate.then_some(head_eye),
     })
 }
 

@@ -60,6 +60,24 @@ impl TargetShape {
         }
     }
 
+    /// The mean and covariance of a point drawn uniformly from the volume: a box's
+    /// `R diag(s²/12) Rᵀ`, a sphere's `r²/5 I`.
+    pub fn gaussian(&self) -> ([f64; 3], [[f64; 3]; 3]) {
+        match self {
+            TargetShape::Box { center, size, rotation_xyzw: [x, y, z, w] } => {
+                let q = UnitQuaternion::from_quaternion(Quaternion::new(*w, *x, *y, *z));
+                let r = q.to_rotation_matrix();
+                let d = nalgebra::Matrix3::from_diagonal(&Vector3::from(size.map(|s| s * s / 12.0)));
+                let c = r.matrix() * d * r.matrix().transpose();
+                (*center, std::array::from_fn(|a| std::array::from_fn(|b| c[(a, b)])))
+            }
+            TargetShape::Sphere { center, radius } => {
+                let v = radius * radius / 5.0;
+                (*center, [[v, 0.0, 0.0], [0.0, v, 0.0], [0.0, 0.0, v]])
+            }
+        }
+    }
+
     /// Checks sizes and the quaternion.
     ///
     /// # Errors

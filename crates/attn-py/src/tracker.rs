@@ -37,11 +37,12 @@ fn tracker_params(
 ) -> PyResult<TrackerParams> {
     let evidence = match evidence {
         "vote" => Evidence::Vote,
+        "sight" => Evidence::Sight,
         "normalized" | "normalised" => Evidence::Normalized,
         "raw" => Evidence::Raw,
         other => {
             return Err(PyValueError::new_err(format!(
-                "evidence must be 'vote', 'normalized' or 'raw', got {other:?}"
+                "evidence must be 'sight', 'vote', 'normalized' or 'raw', got {other:?}"
             )));
         }
     };

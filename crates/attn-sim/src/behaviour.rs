@@ -40,6 +40,10 @@ pub struct Behaviour {
     pub glitches_per_min: f64,
     /// Probability that a fixation is a glance at nothing in particular (default 0.08).
     pub glance_probability: f64,
+    /// How far the head points above where the eyes look, degrees, at every fixation: the eyes
+    /// rest below the head's axis (default 0).
+    #[serde(default)]
+    pub head_pitch_bias_deg: f64,
 }
 
 impl Default for Behaviour {
@@ -58,6 +62,7 @@ impl Default for Behaviour {
             dropout_s: (0.3, 1.5),
             glitches_per_min: 1.0,
             glance_probability: 0.08,
+            head_pitch_bias_deg: 0.0,
         }
     }
 }
@@ -90,6 +95,9 @@ pub struct Fixation {
     pub gaze: Vector3<f64>,
     /// Whether the person reads there (pitch decoupling).
     pub reading: bool,
+    /// Where the head aims relative to the point looked at, metres (for example above or
+    /// beyond a page being read); zero for most fixations.
+    pub aim_offset: Vector3<f64>,
 }
 
 /// Yaw (about +z) and pitch (up positive) of a direction.
@@ -166,11 +174,11 @@ pub fn render(
     let b = behaviour;
     // the head's target angles for each fixation
     let head_angles = |f: &Fixation, e: &Vector3<f64>| {
-        let (gy, gp) = yaw_pitch(&(f.gaze - e));
+        let (gy, gp) = yaw_pitch(&(f.gaze + f.aim_offset - e));
         let mut dy = gy - rest.0;
         dy = wrap_pi(dy);
         let gain_p = if f.reading { b.reading_gain_pitch } else { b.head_gain_pitch };
-        (rest.0 + b.head_gain_yaw * dy, rest.1 + gain_p * (gp - rest.1))
+        (rest.0 + b.head_gain_yaw * dy, rest.1 + gain_p * (gp - rest.1) + b.head_pitch_bias_deg.to_radians())
     };
     let mut frames = Frames {
         t_ns: Vec::with_capacity(n),

@@ -7,7 +7,11 @@
 //!   (the head points above the page while reading), glances elsewhere, tracker noise,
 //!   dropouts and glitches ([`Behaviour`]);
 //! - [`Preset::Search`] (Johnson & Parker): walking through a 10 × 10 m room with bottles, one
-//!   hidden behind a shelf.
+//!   hidden behind a shelf;
+//! - [`Preset::Family`]: each seed draws its own scene and person from documented ranges
+//!   ([`Conditions`]: head share of a gaze shift, eye latency, reading offset, background
+//!   density, object sizes and distances, noise); the evaluation chooses defaults on some seeds
+//!   and reports on others.
 //!
 //! Deterministic for a seed: same seed, same scenario.
 //!
@@ -22,6 +26,7 @@
 #![warn(missing_docs)]
 
 mod behaviour;
+mod family;
 mod office;
 mod search;
 mod surfaces;
@@ -33,6 +38,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
 pub use behaviour::{Behaviour, Fixation, Frames, Timing, head_rotation, yaw_pitch};
+pub use family::{Conditions, TargetDraw};
 
 /// A scenario preset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -42,6 +48,8 @@ pub enum Preset {
     Office,
     /// Walking a room searching for bottles (Johnson & Parker).
     Search,
+    /// A scene and a person drawn from ranges, per seed ([`Conditions`]).
+    Family,
 }
 
 impl std::str::FromStr for Preset {
@@ -50,7 +58,8 @@ impl std::str::FromStr for Preset {
         match s {
             "office" => Ok(Preset::Office),
             "search" => Ok(Preset::Search),
-            other => Err(SimError(format!("unknown preset `{other}`: expected office or search"))),
+            "family" => Ok(Preset::Family),
+            other => Err(SimError(format!("unknown preset `{other}`: expected office, search or family"))),
         }
     }
 }
@@ -88,6 +97,9 @@ pub struct SimParams {
     pub late_blocks_s: Option<f64>,
     /// The time of the first frame, ns.
     pub start_ns: u64,
+    /// Family only: the head's share of gaze shifts (yaw, pitch) instead of the drawn ones.
+    #[serde(default)]
+    pub head_share: Option<(f64, f64)>,
 }
 
 impl SimParams {
@@ -102,6 +114,7 @@ impl SimParams {
             scene_noise_m: 0.003,
             late_blocks_s: (seed % 3 == 2).then_some(75.0),
             start_ns: 1_700_000_000_000_000_000,
+            head_share: None,
         }
     }
 }
@@ -120,6 +133,8 @@ pub struct Scenario {
     /// Where a webcam would see the person from (`T_world_camera`, optical axes), for
     /// OpenFace-style output.
     pub camera: Iso3,
+    /// [`Preset::Family`]: the conditions drawn for this seed.
+    pub conditions: Option<Conditions>,
 }
 
 /// Simulates a scenario.
@@ -157,7 +172,7 @@ pub fn simulate(params: &SimParams) -> Result<Scenario, SimError> {
                 attn_core::math::Vec3::z(),
             )
             .unwrap_or_else(Iso3::identity);
-            Ok(Scenario { points, targets: office.targets, frames, fixations, camera: cam })
+            Ok(Scenario { points, targets: office.targets, frames, fixations, camera: cam, conditions: None })
         }
         Preset::Search => {
             let search = search::build(&mut rng);
@@ -176,7 +191,48 @@ pub fn simulate(params: &SimParams) -> Result<Scenario, SimError> {
             );
             let mut points = search.points;
             surfaces::add_noise(&mut points, params.scene_noise_m, &mut rng);
-            Ok(Scenario { points, targets: search.targets, frames, fixations, camera: Iso3::identity() })
+            Ok(Scenario {
+                points,
+                targets: search.targets,
+                frames,
+                fixations,
+                camera: Iso3::identity(),
+                conditions: None,
+            })
+        }
+        Preset::Family => {
+            let mut family = family::build(&mut rng);
+            if let Some((yaw, pitch)) = params.head_share {
+                family.set_head_share(yaw, pitch);
+            }
+            let mut fixations = family.plan(duration, &mut rng);
+            if *b == Behaviour::ideal() {
+                // an ideal head points where the eyes look, reading included
+                fixations.iter_mut().for_each(|f| f.aim_offset = Vector3::zeros());
+            }
+            let eye = family.eye;
+            let eye_at = move |t: f64| {
+                eye + Vector3::new(0.01 * (0.31 * t).sin(), 0.008 * (0.23 * t).sin(), 0.005 * (0.17 * t).sin())
+            };
+            // the drawn person replaces `behaviour`'s head and tracker, unless made ideal
+            let b = if *b == Behaviour::ideal() { b.clone() } else { family.behaviour.clone() };
+            let frames = behaviour::render(&fixations, timing, &eye_at, family.rest(), &b, &mut rng);
+            let mut points = family.points;
+            surfaces::add_noise(&mut points, family.conditions.scan_noise_m, &mut rng);
+            let cam = attn_core::look_at(
+                attn_core::math::Vec3::new(0.0, 0.7, eye.z as f32 + 0.1),
+                attn_core::math::Vec3::new(0.0, 0.0, eye.z as f32),
+                attn_core::math::Vec3::z(),
+            )
+            .unwrap_or_else(Iso3::identity);
+            Ok(Scenario {
+                points,
+                targets: family.targets,
+                frames,
+                fixations,
+                camera: cam,
+                conditions: Some(family.conditions),
+            })
         }
     }
 }

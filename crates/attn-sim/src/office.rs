@@ -163,7 +163,7 @@ pub(crate) fn plan(
     while t < duration_s {
         if rng.random::<f64>() < glance_probability && last.is_some() {
             let gaze = Vector3::new(rng.random_range(-1.4..1.4), 1.79, rng.random_range(1.3..2.2));
-            out.push(Fixation { start_s: t, target: None, gaze, reading: false });
+            out.push(Fixation { start_s: t, target: None, gaze, reading: false, aim_offset: Vector3::zeros() });
             t += rng.random_range(0.4..0.9);
             last = None;
             continue;
@@ -185,7 +185,13 @@ pub(crate) fn plan(
         let dwell = LogNormal::new(o.dwell_s.ln() - 0.125, 0.5)
             .map_or(o.dwell_s, |d| d.sample(rng))
             .clamp(0.4, 4.0 * o.dwell_s);
-        out.push(Fixation { start_s: t, target: Some(pick), gaze: gaze_on(&o.target, rng), reading: o.reading });
+        out.push(Fixation {
+            start_s: t,
+            target: Some(pick),
+            gaze: gaze_on(&o.target, rng),
+            reading: o.reading,
+            aim_offset: Vector3::zeros(),
+        });
         t += dwell;
         last = Some(pick);
     }

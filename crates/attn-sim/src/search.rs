@@ -146,6 +146,7 @@ impl Search {
                     target: Some(k),
                     gaze: b + Vector3::new(0.0, 0.0, 0.12),
                     reading: false,
+                    aim_offset: Vector3::zeros(),
                 });
                 let dwell = rng.random_range(1.0..2.0);
                 last_seen[k] = t + dwell;
@@ -155,7 +156,7 @@ impl Search {
                 let dir = if ahead.norm() > 1e-9 { ahead.normalize() } else { Vector3::x() };
                 let gaze = e + dir * 3.0 + Vector3::new(0.0, 0.0, -0.8);
                 if out.last().is_none_or(|f: &Fixation| f.target.is_some() || t - f.start_s > 1.0) {
-                    out.push(Fixation { start_s: t, target: None, gaze, reading: false });
+                    out.push(Fixation { start_s: t, target: None, gaze, reading: false, aim_offset: Vector3::zeros() });
                 }
                 t += step;
             }

@@ -60,6 +60,19 @@ pub fn cylinder_surface(
     }
 }
 
+/// Points on a sphere's surface, about `spacing` apart (uniform over the area).
+pub fn sphere_surface(center: Vector3<f64>, radius: f64, spacing: f64, rng: &mut Pcg64, out: &mut Vec<[f32; 3]>) {
+    let n = ((4.0 * std::f64::consts::PI * radius * radius) / (spacing * spacing)).ceil() as usize;
+    for _ in 0..n.max(6) {
+        // uniform on the sphere: z uniform in [−1, 1], the azimuth uniform
+        let z: f64 = rng.random_range(-1.0..=1.0);
+        let a = rng.random::<f64>() * std::f64::consts::TAU;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let p = center + Vector3::new(r * a.cos(), r * a.sin(), z) * radius;
+        out.push([p.x as f32, p.y as f32, p.z as f32]);
+    }
+}
+
 /// Adds isotropic Gaussian noise (σ metres) to every point, as a depth sensor would.
 pub fn add_noise(points: &mut [[f32; 3]], sigma: f64, rng: &mut Pcg64) {
     let Ok(n) = Normal::new(0.0, sigma) else { return };

@@ -12,7 +12,11 @@ use crate::context::Ctx;
 /// Scores `track` against `labels`, skipping the first `skip_seconds`.
 pub fn score(track: &attn_io::write::TrackTable, labels: &[attn_core::eval::Label], skip_seconds: f64) -> Evaluation {
     let predicted: Vec<Predicted> =
-        track.rows.iter().map(|r| Predicted { timestamp_ns: r.timestamp_ns, target: r.target.clone() }).collect();
+        // a frame without evidence (empty target) predicts no target: scored as `none`
+        track.rows.iter().map(|r| {
+            let target = if r.target.is_empty() { "none".to_owned() } else { r.target.clone() };
+            Predicted { timestamp_ns: r.timestamp_ns, target }
+        }).collect();
     let first = labels.iter().map(|l| l.timestamp_ns).min().unwrap_or(0);
     // half the median frame interval
     let mut dt: Vec<u64> = labels.windows(2).map(|w| w[1].timestamp_ns.saturating_sub(w[0].timestamp_ns)).collect();

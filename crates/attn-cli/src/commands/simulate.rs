@@ -54,6 +54,9 @@ pub fn write_scenario(dir: &Path, s: &Scenario, tf: bool, openface: bool) -> Res
         &attn_io::targets::Targets { frame_id: "world".into(), targets: s.targets.clone() },
     )?;
     attn_io::write::write_labels(&dir.join("labels.csv"), &labels(s))?;
+    if let Some(c) = &s.conditions {
+        attn_io::write::write_json(&dir.join("conditions.json"), c)?;
+    }
     Ok(pose_file)
 }
 

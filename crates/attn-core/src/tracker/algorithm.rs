@@ -14,6 +14,7 @@ use crate::math::Real;
 use crate::targets::{NO_TARGET, NamedTarget, label_points, validate_targets};
 use crate::tracker::hmm::HmmFilter;
 use crate::tracker::params::{Evidence, TrackerParams};
+use crate::tracker::sight::{COMPONENT_EXTENT, HeadEyeModel, Region};
 
 /// Most named targets a [`Tracker::named`] tracker follows.
 pub const MAX_TRACKED_TARGETS: usize = 64;
@@ -133,6 +134,118 @@ pub struct Tracker {
     in_view: Vec<bool>,
     hmm: Option<HmmFilter>,
     last_ns: Option<u64>,
+    /// The component (or named target) names, one per region of `labels`.
+    component_names: Vec<String>,
+    /// The components' means and covariances (empty for a named tracker).
+    component_gaussians: Vec<(Vector3<f64>, Matrix3<f64>)>,
+    /// The named targets given to [`Tracker::named`] or [`Tracker::set_regions`].
+    targets: Vec<NamedTarget>,
+    /// [`Evidence::Sight`]'s regions and states.
+    sight: Option<Sight>,
+    /// [`Evidence::Sight`]: the eyes' line of sight from the head's.
+    head_eye: HeadEyeModel,
+}
+
+/// [`Evidence::Sight`]: the score of a region the line of sight passes through behind a nearer one.
+const HIDDEN_SCORE: f64 = 0.5;
+
+/// [`Evidence::Sight`]: the regions (components named after targets or undiscovered, then the
+/// named targets' volumes) and the states they score for.
+#[derive(Debug, Clone)]
+struct Sight {
+    regions: Vec<Region>,
+    /// The `none` state (the last).
+    none: usize,
+    /// Scratch: each state's score this frame, and each state's nearest depth on the line of
+    /// sight among the regions it passes through.
+    scores: Vec<f64>,
+    depth: Vec<f64>,
+}
+
+impl Sight {
+    /// States: the targets' names (in order) and `none` when there are targets; otherwise the
+    /// components' names and `none`. With targets, their volumes are the regions: a
+    /// component (where the head pointed, displaced from what the eyes looked at and often
+    /// spread over several objects) would compete with them.
+    fn new(components: &[(String, Vector3<f64>, Matrix3<f64>)], targets: &[NamedTarget]) -> (Sight, Vec<String>) {
+        let mut names: Vec<String> = Vec::new();
+        let own: Vec<&String> = if targets.is_empty() {
+            components.iter().map(|c| &c.0).collect()
+        } else {
+            targets.iter().map(|t| &t.name).collect()
+        };
+        for n in own {
+            if n != "none" && !names.contains(n) {
+                names.push(n.clone());
+            }
+        }
+        let none = names.len();
+        names.push("none".to_owned());
+        let state = |n: &String| names[..none].iter().position(|m| m == n);
+        let mut regions: Vec<Region> = Vec::new();
+        if targets.is_empty() {
+            for (n, mean, covariance) in components {
+                if let Some(state) = state(n) {
+                    regions.push(Region { mean: *mean, covariance: *covariance, extent: COMPONENT_EXTENT, state });
+                }
+            }
+        }
+        for t in targets {
+            if let Some(state) = state(&t.name) {
+                regions.push(Region::of_target(t, state));
+            }
+        }
+        let n = names.len();
+        (Sight { regions, none, scores: vec![0.0; n], depth: vec![f64::INFINITY; n] }, names)
+    }
+
+    /// Scores each state for a head at `eye` looking along `head` (unit; the eyes' line of
+    /// sight follows from it by `head_eye`) into `log_evidence`.
+    ///
+    /// A region's score is `exp(−½ (gap / σ)²)`, `gap` the angle between the eyes' line of
+    /// sight and the region's outline ([`Region::gap`]; 0 when the line passes through it), σ
+    /// the spread of the eyes about the model's line. When the line passes through several
+    /// regions, the nearest scores 1 and the ones behind it [`HIDDEN_SCORE`]. A state scores
+    /// its best region, `none` `exp(−½ none_sd²)`.
+    fn score(
+        &mut self,
+        eye: Vector3<f64>,
+        head: &Vector3<f64>,
+        head_eye: &HeadEyeModel,
+        params: &TrackerParams,
+        log_evidence: &mut [f64],
+    ) {
+        let sigma = params.gaze_sd_deg.to_radians();
+        let sight = head_eye.gaze(head);
+        self.scores.fill(0.0);
+        self.depth.fill(f64::INFINITY);
+        self.scores[self.none] = (-0.5 * params.none_sd * params.none_sd).exp();
+        for r in &self.regions {
+            match r.gap(&eye, &sight) {
+                Ok(distance) => {
+                    if distance < self.depth[r.state] {
+                        self.depth[r.state] = distance;
+                    }
+                }
+                Err(gap) => {
+                    let score = (-0.5 * (gap / sigma).powi(2)).exp();
+                    if score > self.scores[r.state] {
+                        self.scores[r.state] = score;
+                    }
+                }
+            }
+        }
+        // the regions the line of sight passes through: the nearest wins
+        let nearest = self.depth.iter().copied().fold(f64::INFINITY, f64::min);
+        for (score, &d) in self.scores.iter_mut().zip(&self.depth) {
+            if d.is_finite() {
+                *score = if d <= nearest { 1.0 } else { score.max(HIDDEN_SCORE) };
+            }
+        }
+        for (e, &s) in log_evidence.iter_mut().zip(&self.scores) {
+            *e = s.ln(); // 0 → −∞: a posterior of exactly 0
+        }
+    }
 }
 
 impl Tracker {
@@ -187,7 +300,12 @@ impl Tracker {
         if has_none {
             names.push("none".to_owned());
         }
-        Self::build(cloud, fov, params, Source::Gmm { components, log_weight, k, background }, labels, k, names, states)
+        let gaussians = model.components.iter().map(|c| (c.mean_vec(), c.cov_mat())).collect();
+        let source = Source::Gmm { components, log_weight, k, background };
+        let mut t = Self::build(cloud, fov, params, source, labels, k, names, states)?;
+        t.component_gaussians = gaussians;
+        t.lay_out_sight();
+        Ok(t)
     }
 
     /// A tracker over named targets, without a GMM: each target's posterior is its share of the
@@ -215,7 +333,10 @@ impl Tracker {
         let n = targets.len();
         let mut names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
         names.push("none".to_owned());
-        Self::build(cloud, fov, params, Source::Named { n }, labels, n, names, n + 1)
+        let mut t = Self::build(cloud, fov, params, Source::Named { n }, labels, n, names, n + 1)?;
+        t.targets = targets.to_vec();
+        t.lay_out_sight();
+        Ok(t)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -230,7 +351,8 @@ impl Tracker {
         states: usize,
     ) -> Result<Self> {
         let ws = FrameWorkspace::new(&cloud, None)?;
-        Ok(Tracker {
+        let component_names = names[..regions].to_vec();
+        let mut tracker = Tracker {
             cloud,
             fov,
             params,
@@ -238,7 +360,7 @@ impl Tracker {
             labels,
             regions,
             view_labels: None,
-            region_names: names[..regions].to_vec(),
+            region_names: component_names.clone(),
             names,
             ws,
             posterior: vec![0.0; states],
@@ -246,7 +368,30 @@ impl Tracker {
             in_view: vec![false; regions.min(MAX_TRACKED_TARGETS)],
             hmm: params.hmm.map(|h| HmmFilter::new(h, states)),
             last_ns: None,
-        })
+            component_names,
+            component_gaussians: Vec::new(),
+            targets: Vec::new(),
+            sight: None,
+            head_eye: HeadEyeModel::identity(),
+        };
+        tracker.lay_out_sight();
+        Ok(tracker)
+    }
+
+    /// With [`Evidence::Sight`], (re)builds the regions and states.
+    fn lay_out_sight(&mut self) {
+        if self.params.evidence != Evidence::Sight {
+            return;
+        }
+        let components: Vec<_> =
+            self.component_names.iter().zip(&self.component_gaussians).map(|(n, (m, c))| (n.clone(), *m, *c)).collect();
+        let (sight, names) = Sight::new(&components, &self.targets);
+        let states = names.len();
+        self.names = names;
+        self.sight = Some(sight);
+        self.posterior = vec![0.0; states];
+        self.log_evidence = vec![0.0; states];
+        self.hmm = self.params.hmm.map(|h| HmmFilter::new(h, states));
     }
 
     /// Reports "in view" for these named targets (their volumes) instead of the components'
@@ -270,7 +415,20 @@ impl Tracker {
         self.view_labels = Some((label_points(&self.cloud, targets), targets.len()));
         self.region_names = targets.iter().map(|t| t.name.clone()).collect();
         self.in_view = vec![false; targets.len()];
+        self.targets = targets.to_vec();
+        self.lay_out_sight();
         Ok(())
+    }
+
+    /// Sets how the eyes' line of sight follows from the head's, for [`Evidence::Sight`]
+    /// (default: the identity; see [`HeadEyeModel::calibrate`]).
+    pub fn set_head_eye(&mut self, model: HeadEyeModel) {
+        self.head_eye = model;
+    }
+
+    /// The head–eye model in use.
+    pub fn head_eye(&self) -> &HeadEyeModel {
+        &self.head_eye
     }
 
     /// The names of the regions [`in_view`](Self::in_view) reports on.
@@ -344,6 +502,33 @@ impl Tracker {
         };
         let (cloud, fov) = (&*self.cloud, &self.fov);
         let view = self.ws.prepare(cloud, fov, world_from_head, self.params.parallel);
+        if let Some(sight) = &mut self.sight {
+            // Sight evidence needs no per-point attention: the BVH cull says whether anything
+            // is in view, and a region is in view when its centre is
+            let leaves = self.ws.visible_leaves();
+            if leaves.is_empty() {
+                return Ok(self.no_evidence(t, FrameStatus::EmptyView, 0, 0.0));
+            }
+            let points: usize = leaves.iter().map(|&l| cloud.leaf_range(l as usize).len()).sum();
+            let centres = self
+                .targets
+                .iter()
+                .map(|t| t.shape.center())
+                .chain(self.component_gaussians.iter().map(|(m, _)| [m.x, m.y, m.z]));
+            // `in_view` reports on the targets when there are, else on the components
+            for (flag, c) in self.in_view.iter_mut().zip(centres) {
+                let p = world_from_head.inverse_transform_point(&crate::math::Point3::new(
+                    c[0] as Real,
+                    c[1] as Real,
+                    c[2] as Real,
+                ));
+                *flag = fov.contains(crate::math::GVec3::new(p.x, p.y, p.z));
+            }
+            let eye = world_from_head.translation.vector.cast::<f64>();
+            let head = (world_from_head.rotation * crate::math::Vec3::z()).cast::<f64>();
+            sight.score(eye, &head, &self.head_eye, &self.params, &mut self.log_evidence);
+            return Ok(self.decide(t, points as u32, 0.0));
+        }
         let ws = &self.ws;
         let (source, labels, regions, view_labels) = (&self.source, &self.labels, self.regions, &self.view_labels);
         let acc = fold_maybe_parallel(
@@ -403,7 +588,7 @@ impl Tracker {
         match &self.source {
             Source::Gmm { k, .. } if self.params.evidence == Evidence::Vote => {
                 for j in 0..=*k {
-                    self.log_evidence[j] = (acc.region[j] / acc.mass).max(1e-300).ln();
+                    self.log_evidence[j] = (acc.region[j] / acc.mass).max(0.0).ln();
                 }
             }
             Source::Gmm { components, log_weight, k, background } => {
@@ -428,10 +613,15 @@ impl Tracker {
             }
             Source::Named { n } => {
                 for t in 0..=*n {
-                    self.log_evidence[t] = (acc.region[t] / acc.mass).max(1e-300).ln();
+                    self.log_evidence[t] = (acc.region[t] / acc.mass).max(0.0).ln();
                 }
             }
         }
+        Ok(self.decide(t, acc.in_view, acc.mass))
+    }
+
+    /// The posterior from `log_evidence` (through the HMM, if any) and the frame's decision.
+    fn decide(&mut self, t: u64, points_in_view: u32, attention_mass: f64) -> TrackFrame {
         match &mut self.hmm {
             Some(h) => self.posterior.copy_from_slice(h.update(&self.log_evidence)),
             None => {
@@ -445,17 +635,18 @@ impl Tracker {
             self.posterior.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap_or((0, &0.0));
         // the last state is "none" when there is a background (GMM) or always (named)
         let is_none = match &self.source {
+            _ if self.sight.is_some() => self.sight.as_ref().is_some_and(|s| best == s.none),
             Source::Gmm { k, .. } => best >= *k,
             Source::Named { n } => best >= *n,
         };
-        Ok(TrackFrame {
+        TrackFrame {
             timestamp_ns: t,
             status: FrameStatus::Ok,
             target: if is_none { None } else { Some(best) },
             confidence,
-            points_in_view: acc.in_view,
-            attention_mass: acc.mass,
-        })
+            points_in_view,
+            attention_mass,
+        }
     }
 
     fn no_evidence(&mut self, t: u64, status: FrameStatus, in_view: u32, mass: f64) -> TrackFrame {

@@ -42,8 +42,13 @@ pub struct LedgerSummary {
     pub targets: Vec<TargetSummary>,
     /// Time with attention on none of the targets (the `none` state), seconds.
     pub none_s: f64,
-    /// Time without evidence (no pose, nothing in view), seconds.
+    /// Time without evidence (no pose, nothing in view, gaps between frames), seconds.
     pub unknown_s: f64,
+    /// Time without a pose: frames without one, and gaps longer than the frame period plus a
+    /// tolerance (half a period) with no frame at all, seconds.
+    pub no_pose_s: f64,
+    /// How many such gaps.
+    pub gaps: u64,
     /// From the first frame to the end of the last, seconds.
     pub duration_s: f64,
     /// `transitions[a][b]`: how often the tracked target changed from `a` to `b`; indices are
@@ -83,6 +88,7 @@ pub struct AttentionLedger {
     names: Vec<String>,
     first_ns: Option<u64>,
     last: Option<(u64, Slot)>,
+    last_status: Option<FrameStatus>,
     last_known: Option<usize>,
     /// dwell per slot: targets, none, unknown
     dwell_ns: Vec<u64>,
@@ -94,7 +100,24 @@ pub struct AttentionLedger {
     frames: u64,
     no_pose: u64,
     empty_view: u64,
+    /// The frame period: given ([`AttentionLedger::with_period`]) or the median of the first
+    /// intervals seen.
+    period_ns: Option<u64>,
+    early: [u64; EARLY_INTERVALS],
+    early_n: usize,
+    /// Time without a pose: the intervals of no-pose frames, and gaps.
+    no_pose_ns: u64,
+    /// The part of intervals longer than the frame period plus a tolerance: no frame at all.
+    gap_ns: u64,
+    gaps: u64,
 }
+
+/// Without a given period, the ledger takes the median of this many first intervals.
+const EARLY_INTERVALS: usize = 15;
+
+/// A frame's target holds for at most its period times this; the rest of a longer interval is a
+/// gap (no pose).
+const HOLD_FACTOR: f64 = 1.5;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Slot {
@@ -111,6 +134,7 @@ impl AttentionLedger {
             names,
             first_ns: None,
             last: None,
+            last_status: None,
             last_known: None,
             dwell_ns: vec![0; n + 2],
             visits: vec![0; n],
@@ -121,6 +145,38 @@ impl AttentionLedger {
             frames: 0,
             no_pose: 0,
             empty_view: 0,
+            period_ns: None,
+            early: [0; EARLY_INTERVALS],
+            early_n: 0,
+            no_pose_ns: 0,
+            gap_ns: 0,
+            gaps: 0,
+        }
+    }
+
+    /// A ledger that knows the frame period: an interval longer than `period_ns` × 1.5 is
+    /// credited to the previous frame's target only for that long, the rest counts as time
+    /// without a pose. ([`AttentionLedger::new`] takes the median of the first 15 intervals;
+    /// until then it credits whole intervals.)
+    pub fn with_period(names: Vec<String>, period_ns: u64) -> Self {
+        AttentionLedger { period_ns: (period_ns > 0).then_some(period_ns), ..AttentionLedger::new(names) }
+    }
+
+    /// The frame period in use, if known.
+    pub fn period_ns(&self) -> Option<u64> {
+        self.period_ns
+    }
+
+    fn learn_period(&mut self, interval: u64) {
+        if self.period_ns.is_some() || interval == 0 {
+            return;
+        }
+        self.early[self.early_n] = interval;
+        self.early_n += 1;
+        if self.early_n == EARLY_INTERVALS {
+            let mut v = self.early;
+            v.sort_unstable();
+            self.period_ns = Some(v[EARLY_INTERVALS / 2]);
         }
     }
 
@@ -152,7 +208,18 @@ impl AttentionLedger {
         };
         if let Some((prev_t, prev_slot)) = self.last {
             let i = self.index(prev_slot);
-            self.dwell_ns[i] += t.saturating_sub(prev_t);
+            let interval = t.saturating_sub(prev_t);
+            let hold = self.period_ns.map_or(interval, |p| (p as f64 * HOLD_FACTOR) as u64);
+            let credited = interval.min(hold);
+            self.dwell_ns[i] += credited;
+            if self.last_status == Some(FrameStatus::NoPose) {
+                self.no_pose_ns += credited;
+            }
+            if interval > credited {
+                self.gap_ns += interval - credited;
+                self.gaps += 1;
+            }
+            self.learn_period(interval);
         }
         let prev_slot = self.last.map(|(_, s)| s);
         if let Slot::Target(j) = slot {
@@ -178,6 +245,7 @@ impl AttentionLedger {
             }
         }
         self.last = Some((t, slot));
+        self.last_status = Some(frame.status);
     }
 
     /// The totals so far. The last frame is credited with the mean frame interval.
@@ -186,10 +254,16 @@ impl AttentionLedger {
         let first = self.first_ns.unwrap_or(0);
         let mut dwell = self.dwell_ns.clone();
         let mut end = first;
+        let mut no_pose_ns = self.no_pose_ns + self.gap_ns;
         if let Some((t, slot)) = self.last {
+            // the last frame lasts one period
             let mean = if self.frames > 1 { (t - first) / (self.frames - 1) } else { 0 };
-            dwell[self.index(slot)] += mean;
-            end = t + mean;
+            let last = self.period_ns.unwrap_or(mean);
+            dwell[self.index(slot)] += last;
+            if self.last_status == Some(FrameStatus::NoPose) {
+                no_pose_ns += last;
+            }
+            end = t + last;
         }
         let duration_s = (end - first) as f64 * 1e-9;
         let secs = |ns: u64| ns as f64 * 1e-9;
@@ -215,7 +289,9 @@ impl AttentionLedger {
         LedgerSummary {
             targets,
             none_s: secs(dwell[n]),
-            unknown_s: secs(dwell[n + 1]),
+            unknown_s: secs(dwell[n + 1] + self.gap_ns),
+            no_pose_s: secs(no_pose_ns),
+            gaps: self.gaps,
             duration_s,
             transitions: self.transitions.chunks(n + 1).map(<[u32]>::to_vec).collect(),
             transition_names,
@@ -224,5 +300,55 @@ impl AttentionLedger {
             frames_no_pose: self.no_pose,
             frames_empty_view: self.empty_view,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(ms: u64, status: FrameStatus, target: Option<usize>) -> TrackFrame {
+        TrackFrame {
+            timestamp_ns: ms * 1_000_000,
+            status,
+            target,
+            confidence: 1.0,
+            points_in_view: 1,
+            attention_mass: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_gap_between_frames_is_time_without_a_pose_not_dwell() {
+        // 10 Hz: A at 0, 100, 200 ms; no message for a second; B at 1200, 1300 ms
+        let mut l = AttentionLedger::with_period(vec!["A".into(), "B".into()], 100_000_000);
+        for (ms, t) in [(0, 0), (100, 0), (200, 0), (1200, 1), (1300, 1)] {
+            l.record(&frame(ms, FrameStatus::Ok, Some(t)), &[true, true]);
+        }
+        let s = l.summary();
+        // A holds 100 + 100 + 150 ms (one and a half periods into the gap); the other 850 ms
+        // are no pose; B 100 ms + the last frame's period
+        assert!((s.targets[0].dwell_s - 0.35).abs() < 1e-9, "{s:?}");
+        assert!((s.targets[1].dwell_s - 0.2).abs() < 1e-9, "{s:?}");
+        assert!((s.no_pose_s - 0.85).abs() < 1e-9 && (s.unknown_s - 0.85).abs() < 1e-9, "{s:?}");
+        assert_eq!(s.gaps, 1);
+        assert!((s.duration_s - 1.4).abs() < 1e-9);
+        let total: f64 = s.targets.iter().map(|t| t.dwell_s).sum::<f64>() + s.none_s + s.unknown_s;
+        assert!((total - s.duration_s).abs() < 1e-9, "time adds up: {total} vs {}", s.duration_s);
+    }
+
+    #[test]
+    fn no_pose_frames_count_as_time_without_a_pose_and_the_period_is_learned() {
+        // no period given: the median of the first 15 intervals (100 ms) is learned
+        let mut l = AttentionLedger::new(vec!["A".into()]);
+        for k in 0..20u64 {
+            let status = if (10..14).contains(&k) { FrameStatus::NoPose } else { FrameStatus::Ok };
+            l.record(&frame(k * 100, status, (status == FrameStatus::Ok).then_some(0)), &[true]);
+        }
+        let s = l.summary();
+        assert_eq!(l.period_ns(), Some(100_000_000));
+        assert!((s.no_pose_s - 0.4).abs() < 1e-9, "{s:?}");
+        assert!((s.targets[0].dwell_s - 1.6).abs() < 1e-9, "{s:?}");
+        assert_eq!(s.gaps, 0);
     }
 }

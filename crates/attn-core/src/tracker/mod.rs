@@ -5,7 +5,9 @@ mod algorithm;
 mod hmm;
 mod ledger;
 mod params;
+mod sight;
 
 pub use algorithm::{MAX_TRACKED_TARGETS, TrackFrame, Tracker};
 pub use ledger::{AttentionLedger, LedgerSummary, TargetState, TargetSummary};
 pub use params::{Evidence, HmmParams, TrackerParams};
+pub use sight::HeadEyeModel;

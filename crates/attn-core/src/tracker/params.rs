@@ -18,6 +18,18 @@ pub enum Evidence {
     /// `p(j | A) = Σ_{i ∈ j} v_i / Σ_i v_i`. Robust where eq. 15 is not: one far point in view
     /// cannot veto a component, and attention on walls and desk goes to `none`.
     Vote,
+    /// Where the line of sight passes each region (a component, and each named target when
+    /// the tracker has them), in the head's image plane: the region's Gaussian (a component's,
+    /// or a target volume's own covariance) projected into the plane of tangents of the head's
+    /// view, widened by the spread of the eyes about the head's axis
+    /// ([`TrackerParams::gaze_sd_deg`]); its score is `exp(−½ d²)`, `d` the Mahalanobis
+    /// distance of the line of sight from the projected mean (1 when looked at straight). A
+    /// target scores its best region; `none` scores `exp(−½ none_sd²)`
+    /// ([`TrackerParams::none_sd`]) or a region named `none`, if higher; the posterior is the
+    /// scores normalised. Independent of the density of the points and of the background, and
+    /// aware of a region's size and distance; the attention map and the GMM still find and
+    /// shape the regions.
+    Sight,
 }
 
 /// A sticky HMM forward filter over targets (not in the paper): suppresses brief glances, at the
@@ -51,12 +63,69 @@ pub struct TrackerParams {
     pub hmm: Option<HmmParams>,
     /// Spread each frame over rayon's threads.
     pub parallel: bool,
+    /// [`Evidence::Sight`]: the standard deviation of the eyes about the head's line of sight,
+    /// degrees (default [`TrackerParams::DEFAULT_GAZE_SD_DEG`]).
+    #[serde(default = "default_gaze_sd_deg")]
+    pub gaze_sd_deg: f64,
+    /// [`Evidence::Sight`]: a region is tracked when the line of sight passes within about this
+    /// many standard deviations of it; `none` scores `exp(−½ none_sd²)` (default
+    /// [`TrackerParams::DEFAULT_NONE_SD`]).
+    #[serde(default = "default_none_sd")]
+    pub none_sd: f64,
+    /// [`Evidence::Sight`] in [`run_protocol`](crate::run_protocol): fit a
+    /// [`HeadEyeModel`](crate::HeadEyeModel) to the training window (and again at each refit)
+    /// rather than take the eyes to look where the head points (default true).
+    #[serde(default = "default_calibrate")]
+    pub calibrate_head_eye: bool,
+}
+
+fn default_calibrate() -> bool {
+    true
+}
+
+fn default_gaze_sd_deg() -> f64 {
+    TrackerParams::DEFAULT_GAZE_SD_DEG
+}
+
+fn default_none_sd() -> f64 {
+    TrackerParams::DEFAULT_NONE_SD
 }
 
 impl TrackerParams {
+    /// The default [`gaze_sd_deg`](Self::gaze_sd_deg) (docs/evaluation.md).
+    pub const DEFAULT_GAZE_SD_DEG: f64 = 6.0;
+    /// The default [`none_sd`](Self::none_sd) (docs/evaluation.md).
+    pub const DEFAULT_NONE_SD: f64 = 2.0;
+
     /// Veronese et al.'s exact eq. 15: raw evidence, no background state, no filter.
     pub fn paper() -> Self {
-        TrackerParams { evidence: Evidence::Raw, background: false, hmm: None, parallel: true }
+        TrackerParams {
+            evidence: Evidence::Raw,
+            background: false,
+            hmm: None,
+            parallel: true,
+            gaze_sd_deg: Self::DEFAULT_GAZE_SD_DEG,
+            none_sd: Self::DEFAULT_NONE_SD,
+            calibrate_head_eye: true,
+        }
+    }
+
+    /// Sets the [`gaze_sd_deg`](Self::gaze_sd_deg).
+    pub fn gaze_sd_deg(mut self, deg: f64) -> Self {
+        self.gaze_sd_deg = deg;
+        self
+    }
+
+    /// Sets [`calibrate_head_eye`](Self::calibrate_head_eye).
+    pub fn calibrate_head_eye(mut self, on: bool) -> Self {
+        self.calibrate_head_eye = on;
+        self
+    }
+
+    /// Sets the [`none_sd`](Self::none_sd).
+    pub fn none_sd(mut self, sd: f64) -> Self {
+        self.none_sd = sd;
+        self
     }
 
     /// Sets the evidence.
@@ -88,6 +157,15 @@ impl TrackerParams {
             check_positive("hmm.dwell", h.dwell)?;
             check_positive("hmm.max_evidence", h.max_evidence)?;
         }
+        if !(self.gaze_sd_deg > 0.0 && self.gaze_sd_deg < 60.0) {
+            return Err(crate::error::Error::InvalidParameter {
+                name: "gaze_sd_deg",
+                value: self.gaze_sd_deg,
+                expected: "between 0 and 60 degrees",
+            });
+        }
+        check_positive("none_sd", self.none_sd)?;
+
         Ok(())
     }
 }

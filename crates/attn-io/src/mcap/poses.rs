@@ -77,6 +77,7 @@ pub fn read_mcap_poses(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
         }
     };
     let mut raw = Vec::new();
+    let mut log_times = Vec::new();
     let mut frame_id = None;
     let mut index = 0u64;
     let mut decode_errors = Vec::new();
@@ -95,6 +96,7 @@ pub fn read_mcap_poses(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
                     TimeSource::Header => p.stamp_ns,
                     TimeSource::Log => m.log_time,
                 };
+                log_times.push(m.log_time);
                 raw.push(RawFrame { t_ns: t, pose: Some((p.position, p.xyzw)) });
             }
             Err(e) => decode_errors.push(format!("message {i} of {topic} at log time {}: {e}", m.log_time)),
@@ -102,6 +104,17 @@ pub fn read_mcap_poses(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
     })?;
     for e in decode_errors {
         report.skip("messages that do not decode as their schema", || e);
+    }
+    // header stamps that are all zero or all the same (a publisher that never sets them) say
+    // nothing about time: the log time does
+    if matches!(options.time, TimeSource::Header) && raw.len() > 1 && raw.iter().all(|f| f.t_ns == raw[0].t_ns) {
+        let what = if raw[0].t_ns == 0 { "all zero" } else { "all the same" };
+        let note = format!("header stamps {what} on {topic}: frames stamped with the log time instead");
+        log::warn!("{note}");
+        report.note(&note);
+        for (f, &t) in raw.iter_mut().zip(&log_times) {
+            f.t_ns = t;
+        }
     }
     let axes = options.head_axes.unwrap_or(kind.default_axes());
     let schema = listing.0.iter().find(|t| t.topic == topic).map_or_else(String::new, |t| t.schema.clone());

@@ -15,14 +15,17 @@ use crate::report::Report;
 pub const POSE_CSV_HEADER: &str = "timestamp_ns,x,y,z,qx,qy,qz,qw";
 const KEYS: [&str; 8] = ["timestamp_ns", "x", "y", "z", "qx", "qy", "qz", "qw"];
 
-fn frame(values: &[f64; 8]) -> std::result::Result<RawFrame, String> {
-    let t = values[0];
-    if !(t.is_finite() && t >= 0.0) {
-        return Err(format!("timestamp_ns {t} is not a time"));
-    }
-    let p = [values[1], values[2], values[3]];
-    let q = [values[4], values[5], values[6], values[7]];
-    Ok(RawFrame { t_ns: t as u64, pose: Some((p, q)) })
+/// A frame from its integer time and its seven pose values.
+fn frame(t_ns: u64, values: &[f64; 7]) -> RawFrame {
+    let p = [values[0], values[1], values[2]];
+    let q = [values[3], values[4], values[5], values[6]];
+    RawFrame { t_ns, pose: Some((p, q)) }
+}
+
+/// `timestamp_ns` as an integer: read through `f64`, a time at epoch scale (1.7e18 ns) would
+/// be rounded to a multiple of 256 ns.
+fn parse_time(text: &str) -> std::result::Result<u64, String> {
+    text.parse::<u64>().map_err(|_| format!("timestamp_ns `{text}` is not a time (a whole number of nanoseconds)"))
 }
 
 fn finish(path: &Path, raw: Vec<RawFrame>, options: &PoseOptions, mut report: Report, kind: &str) -> PoseLog {
@@ -55,12 +58,13 @@ pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<PoseLo
     for (i, record) in reader.records().enumerate() {
         let line = i as u64 + 2;
         let parsed = record.map_err(|e| e.to_string()).and_then(|r| {
-            let mut v = [0.0f64; 8];
-            for (k, (&j, key)) in idx.iter().zip(KEYS).enumerate() {
+            let t = parse_time(r.get(idx[0]).ok_or("missing `timestamp_ns`")?)?;
+            let mut v = [0.0f64; 7];
+            for (k, (&j, key)) in idx.iter().zip(KEYS).skip(1).enumerate() {
                 let text = r.get(j).ok_or_else(|| format!("missing `{key}`"))?;
                 v[k] = text.parse().map_err(|_| format!("column `{key}`: `{text}` is not a number"))?;
             }
-            frame(&v)
+            Ok(frame(t, &v))
         });
         match parsed {
             Ok(f) => raw.push(f),

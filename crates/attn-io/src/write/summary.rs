@@ -3,8 +3,10 @@
 //! Keys: `attn_version`; `poses` (file, source, head_axes, `frames` counts); `scene` (file,
 //! points, finite_points); `model` (k, converged, iterations, names, log_likelihood, bic,
 //! warnings); `targets` (per target: name, state, first_view_s, first_attended_s, dwell_s,
-//! visits, share); `none_s`, `unknown_s`, `duration_s`; `transitions` (names, counts[from][to]);
-//! `slices` (STAM gradient slices of the whole-log map); `refits`; `data_loss` (lost, skipped
+//! visits, share); `none_s`, `unknown_s`, `no_pose_s`, `gaps`,
+//! `duration_s`; `transitions` (names, counts[from][to]);
+//! `slices` (STAM gradient slices of the whole-log map); `refits`; `head_eye` (the fitted
+//! head–eye model, with sight evidence); `data_loss` (lost, skipped
 //! records by kind with examples, notes).
 
 use std::path::Path;
@@ -84,8 +86,15 @@ pub struct RunSummary {
     pub targets: Vec<TargetSummary>,
     /// Seconds attending none of the targets.
     pub none_s: f64,
-    /// Seconds without evidence.
+    /// Seconds without evidence (no pose, nothing in view, gaps).
     pub unknown_s: f64,
+    /// Seconds without a pose: frames without one and gaps between frames longer than 1.5
+    /// frame periods.
+    #[serde(default)]
+    pub no_pose_s: f64,
+    /// Gaps between frames longer than 1.5 frame periods.
+    #[serde(default)]
+    pub gaps: u64,
     /// Duration.
     pub duration_s: f64,
     /// `{names, counts}`.
@@ -94,6 +103,10 @@ pub struct RunSummary {
     pub slices: serde_json::Value,
     /// Refits.
     pub refits: serde_json::Value,
+    /// The head–eye model fitted for sight evidence (the head's share of gaze shifts, the
+    /// eyes' elevation), if one was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub head_eye: Option<attn_core::HeadEyeModel>,
     /// The configuration used.
     pub config: serde_json::Value,
     /// What was skipped.

@@ -1,9 +1,13 @@
 //! `track.csv` / `track.jsonl`: one row per input frame.
 //!
 //! CSV columns: `timestamp_ns,target,confidence,state`, then `p_<name>` for every output name
-//! (the targets, then `none`). `target` is a name or `none`; `state` is `ok`, `no_pose` or
-//! `empty_view`; `confidence` is the winning posterior (0 without evidence). JSON lines carry the
-//! same fields, with `posterior` as an object `{name: p}`.
+//! (the targets, then `none`). `state` is `ok`, `no_pose` (the head tracker gave no pose) or
+//! `empty_view` (a pose, but nothing of the scene in view). On `ok` rows `target` is the name with
+//! the largest `p_<name>` (`none`: attending to none of the targets) and `confidence` its
+//! `p_<name>`; on the others there is no evidence: `target` is empty (a missing value in pandas),
+//! `confidence` and every `p_<name>` 0. Numbers are written in their shortest round-trip form.
+//! JSON lines carry the same fields, with `posterior` as an object `{name: p}` and `target`
+//! `null` without evidence.
 
 use std::io::{BufRead, Write};
 use std::path::Path;
@@ -45,11 +49,23 @@ pub fn write_track_csv(path: &Path, track: &TrackTable) -> Result<()> {
     header.extend(track.names.iter().map(|n| format!("p_{n}")));
     w.write_record(&header).map_err(err)?;
     for r in &track.rows {
-        let mut rec = vec![r.timestamp_ns.to_string(), r.target.clone(), r.confidence.to_string(), r.state.clone()];
-        rec.extend(r.posterior.iter().map(f64::to_string));
+        let mut rec = vec![r.timestamp_ns.to_string(), r.target.clone(), number(r.confidence), r.state.clone()];
+        rec.extend(r.posterior.iter().map(|&p| number(p)));
         w.write_record(&rec).map_err(err)?;
     }
     w.flush().map_err(|e| Error::write(path, e))
+}
+
+/// A number in its shortest round-trip form: `0`, `1`, `0.25`, `4.4e-21` (Rust's `Display`
+/// for `f64` never uses an exponent, so tiny probabilities would take 300 digits).
+fn number(x: f64) -> String {
+    if x == 0.0 {
+        "0".to_owned()
+    } else if x == x.trunc() && x.abs() < 1e15 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:?}")
+    }
 }
 
 /// Writes `track.jsonl`.
@@ -62,7 +78,9 @@ pub fn write_track_jsonl(path: &Path, track: &TrackTable) -> Result<()> {
         let posterior: serde_json::Map<String, serde_json::Value> =
             track.names.iter().zip(&r.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
         let v = serde_json::json!({
-            "timestamp_ns": r.timestamp_ns, "target": r.target, "confidence": r.confidence, "state": r.state, "posterior": posterior,
+            "timestamp_ns": r.timestamp_ns,
+            "target": if r.target.is_empty() { serde_json::Value::Null } else { serde_json::json!(r.target) },
+            "confidence": r.confidence, "state": r.state, "posterior": posterior,
         });
         writeln!(out, "{v}").map_err(|e| Error::write(path, e))?;
     }
@@ -128,7 +146,7 @@ fn read_track_jsonl(path: &Path) -> Result<TrackTable> {
     #[derive(serde::Deserialize)]
     struct Row {
         timestamp_ns: u64,
-        target: String,
+        target: Option<String>,
         confidence: f64,
         state: String,
         posterior: serde_json::Map<String, serde_json::Value>,
@@ -152,7 +170,7 @@ fn read_track_jsonl(path: &Path) -> Result<TrackTable> {
             .collect();
         table.rows.push(TrackRow {
             timestamp_ns: row.timestamp_ns,
-            target: row.target,
+            target: row.target.unwrap_or_default(),
             confidence: row.confidence,
             state: row.state,
             posterior,

@@ -1,0 +1,419 @@
+//! [`Evidence::Sight`](crate::Evidence::Sight): where the line of sight passes each region, and
+//! the head–eye model that turns the head's line of sight into the eyes'.
+//!
+//! People turn their heads only part of the way to what they look at (the head's share of a
+//! gaze shift is 0.3–1.0 and differs between people, tasks and axes), and their eyes rest below
+//! the head's axis when they read or work at a desk. [`HeadEyeModel`] models both:
+//! `gaze_yaw = rest_yaw + (yaw − rest_yaw) / gain_yaw`,
+//! `gaze_pitch = rest_pitch + (pitch − rest_pitch) / gain_pitch + pitch_offset`, angles taken
+//! about the world's up direction (estimated from the head poses: people keep their heads
+//! upright), the rest direction being the head's mean direction. [`HeadEyeModel::calibrate`]
+//! fits the gains and the offset to a stretch of poses without labels: the model under which the
+//! eyes' line of sight lands on the named targets most of the time.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::fov::HeadPose;
+use crate::targets::NamedTarget;
+
+/// A region for [`Evidence::Sight`](crate::Evidence::Sight): an ellipsoid in world coordinates,
+/// `{x : (x − μ)ᵀ Σ⁻¹ (x − μ) ≤ extent²}`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Region {
+    pub(crate) mean: Vector3<f64>,
+    pub(crate) covariance: Matrix3<f64>,
+    /// The ellipsoid's size in standard deviations: √3 for a target's volume (a box's faces
+    /// lie √3 σ from its centre), [`COMPONENT_EXTENT`] for a component.
+    pub(crate) extent: f64,
+    /// The state it scores for.
+    pub(crate) state: usize,
+}
+
+/// A component's region reaches this many standard deviations.
+pub(crate) const COMPONENT_EXTENT: f64 = 2.0;
+
+impl Region {
+    /// The region of a named target's volume.
+    pub(crate) fn of_target(t: &NamedTarget, state: usize) -> Region {
+        let (mean, covariance) = t.shape.gaussian();
+        Region {
+            mean: Vector3::from(mean),
+            covariance: Matrix3::from_fn(|r, c| covariance[r][c]),
+            extent: 3f64.sqrt(),
+            state,
+        }
+    }
+
+    /// Where a line of sight from `eye` along the unit vector `sight` passes the region:
+    /// `Some(distance)` when it passes through (the distance to the region's centre), else the
+    /// angle between the line and the region's outline as seen from the eye (the angle to its
+    /// centre less its angular radius towards the line), radians.
+    pub(crate) fn gap(&self, eye: &Vector3<f64>, sight: &Vector3<f64>) -> Result<f64, f64> {
+        let to = self.mean - eye;
+        let distance = to.norm();
+        if distance <= 1e-6 {
+            return Ok(0.0);
+        }
+        let a = to / distance;
+        let cos = sight.dot(&a).clamp(-1.0, 1.0);
+        let angle = cos.acos();
+        // the region's angular radius towards the line of sight: its extent along the
+        // direction, perpendicular to the way to its centre, in which the line lies
+        let across = sight - a * cos;
+        let radius = match across.try_normalize(1e-9) {
+            Some(w) => (self.extent * (w.transpose() * self.covariance * w)[(0, 0)].max(0.0).sqrt()).atan2(distance),
+            None if cos > 0.0 => return Ok(distance), // straight at its centre
+            None => return Err(std::f64::consts::PI),
+        };
+        if angle <= radius { Ok(distance) } else { Err(angle - radius) }
+    }
+}
+
+/// How the eyes' line of sight follows from the head's (see the [module](self)).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HeadEyeModel {
+    /// The world's up direction (unit).
+    pub up: [f64; 3],
+    /// The head's rest direction: yaw about `up` (radians, from the world axis most
+    /// perpendicular to `up`, counter-clockwise) and pitch (radians, up positive).
+    pub rest_yaw: f64,
+    /// See `rest_yaw`.
+    pub rest_pitch: f64,
+    /// The head's share of a gaze shift in yaw, (0, 1].
+    pub gain_yaw: f64,
+    /// The head's share of a gaze shift in pitch, (0, 1].
+    pub gain_pitch: f64,
+    /// The eyes' elevation about the head's axis, degrees, negative below.
+    pub pitch_offset_deg: f64,
+    /// The eyes' azimuth about the head's axis, degrees, counter-clockwise about `up`.
+    #[serde(default)]
+    pub yaw_offset_deg: f64,
+}
+
+impl Default for HeadEyeModel {
+    fn default() -> Self {
+        HeadEyeModel::identity()
+    }
+}
+
+/// The gains and offsets [`HeadEyeModel::calibrate`] tries.
+const GAINS_YAW: [f64; 6] = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+const GAINS_PITCH: [f64; 7] = [0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+const PITCH_OFFSETS_DEG: [f64; 7] = [-20.0, -15.0, -10.0, -5.0, 0.0, 5.0, 10.0];
+const YAW_OFFSETS_DEG: [f64; 5] = [-16.0, -8.0, 0.0, 8.0, 16.0];
+/// Calibration's prior: the objective (the mean best score, 0–1) loses this much per unit of
+/// gain below 1 and per degree of offset, so that without evidence the model stays the
+/// identity.
+const PRIOR_PER_GAIN: f64 = 0.05;
+const PRIOR_PER_DEGREE: f64 = 0.002;
+/// Calibration uses at most this many frames (evenly spaced).
+const CALIBRATION_FRAMES: usize = 800;
+
+impl HeadEyeModel {
+    /// The eyes look where the head points.
+    pub fn identity() -> Self {
+        HeadEyeModel {
+            up: [0.0, 0.0, 1.0],
+            rest_yaw: 0.0,
+            rest_pitch: 0.0,
+            gain_yaw: 1.0,
+            gain_pitch: 1.0,
+            pitch_offset_deg: 0.0,
+            yaw_offset_deg: 0.0,
+        }
+    }
+
+    /// Whether the model is the identity (the eyes look where the head points).
+    pub fn is_identity(&self) -> bool {
+        self.gain_yaw == 1.0 && self.gain_pitch == 1.0 && self.pitch_offset_deg == 0.0 && self.yaw_offset_deg == 0.0
+    }
+
+    /// Two unit vectors completing `up` to a right-handed basis (`e1`, `e2`, `up`).
+    fn basis(&self) -> Basis {
+        let up = Vector3::from(self.up).try_normalize(1e-9).unwrap_or_else(Vector3::z);
+        // the world axis most perpendicular to up
+        let axis = [Vector3::x(), Vector3::y(), Vector3::z()]
+            .into_iter()
+            .min_by(|a, b| a.dot(&up).abs().total_cmp(&b.dot(&up).abs()))
+            .unwrap_or_else(Vector3::x);
+        let e1 = (axis - up * axis.dot(&up)).normalize();
+        (e1, up.cross(&e1), up)
+    }
+
+    /// Yaw and pitch of a unit direction in the basis (`e1`, `e2`, `up`).
+    fn angles(basis: &Basis, d: &Vector3<f64>) -> (f64, f64) {
+        let (e1, e2, up) = basis;
+        (d.dot(e2).atan2(d.dot(e1)), d.dot(up).clamp(-1.0, 1.0).asin())
+    }
+
+    fn direction(basis: &Basis, yaw: f64, pitch: f64) -> Vector3<f64> {
+        let (e1, e2, up) = basis;
+        (e1 * yaw.cos() + e2 * yaw.sin()) * pitch.cos() + up * pitch.sin()
+    }
+
+    /// The eyes' yaw and pitch for the head's.
+    fn gaze_angles(&self, yaw: f64, pitch: f64) -> (f64, f64) {
+        let dy = wrap_pi(yaw - self.rest_yaw);
+        let yaw = self.rest_yaw + dy / self.gain_yaw + self.yaw_offset_deg.to_radians();
+        let pitch =
+            (self.rest_pitch + (pitch - self.rest_pitch) / self.gain_pitch + self.pitch_offset_deg.to_radians())
+                .clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+        (yaw, pitch)
+    }
+
+    /// The eyes' line of sight (unit) for the head's.
+    pub fn gaze(&self, head: &Vector3<f64>) -> Vector3<f64> {
+        if self.is_identity() {
+            return *head;
+        }
+        let basis = self.basis();
+        let (yaw, pitch) = Self::angles(&basis, head);
+        let (yaw, pitch) = self.gaze_angles(yaw, pitch);
+        Self::direction(&basis, yaw, pitch)
+    }
+
+    /// Fits the model to `poses` (no labels): the up direction and rest direction from the
+    /// head poses, then the gains and the pitch offset, from a grid, that maximise the mean over
+    /// frames of the best target's score `exp(−½ (gap / σ)²)` (1 when the eyes' line passes
+    /// through a target), less a small prior towards the identity. `gaze_sd_deg` is σ.
+    /// Returns the identity without targets or valid poses.
+    pub fn calibrate(poses: &[HeadPose], targets: &[NamedTarget], gaze_sd_deg: f64) -> HeadEyeModel {
+        let frames: Vec<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> = poses
+            .iter()
+            .filter_map(|p| p.world_from_head.as_ref())
+            .map(|iso| {
+                let r = iso.rotation.to_rotation_matrix().matrix().cast::<f64>();
+                (iso.translation.vector.cast::<f64>(), r * Vector3::z(), -(r * Vector3::y()))
+            })
+            .collect();
+        if targets.is_empty() || frames.is_empty() {
+            return HeadEyeModel::identity();
+        }
+        let step = frames.len().div_ceil(CALIBRATION_FRAMES).max(1);
+        let frames: Vec<_> = frames.into_iter().step_by(step).collect();
+        // up: a level head's right axis is horizontal whatever its yaw and pitch, so up is the
+        // direction most perpendicular to the right axes (the scatter matrix's least
+        // eigenvector), on the side of the heads' up axes
+        let scatter = frames.iter().fold(Matrix3::zeros(), |acc, (_, head, up)| {
+            let right = up.cross(head);
+            acc + right * right.transpose()
+        });
+        let eigen = scatter.symmetric_eigen();
+        let least = eigen.eigenvalues.imin();
+        let mean_up = frames.iter().map(|f| f.2).sum::<Vector3<f64>>();
+        let mut up = eigen.eigenvectors.column(least).into_owned();
+        if up.dot(&mean_up) < 0.0 {
+            up = -up;
+        }
+        let mut up = up.try_normalize(1e-9).unwrap_or_else(Vector3::z);
+        // a world axis within 15° is taken as up (most worlds have one; heads tilt a little)
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+            for axis in [axis, -axis] {
+                if up.dot(&axis) > 15f64.to_radians().cos() {
+                    up = axis;
+                }
+            }
+        }
+        let mut model = HeadEyeModel { up: up.into(), ..HeadEyeModel::identity() };
+        let basis = model.basis();
+        let angles: Vec<(f64, f64)> = frames.iter().map(|f| Self::angles(&basis, &f.1)).collect();
+        // the rest direction: the circular mean of yaw, the mean of pitch
+        let (mut s, mut c, mut p) = (0.0, 0.0, 0.0);
+        for &(yaw, pitch) in &angles {
+            s += yaw.sin();
+            c += yaw.cos();
+            p += pitch;
+        }
+        model.rest_yaw = s.atan2(c);
+        model.rest_pitch = p / frames.len() as f64;
+        let regions: Vec<Region> = targets.iter().map(|t| Region::of_target(t, 0)).collect();
+        let sigma = gaze_sd_deg.to_radians();
+        // per frame and target, what does not depend on the model: the unit direction from the
+        // eye to the target's centre, and the target's angular radius (its extent across that
+        // direction, averaged over the two axes across it; Region::gap takes the axis towards
+        // the line of sight, which depends on the model)
+        let seen: Vec<(Vector3<f64>, f64)> = frames
+            .iter()
+            .flat_map(|(eye, _, _)| {
+                regions.iter().map(move |r| {
+                    let to = r.mean - eye;
+                    let distance = to.norm().max(1e-6);
+                    let a = to / distance;
+                    let across = r.covariance.trace() - (a.transpose() * r.covariance * a)[(0, 0)];
+                    (a, (r.extent * (across / 2.0).max(0.0).sqrt()).atan2(distance))
+                })
+            })
+            .collect();
+        let n = regions.len();
+        let objective = |m: &HeadEyeModel| {
+            let total: f64 = angles
+                .iter()
+                .zip(seen.chunks_exact(n))
+                .map(|(&(yaw, pitch), seen)| {
+                    let (yaw, pitch) = m.gaze_angles(yaw, pitch);
+                    let g = Self::direction(&basis, yaw, pitch);
+                    // the best target's score: that of the smallest gap
+                    let gap = seen
+                        .iter()
+                        .map(|(a, radius)| g.dot(a).clamp(-1.0, 1.0).acos() - radius)
+                        .fold(f64::INFINITY, f64::min);
+                    if gap <= 0.0 { 1.0 } else { (-0.5 * (gap / sigma).powi(2)).exp() }
+                })
+                .sum();
+            total / angles.len() as f64
+                - PRIOR_PER_GAIN * ((1.0 - m.gain_yaw) + (1.0 - m.gain_pitch))
+                - PRIOR_PER_DEGREE * (m.pitch_offset_deg.abs() + m.yaw_offset_deg.abs())
+        };
+        let mut best = (objective(&model), model);
+        for &gain_yaw in &GAINS_YAW {
+            for &gain_pitch in &GAINS_PITCH {
+                for &pitch_offset_deg in &PITCH_OFFSETS_DEG {
+                    for &yaw_offset_deg in &YAW_OFFSETS_DEG {
+                        let m = HeadEyeModel { gain_yaw, gain_pitch, pitch_offset_deg, yaw_offset_deg, ..model };
+                        let o = objective(&m);
+                        if o > best.0 {
+                            best = (o, m);
+                        }
+                    }
+                }
+            }
+        }
+        // then a pattern search about the best grid point, halving the steps
+        let (mut gain_step, mut degree_step) = (0.05, 2.5);
+        for _ in 0..4 {
+            let mut improved = true;
+            let mut rounds = 0;
+            while improved && rounds < 12 {
+                improved = false;
+                rounds += 1;
+                let m = best.1;
+                let moves = [
+                    HeadEyeModel { gain_yaw: (m.gain_yaw + gain_step).min(1.0), ..m },
+                    HeadEyeModel { gain_yaw: (m.gain_yaw - gain_step).max(0.3), ..m },
+                    HeadEyeModel { gain_pitch: (m.gain_pitch + gain_step).min(1.0), ..m },
+                    HeadEyeModel { gain_pitch: (m.gain_pitch - gain_step).max(0.3), ..m },
+                    HeadEyeModel { pitch_offset_deg: (m.pitch_offset_deg + degree_step).min(30.0), ..m },
+                    HeadEyeModel { pitch_offset_deg: (m.pitch_offset_deg - degree_step).max(-30.0), ..m },
+                    HeadEyeModel { yaw_offset_deg: (m.yaw_offset_deg + degree_step).min(30.0), ..m },
+                    HeadEyeModel { yaw_offset_deg: (m.yaw_offset_deg - degree_step).max(-30.0), ..m },
+                ];
+                for m in moves {
+                    let o = objective(&m);
+                    if o > best.0 + 1e-9 {
+                        best = (o, m);
+                        improved = true;
+                    }
+                }
+            }
+            gain_step /= 2.0;
+            degree_step /= 2.0;
+        }
+        best.1
+    }
+}
+
+/// A right-handed basis (`e1`, `e2`, `up`).
+type Basis = (Vector3<f64>, Vector3<f64>, Vector3<f64>);
+
+/// An angle brought into [−π, π).
+fn wrap_pi(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_identity_leaves_the_line_of_sight_alone_and_gains_widen_it_about_the_rest() {
+        let d = Vector3::new(0.6, 0.8, 0.0);
+        assert_eq!(HeadEyeModel::identity().gaze(&d), d);
+        // rest straight ahead along +x (yaw 0 in the basis of up = z: e1 = x, e2 = y)
+        let m = HeadEyeModel { gain_yaw: 0.5, gain_pitch: 1.0, ..HeadEyeModel::identity() };
+        let head = Vector3::new(20f64.to_radians().cos(), 20f64.to_radians().sin(), 0.0);
+        let g = m.gaze(&head);
+        // the head turned 20° of a 40° shift
+        assert!((g.y.atan2(g.x).to_degrees() - 40.0).abs() < 1e-9, "{g:?}");
+        // a pitch offset lowers the line of sight
+        let m = HeadEyeModel { pitch_offset_deg: -10.0, ..HeadEyeModel::identity() };
+        let g = m.gaze(&Vector3::x());
+        assert!((g.z.asin().to_degrees() + 10.0).abs() < 1e-9);
+    }
+
+    /// A seated person looking at five small targets in turn, the head making `gains` of each
+    /// shift from straight ahead (+y).
+    fn undershooting_session(gains: (f64, f64)) -> (Vec<HeadPose>, Vec<NamedTarget>, Vec<Vector3<f64>>) {
+        let eye = Vector3::new(0.0, 0.0, 1.2);
+        let angles = [(-30.0, -10.0), (-15.0, 5.0), (0.0, -20.0), (15.0, 0.0), (30.0, -12.0)];
+        let dir = |yaw: f64, pitch: f64| {
+            let (y, p) = (f64::to_radians(yaw), f64::to_radians(pitch));
+            Vector3::new(-y.sin() * p.cos(), y.cos() * p.cos(), p.sin())
+        };
+        let targets: Vec<NamedTarget> = angles
+            .iter()
+            .enumerate()
+            .map(|(j, &(yaw, pitch))| NamedTarget {
+                name: format!("t{j}"),
+                shape: crate::TargetShape::Sphere { center: (eye + dir(yaw, pitch)).into(), radius: 0.03 },
+                action: None,
+            })
+            .collect();
+        let (mut poses, mut truth) = (Vec::new(), Vec::new());
+        for k in 0..600u64 {
+            let (yaw, pitch) = angles[(k as usize / 20 * 3) % 5];
+            let head = dir(gains.0 * yaw, gains.1 * pitch);
+            let e = eye.cast::<f32>();
+            let iso = crate::look_at(e, e + head.cast::<f32>(), crate::math::Vec3::z()).unwrap();
+            poses.push(HeadPose::new(k * 33_333_333, iso));
+            truth.push(dir(yaw, pitch));
+        }
+        (poses, targets, truth)
+    }
+
+    #[test]
+    fn calibration_recovers_the_heads_share_of_gaze_shifts() {
+        for gains in [(0.7, 0.8), (1.0, 1.0), (0.6, 0.5)] {
+            let (poses, targets, truth) = undershooting_session(gains);
+            let m = HeadEyeModel::calibrate(&poses, &targets, 6.0);
+            assert!((m.gain_yaw - gains.0).abs() <= 0.05, "{gains:?}: {m:?}");
+            assert!((m.gain_pitch - gains.1).abs() <= 0.15, "{gains:?}: {m:?}");
+            // the model's line of sight lands within a few degrees of where the eyes looked
+            let worst = poses
+                .iter()
+                .zip(&truth)
+                .map(|(p, t)| {
+                    let iso = p.world_from_head.unwrap();
+                    let head = (iso.rotation * crate::math::Vec3::z()).cast::<f64>();
+                    m.gaze(&head).angle(t).to_degrees()
+                })
+                .fold(0.0, f64::max);
+            assert!(worst < 3.0, "{gains:?}: {worst:.1}° ({m:?})");
+        }
+        // no targets, no poses: the identity
+        let (poses, _, _) = undershooting_session((0.7, 0.7));
+        assert!(HeadEyeModel::calibrate(&poses, &[], 6.0).is_identity());
+        assert!(HeadEyeModel::calibrate(&[], &[], 6.0).is_identity());
+    }
+
+    #[test]
+    fn a_region_is_passed_through_or_missed_by_its_angular_gap() {
+        // a 20 cm cube 1 m ahead along +x: its angular radius is atan(√3 · 0.2/√12 / 1) = atan(0.1)
+        let t = NamedTarget {
+            name: "cube".into(),
+            shape: crate::TargetShape::Box {
+                center: [1.0, 0.0, 0.0],
+                size: [0.2; 3],
+                rotation_xyzw: [0.0, 0.0, 0.0, 1.0],
+            },
+            action: None,
+        };
+        let r = Region::of_target(&t, 0);
+        let eye = Vector3::zeros();
+        assert_eq!(r.gap(&eye, &Vector3::x()), Ok(1.0));
+        let off = |deg: f64| Vector3::new(deg.to_radians().cos(), deg.to_radians().sin(), 0.0);
+        assert!(r.gap(&eye, &off(5.0)).is_ok());
+        let gap = r.gap(&eye, &off(15.0)).unwrap_err();
+        assert!((gap - (15f64.to_radians() - 0.1f64.atan())).abs() < 1e-9, "{gap}");
+        assert!(r.gap(&eye, &-Vector3::x()).is_err());
+    }
+}
