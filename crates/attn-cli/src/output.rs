@@ -164,7 +164,7 @@ pub fn print_report(r: &ProtocolResult, out: &mut impl std::io::Write) -> std::i
     )?;
     writeln!(
         out,
-        "{} frames ({} without a pose, {} with nothing in view) over {:.1} s",
-        l.frames, l.frames_no_pose, l.frames_empty_view, l.duration_s
+        "{} frames ({} without a pose, {} with nothing in view) over {:.1} s; {:.1} s without a pose ({} gaps with no frame)",
+        l.frames, l.frames_no_pose, l.frames_empty_view, l.duration_s, l.no_pose_s, l.gaps
     )
 }

@@ -14,10 +14,12 @@ use crate::model::{PyGaussianMixture, read_targets};
 
 /// Tracks, per frame, the posterior over the model's components (and ``"none"``).
 ///
-/// ``Tracker(cloud, model, fov, *, kernel=Gaussian(8), evidence="vote", hmm=True)`` uses the
-/// CLI's default tracker: each point in view votes for the component whose region holds it,
-/// and a sticky HMM (dwell time ``dwell`` seconds) suppresses brief glances.
-/// ``evidence="raw", hmm=False`` is Veronese et al.'s eq. 15 exactly. ``targets`` (a
+/// ``Tracker(cloud, model, fov, *, kernel=Gaussian(8), evidence="vote", hmm=True)``: each point
+/// in view votes for the component whose region holds it, and a sticky HMM (dwell time
+/// ``dwell`` seconds) suppresses brief glances. ``evidence="raw", hmm=False`` is Veronese et
+/// al.'s eq. 15 exactly. ``evidence="sight"`` is the evidence of ``attn run``'s defaults, but
+/// without the head–eye model that ``attn.run`` fits to the training window (the eyes are
+/// taken to look where the head points); use ``attn.run`` for the CLI's pipeline. ``targets`` (a
 /// targets.json path) adds per-target "in view" bookkeeping; ``Tracker.from_targets`` tracks
 /// named targets without a GMM.
 #[pyclass(module = "attn._attn", name = "Tracker")]
