@@ -43,7 +43,8 @@ pub struct Conditions {
     pub eye_height_m: f64,
     /// Spacing of the objects' points, metres (0.006–0.03).
     pub object_spacing_m: f64,
-    /// Background (desk, walls, floor, clutter) point density over the objects' (0.25–4; the
+    /// Background (desk, walls, floor, clutter) point density over the objects' (drawn 0.25–4,
+    /// at least 0.7 in effect since the objects' spacing is capped at 3 cm; the
     /// background is sampled 2.5–4.5 cm apart).
     pub background_density: f64,
     /// The targets: name, largest size (m), distance from the eye (m).
