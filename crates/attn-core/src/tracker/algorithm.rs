@@ -34,9 +34,10 @@ pub struct TrackFrame {
     pub target: Option<usize>,
     /// The winning state's posterior (0 without evidence).
     pub confidence: f64,
-    /// Points in view.
+    /// Points in view ([`Evidence::Sight`], which scores no point: the points of the BVH
+    /// leaves in view).
     pub points_in_view: u32,
-    /// Σ v of the frame.
+    /// Σ v of the frame (0 with [`Evidence::Sight`]).
     pub attention_mass: f64,
 }
 
