@@ -217,11 +217,11 @@ fn simulate_run_eval_clears_the_kappa_floor() {
     assert!(screen.recall > 0.8, "screen recall {:.2}", screen.recall);
 }
 
-/// The default configuration measures κ = 0.935 (valid poses) on this session (docs/evaluation.md
-/// has the averages over seeds); without the eye lead (`--eye-lead 0`) 0.907, and `--paper`
+/// The default configuration measures κ = 0.963 (valid poses) on this session (docs/evaluation.md
+/// has the averages over seeds); without the eye lead (`--eye-lead 0`) 0.958, and `--paper`
 /// 0.111. The floor leaves room for platform rounding and small changes, not for a
 /// regression to the paper's evidence.
-const KAPPA_FLOOR: f64 = 0.85;
+const KAPPA_FLOOR: f64 = 0.88;
 
 /// Runs `attn run` with its defaults on a scenario written to `dir`, and scores it as `attn eval
 /// --skip-seconds 60` does.
@@ -241,19 +241,20 @@ fn run_and_score_poses(dir: &Path, poses: &Path, extra: &[&str]) -> attn_core::e
 }
 
 /// Three draws of the family the defaults were not chosen on (the evaluation selects on seeds
-/// 1–24), each with a floor 0.1 below what the defaults measure (κ on valid poses after 60 s):
+/// 1–24), each with a floor about 0.1 below what the defaults measure (κ on valid poses after
+/// 60 s):
 /// - 2001: a 7 cm object beside a background 3.5× denser than the objects, the head making 42 %
-///   of each vertical gaze shift and pointing 12° above the eyes: 0.47 (the `vote` evidence
-///   of the previous defaults: 0.07);
-/// - 2002 with the head turning all the way to each target (head share 1.0): 0.96;
-/// - 2003: 0.73.
+///   of each vertical gaze shift and pointing 12° above the eyes: 0.448 (the previous defaults,
+///   `--evidence vote --hmm false --settle-speed-deg-s 0`: 0.065);
+/// - 2002 with the head turning all the way to each target (head share 1.0): 0.961;
+/// - 2003: 0.783.
 ///
 /// docs/evaluation.md has the mean and worst decile over 50 held-out draws.
 #[test]
 fn the_defaults_hold_across_draws_of_the_family() {
     let tmp = tempfile::tempdir().unwrap();
     let full = Some((1.0, 1.0));
-    let cases = [(2001, None, 0.37), (2002, full, 0.86), (2003, None, 0.63)];
+    let cases = [(2001, None, 0.35), (2002, full, 0.86), (2003, None, 0.68)];
     let mut found_small_on_dense = false;
     for (seed, head_share, floor) in cases {
         let sc = simulate(&SimParams { minutes: 3.0, head_share, ..SimParams::new(Preset::Family, seed) }).unwrap();
@@ -262,6 +263,7 @@ fn the_defaults_hold_across_draws_of_the_family() {
         let dir = tmp.path().join(seed.to_string());
         commands::simulate::write_scenario(&dir, &sc, false, false).unwrap();
         let e = run_and_score(&dir, &[]);
+        eprintln!("family seed {seed}, head share {head_share:?}: κ {:.3}", e.kappa_valid);
         assert!(e.kappa_valid > floor, "seed {seed} ({c:?}): κ = {:.3} (floor {floor})", e.kappa_valid);
     }
     assert!(found_small_on_dense, "the draws should include a small object on a dense background");

@@ -9,11 +9,11 @@
 //! ```
 //!
 //! - selection: `family` seeds 1..=N (default 16) and `office`/`search` seeds 1–3, every
-//!   configuration of the sight grid; the chosen one maximises the mean κ plus the mean of the
+//!   configuration of the sight grid (or those of `ATTN_EVAL_CONFIGS`, `;`-separated flag sets); the chosen one maximises the mean κ plus the mean of the
 //!   worst decile;
 //! - report: `family` seeds 1001..1000+N (default 50), `office` and `search` seeds 11–15, the VR
-//!   sessions: the defaults (what `attn run` does without options), `--paper`, `--evidence vote`
-//!   (the defaults before sight evidence) and the rule that picks the target whose centre is
+//!   sessions: the defaults (what `attn run` does without options), `--paper`, the defaults
+//!   before sight evidence (`--evidence vote --hmm false --settle-speed-deg-s 0`) and the rule that picks the target whose centre is
 //!   nearest the head's line of sight within 25°.
 //!
 //! κ is over frames with a trustworthy pose, after the 60 s training window, as `attn eval`
@@ -52,23 +52,26 @@ impl Config {
 
 /// The sight grid the defaults are chosen from.
 fn selection_configs() -> Vec<Config> {
+    // ATTN_EVAL_CONFIGS='--eye-lead 0.2;--hmm true' selects among these instead
+    if let Ok(list) = std::env::var("ATTN_EVAL_CONFIGS") {
+        return list.split(';').map(|c| Config::attn(&c.split_whitespace().collect::<Vec<_>>())).collect();
+    }
+    // the field around the defaults (the other options at their defaults), then what each
+    // part of the method is worth
     let mut v = Vec::new();
-    for sd in ["3", "4.5", "6", "8"] {
+    for sd in ["4.5", "6", "8"] {
         for none in ["1.5", "2", "3"] {
-            v.push(Config::attn(&["--evidence", "sight", "--gaze-sd-deg", sd, "--none-sd", none]));
+            v.push(Config::attn(&["--gaze-sd-deg", sd, "--none-sd", none]));
         }
     }
-    for none in ["1.5", "2", "3"] {
-        v.push(Config::attn(&[
-            "--evidence",
-            "sight",
-            "--gaze-sd-deg",
-            "4.5",
-            "--none-sd",
-            none,
-            "--calibrate-head-eye",
-            "false",
-        ]));
+    for ablation in [
+        &["--hmm", "false"][..],
+        &["--settle-speed-deg-s", "0"],
+        &["--hmm", "false", "--settle-speed-deg-s", "0"],
+        &["--calibrate-head-eye", "false"],
+        &["--eye-lead", "0"],
+    ] {
+        v.push(Config::attn(ablation));
     }
     v
 }
@@ -77,7 +80,10 @@ fn report_configs() -> Vec<Config> {
     vec![
         Config::attn(&[]),
         Config { name: "`--paper`".into(), flags: vec![], paper: true, rule: false },
-        Config::attn(&["--evidence", "vote"]),
+        Config {
+            name: "previous defaults: `--evidence vote --hmm false --settle-speed-deg-s 0`".into(),
+            ..Config::attn(&["--evidence", "vote", "--hmm", "false", "--settle-speed-deg-s", "0"])
+        },
         Config { name: "nearest centre within 25°".into(), flags: vec![], paper: false, rule: true },
     ]
 }

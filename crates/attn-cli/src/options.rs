@@ -294,7 +294,7 @@ pub struct TrackArgs {
     #[arg(long, default_value_t = defaults::HMM, action = clap::ArgAction::Set, value_name = "BOOL")]
     pub hmm: bool,
     /// HMM: dwell time constant, seconds.
-    #[arg(long, default_value_t = 0.5, value_name = "S")]
+    #[arg(long, default_value_t = defaults::DWELL, value_name = "S")]
     pub dwell: f64,
     /// HMM: the largest log-likelihood ratio one frame may contribute, nats.
     #[arg(long, default_value_t = 1.0, value_name = "NATS")]
@@ -320,6 +320,11 @@ pub struct TrackArgs {
     /// tracker using it reports each frame SECONDS late.
     #[arg(long, default_value_t = defaults::EYE_LEAD, value_name = "SECONDS")]
     pub eye_lead: f64,
+    /// The eyes arrive at the end of a head turn: frames taken while the head turns faster than
+    /// DEG degrees per second are tracked from the pose where the turn ends (within 0.6 s;
+    /// 0: off). Batch only, like --eye-lead.
+    #[arg(long, default_value_t = defaults::SETTLE_SPEED, value_name = "DEG")]
+    pub settle_speed_deg_s: f64,
 }
 
 impl TrackArgs {
@@ -372,13 +377,17 @@ pub mod defaults {
     /// The evidence.
     pub const EVIDENCE: EvidenceArg = EvidenceArg::Sight;
     /// The HMM filter.
-    pub const HMM: bool = false;
+    pub const HMM: bool = true;
+    /// The HMM's dwell time constant, seconds.
+    pub const DWELL: f64 = 0.25;
     /// The Gaussian kernel's τ (the paper's is 8).
     pub const TAU: f64 = 3.0;
     /// Refit period, seconds (0 = fit once).
     pub const REFIT_EVERY: f64 = 30.0;
     /// How far the eyes lead the head, seconds (the paper: 0).
     pub const EYE_LEAD: f64 = 0.1;
+    /// Head turns faster than this (degrees per second) are tracked from where they end (0: off).
+    pub const SETTLE_SPEED: f64 = 60.0;
     /// Sight evidence: the spread of the eyes about the head, degrees.
     pub const GAZE_SD_DEG: f64 = attn_core::TrackerParams::DEFAULT_GAZE_SD_DEG;
     /// Sight evidence: the distance, in standard deviations, beyond which a frame is `none`.
@@ -417,6 +426,13 @@ pub fn pipeline(
         p.tracker = track.params();
         p.refit = protocol.refit();
         p.eye_lead_s = track.eye_lead()?;
+        if !(track.settle_speed_deg_s.is_finite() && track.settle_speed_deg_s >= 0.0) {
+            bail!(
+                "--settle-speed-deg-s must be 0 (off) or a speed in degrees per second, got {}",
+                track.settle_speed_deg_s
+            );
+        }
+        p.settle_speed_deg_s = track.settle_speed_deg_s;
     }
     Ok(Pipeline { fov: fov_params, protocol: p })
 }

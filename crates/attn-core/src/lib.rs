@@ -49,7 +49,7 @@ pub use attention::{
     OcclusionParams, PointCloud,
 };
 pub use error::{Error, Result};
-pub use fov::{Envelope, FieldOfView, FovParams, HeadAxes, HeadPose, Kernel, lead_poses, look_at};
+pub use fov::{Envelope, FieldOfView, FovParams, HeadAxes, HeadPose, Kernel, lead_poses, look_at, settle_poses};
 pub use gmm::{Components, GaussianMixture, GmmParams, fit_gmm};
 pub use protocol::{ProtocolParams, ProtocolResult, Refit, Start, run_protocol, run_protocol_with_progress};
 pub use targets::{NamedTarget, TargetShape};

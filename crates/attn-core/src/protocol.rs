@@ -63,6 +63,17 @@ pub struct ProtocolParams {
     /// itself).
     #[serde(default)]
     pub eye_lead_s: f64,
+    /// Frames taken while the head turns faster than this (degrees per second) are tracked from
+    /// the pose where the turn ends ([`crate::settle_poses`]; 0: off, the default here).
+    #[serde(default)]
+    pub settle_speed_deg_s: f64,
+    /// [`settle_poses`](crate::settle_poses) looks this far ahead for the end of a turn, seconds.
+    #[serde(default = "default_settle_max")]
+    pub settle_max_s: f64,
+}
+
+fn default_settle_max() -> f64 {
+    0.6
 }
 
 impl ProtocolParams {
@@ -79,6 +90,8 @@ impl ProtocolParams {
             map: MapParams::new(Accumulation::Cumulative),
             start: Start::Train,
             eye_lead_s: 0.0,
+            settle_speed_deg_s: 0.0,
+            settle_max_s: default_settle_max(),
         }
     }
 }
@@ -156,10 +169,10 @@ pub fn run_protocol_with_progress(
         crate::error::check_positive("refit.seconds", seconds)?;
     }
     let led;
-    let poses = if params.eye_lead_s == 0.0 {
+    let poses = if params.eye_lead_s == 0.0 && params.settle_speed_deg_s == 0.0 {
         poses
     } else {
-        led = crate::lead_poses(poses, params.eye_lead_s)?;
+        led = crate::settle_poses(poses, params.eye_lead_s, params.settle_speed_deg_s, params.settle_max_s)?;
         &led[..]
     };
     let first = poses.first().ok_or(Error::LengthMismatch { what: "poses", expected: 1, found: 0 })?.timestamp_ns;

@@ -73,6 +73,60 @@ pub fn lead_poses(poses: &[HeadPose], lead_s: f64) -> Result<Vec<HeadPose>> {
     Ok(out)
 }
 
+/// Frames on each side over which [`settle_poses`] measures the head's angular speed.
+const SPEED_WINDOW: usize = 3;
+
+/// The eyes arrive at the end of a head turn: each frame taken while the head turns faster than
+/// `speed_deg_s` is tracked from the pose where the turn ends (the first later frame slower than
+/// that, within `max_s`), when that lies beyond `lead_s`; every other frame as [`lead_poses`]
+/// does. The speed of a frame is the angle between the lines of sight `SPEED_WINDOW` frames
+/// before and after it over the time between them (so that tracker noise of a few degrees
+/// does not read as a turn). `speed_deg_s = 0` is [`lead_poses`].
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for a negative or non-finite parameter.
+pub fn settle_poses(poses: &[HeadPose], lead_s: f64, speed_deg_s: f64, max_s: f64) -> Result<Vec<HeadPose>> {
+    let mut out = lead_poses(poses, lead_s)?;
+    for (name, v) in [("settle_speed_deg_s", speed_deg_s), ("settle_max_s", max_s)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Error::InvalidParameter { name, value: v, expected: "finite and ≥ 0" });
+        }
+    }
+    if speed_deg_s == 0.0 {
+        return Ok(out);
+    }
+    let sight = |p: &HeadPose| p.world_from_head.map(|iso| iso.rotation * crate::math::Vec3::z());
+    let speed: Vec<f64> = (0..poses.len())
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(SPEED_WINDOW), (i + SPEED_WINDOW).min(poses.len() - 1));
+            match (sight(&poses[a]), sight(&poses[b])) {
+                (Some(da), Some(db)) if b > a => {
+                    let dt = poses[b].timestamp_ns.saturating_sub(poses[a].timestamp_ns) as f64 * 1e-9;
+                    if dt > 0.0 { f64::from(da.angle(&db)).to_degrees() / dt } else { 0.0 }
+                }
+                _ => 0.0,
+            }
+        })
+        .collect();
+    let (lead_ns, max_ns) = ((lead_s * 1e9) as u64, (max_s * 1e9) as u64);
+    for i in 0..poses.len() {
+        if speed[i] <= speed_deg_s || poses[i].world_from_head.is_none() {
+            continue;
+        }
+        let t = poses[i].timestamp_ns;
+        let settled = (i + 1..poses.len())
+            .take_while(|&j| poses[j].timestamp_ns.saturating_sub(t) <= max_ns)
+            .find(|&j| speed[j] <= speed_deg_s && poses[j].world_from_head.is_some());
+        if let Some(j) = settled
+            && poses[j].timestamp_ns > t.saturating_add(lead_ns)
+            && let Some(iso) = poses[j].world_from_head
+        {
+            out[i] = HeadPose::new(t, iso);
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -137,5 +191,29 @@ mod tests {
         let poses = [yaw_pose(0, 0.0)];
         assert!(lead_poses(&poses, -0.1).is_err());
         assert!(lead_poses(&poses, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn frames_of_a_head_turn_take_the_pose_where_it_ends() {
+        // at rest at 0° until 300 ms, a 60° turn over 300 ms (200°/s), at rest at 60° after
+        let yaw = |ms: u64| match ms {
+            0..=300 => 0.0,
+            301..=599 => 60.0 * (ms - 300) as f32 / 300.0,
+            _ => 60.0,
+        };
+        let poses: Vec<HeadPose> = (0..40).map(|k| yaw_pose(25 * k, yaw(25 * k))).collect();
+        let settled = settle_poses(&poses, 0.0, 50.0, 0.6).unwrap();
+        for (p, s) in poses.iter().zip(&settled) {
+            assert_eq!(p.timestamp_ns, s.timestamp_ns);
+            let ms = p.timestamp_ns / 1_000_000;
+            if (350..=500).contains(&ms) {
+                // mid-turn: the pose of the end of the turn
+                assert!((yaw_of(s) - 60.0).abs() < 1e-3, "{ms} ms: {}", yaw_of(s));
+            }
+            if ms <= 200 || ms >= 700 {
+                assert!((yaw_of(s) - yaw_of(p)).abs() < 1e-3, "{ms} ms at rest: {} vs {}", yaw_of(s), yaw_of(p));
+            }
+        }
+        assert_eq!(settle_poses(&poses, 0.0, 0.0, 0.6).unwrap(), poses);
     }
 }

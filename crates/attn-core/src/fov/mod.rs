@@ -13,7 +13,7 @@ pub(crate) mod pointwise;
 mod view_frame;
 
 pub use envelope::Envelope;
-pub use eye_lead::{MAX_INTERPOLATION_GAP_S, lead_poses};
+pub use eye_lead::{MAX_INTERPOLATION_GAP_S, lead_poses, settle_poses};
 pub use head_pose::{HeadAxes, HeadPose, QUATERNION_NORM_TOLERANCE, UnknownHeadAxes, look_at};
 pub use kernel::Kernel;
 pub use params::{FieldOfView, FovParams};
