@@ -84,7 +84,7 @@ fn bench_trackers(c: &mut Criterion) {
     let mut group = c.benchmark_group("tracker");
     group.sample_size(20).measurement_time(std::time::Duration::from_secs(3));
     for (pool, threads) in &pools {
-        let kinds: [(&str, Tracker); 3] = [
+        let kinds: [(&str, Tracker); 4] = [
             ("gmm_k8", Tracker::new(cloud.clone(), fov, &model, TrackerParams::paper()).unwrap()),
             (
                 "gmm_k8_hmm",
@@ -97,6 +97,19 @@ fn bench_trackers(c: &mut Criterion) {
                 .unwrap(),
             ),
             ("named_8", Tracker::named(cloud.clone(), fov, &targets, TrackerParams::paper()).unwrap()),
+            (
+                // attn run's default evidence: angles to the targets, no per-point pass
+                "sight_8_hmm",
+                Tracker::named(
+                    cloud.clone(),
+                    fov,
+                    &targets,
+                    TrackerParams::paper()
+                        .evidence(Evidence::Sight)
+                        .hmm(Some(HmmParams { dwell: 0.25, ..HmmParams::default() })),
+                )
+                .unwrap(),
+            ),
         ];
         for (name, mut tracker) in kinds {
             let mut k = 0u64;

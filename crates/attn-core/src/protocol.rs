@@ -273,7 +273,9 @@ pub fn run_protocol_with_progress(
             {
                 name_components(&mut refitted, &cloud, &values, targets)?;
                 register(&mut names, Some(&refitted));
-                tracker = new_tracker(Some(&refitted))?;
+                let mut rebuilt = new_tracker(Some(&refitted))?;
+                rebuilt.carry_over(&tracker);
+                tracker = rebuilt;
                 tracker.set_head_eye(head_eye);
                 refits.push(RefitRecord { timestamp_ns: pose.timestamp_ns, k: refitted.k() });
                 model = Some(refitted);

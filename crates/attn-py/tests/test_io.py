@@ -58,8 +58,9 @@ def test_read_poses_then_update_many_equals_the_runs_map(office: Path):
     assert points.dtype == np.float32 and points.shape[1] == 3
     amap = attn.AttentionMap(attn.PointCloud(points), attn.Pyramid(60), kernel=attn.Gaussian(tau=6))
     amap.update_many(np.hstack([poses["position"], poses["orientation"]]), t, head_axes="optical")
-    # the run without the eye lead: it then maps each frame's own pose, as update_many does
-    options = ["--k", "3", "--tau", "6", "--aperture-deg", "60", "--eye-lead", "0"]
+    # the run without the eye lead and the head-turn rule: it then maps each frame's own pose,
+    # as update_many does
+    options = ["--k", "3", "--tau", "6", "--aperture-deg", "60", "--eye-lead", "0", "--settle-speed-deg-s", "0"]
     r = attn.run(office / "poses.mcap", office / "scene.ply", options=options)
     np.testing.assert_allclose(amap.values(), r.attention_map, rtol=2e-5, atol=1e-6)
 

@@ -469,6 +469,20 @@ impl Tracker {
         &self.cloud
     }
 
+    /// Continues where `previous` left off, when both track the same states (for example a
+    /// tracker rebuilt after a refit under sight evidence, whose states are the named targets):
+    /// the HMM's probabilities and the time of the last frame carry over. Otherwise nothing
+    /// changes.
+    pub fn carry_over(&mut self, previous: &Tracker) {
+        if self.names != previous.names {
+            return;
+        }
+        self.last_ns = previous.last_ns;
+        if let (Some(h), Some(p)) = (&mut self.hmm, &previous.hmm) {
+            h.clone_from(p);
+        }
+    }
+
     /// Forgets the frames seen (the HMM restarts uniform).
     pub fn reset(&mut self) {
         if let Some(h) = &mut self.hmm {
