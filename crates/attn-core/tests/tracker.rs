@@ -316,3 +316,57 @@ fn a_refit_at_the_largest_k_swaps_a_stray_component_for_a_new_target() {
     assert!(second_visit >= 108, "second visit: {second_visit} of 120 frames tracked as the blocks");
     assert_eq!(truth[600], 2);
 }
+
+/// Issue #10: a small object in front of a large, densely scanned wall. Vote evidence lets the
+/// wall's points outvote the object; sight evidence scores the angle between the line of sight
+/// and the object's outline, so neither the wall nor its density changes the answer.
+#[test]
+fn issue_10_a_dense_background_cannot_outvote_a_small_object_under_sight_evidence() {
+    let eye = [0.0f32, 0.0, 1.2];
+    let object = [0.0f32, 1.0, 1.2];
+    let target = NamedTarget {
+        name: "gadget".into(),
+        shape: TargetShape::Sphere { center: object.map(f64::from), radius: 0.06 },
+        action: None,
+    };
+    let scene = |spacing: f32| {
+        let mut pts = crate::util::sphere_points(object, 0.05, 300);
+        // a 3 × 2 m wall 1 m behind the object
+        let n = (3.0 / spacing) as usize;
+        for i in 0..n {
+            for j in 0..(2.0 / spacing) as usize {
+                pts.push([-1.5 + i as f32 * spacing, 2.0, 0.2 + j as f32 * spacing]);
+            }
+        }
+        Arc::new(PointCloud::new(&pts).unwrap())
+    };
+    let fov = FovParams::default().check().unwrap();
+    let on_object = at(0.0, looking(eye, object));
+    // 20° to the side of the object, on the wall
+    let beside = at(0.1, looking(eye, [0.73, 2.0, 1.2]));
+    let mut answers = Vec::new();
+    for spacing in [0.05f32, 0.01] {
+        let cloud = scene(spacing);
+        let mut sight = Tracker::named(
+            cloud.clone(),
+            fov,
+            std::slice::from_ref(&target),
+            TrackerParams::paper().evidence(Evidence::Sight),
+        )
+        .unwrap();
+        let looked = sight.update(&on_object).unwrap();
+        assert_eq!(looked.target, Some(0), "wall spacing {spacing}: {:?}", sight.posterior());
+        let p_on = sight.posterior().to_vec();
+        let away = sight.update(&beside).unwrap();
+        assert_eq!(away.target, None, "wall spacing {spacing}: 20° away is none");
+        answers.push((p_on, sight.posterior().to_vec()));
+        // the named tracker scoring attention shares gives the wall's points the frame
+        let mut shares = Tracker::named(cloud, fov, std::slice::from_ref(&target), TrackerParams::paper()).unwrap();
+        shares.update(&on_object).unwrap();
+        if spacing == 0.01 {
+            assert!(shares.posterior()[0] < 0.5, "the dense wall outvotes the object under attention shares");
+        }
+    }
+    // the same posteriors whatever the wall's density
+    assert_eq!(answers[0], answers[1]);
+}
