@@ -306,9 +306,10 @@ pub struct TrackArgs {
     /// standard deviations of it (otherwise `none`).
     #[arg(long, default_value_t = defaults::NONE_SD, value_name = "SD")]
     pub none_sd: f64,
-    /// Sight evidence: fit the head's share of gaze shifts and the eyes' elevation to the
-    /// training window (and at each refit), from where the named targets are; false: the
-    /// eyes look where the head points.
+    /// Sight evidence: fit the head's share of gaze shifts and the eyes' offsets from the head's
+    /// axis to the training window (again whenever the frames so far span twice as long; with
+    /// --refit-every 0 only once), from where the named targets are, without labels; false:
+    /// the eyes look where the head points. The fit is in summary.json (`head_eye`).
     #[arg(long, default_value_t = defaults::CALIBRATE_HEAD_EYE, action = clap::ArgAction::Set, value_name = "BOOL")]
     pub calibrate_head_eye: bool,
     /// Use the GMM's background component as a "none" state (needs --background).
