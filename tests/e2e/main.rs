@@ -68,11 +68,8 @@ fn the_simulator_is_deterministic_for_a_seed() {
             assert_ne!(ca, cc, "seeds 4 and 5 drew the same conditions");
             for cond in [ca, cc] {
                 assert!((0.6..=1.0).contains(&cond.head_share_yaw) && (0.4..=1.0).contains(&cond.head_share_pitch));
-                assert!(
-                    (0.25 - 1e-9..=4.0 + 1e-9).contains(&cond.background_density)
-                        || cond.object_spacing_m >= 0.03 - 1e-12
-                        || cond.object_spacing_m <= 0.006 + 1e-12
-                );
+                // drawn over 0.25–4, at least (2.5 cm / 3 cm)² in effect: the objects' spacing is capped
+                assert!((0.69..=4.0 + 1e-9).contains(&cond.background_density), "{}", cond.background_density);
                 assert!((3..=8).contains(&cond.targets.len()));
                 assert!(cond.targets.iter().all(|t| (0.4..=3.0).contains(&t.distance_m) && t.size_m <= 0.6 + 1e-9));
             }

@@ -40,6 +40,11 @@ pub(crate) fn rotation_to_glam(q: &UnitQuat) -> GMat3 {
     )
 }
 
+/// An angle difference brought into [−π, π): the short way round.
+pub fn wrap_pi(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

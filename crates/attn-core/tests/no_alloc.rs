@@ -79,7 +79,15 @@ fn trackers(cloud: &Arc<PointCloud>, parallel: bool) -> Vec<Tracker> {
     vec![
         Tracker::new(cloud.clone(), fov, &model, TrackerParams::paper().parallel(parallel)).unwrap(),
         Tracker::new(cloud.clone(), fov, &model, hmm.parallel(parallel)).unwrap(),
-        Tracker::named(cloud.clone(), fov, &[target], TrackerParams::paper().parallel(parallel)).unwrap(),
+        Tracker::named(cloud.clone(), fov, std::slice::from_ref(&target), TrackerParams::paper().parallel(parallel))
+            .unwrap(),
+        // attn run's default: sight evidence through the HMM, with a head–eye model
+        {
+            let sight = TrackerParams::paper().evidence(Evidence::Sight).hmm(Some(HmmParams::default()));
+            let mut t = Tracker::named(cloud.clone(), fov, &[target], sight.parallel(parallel)).unwrap();
+            t.set_head_eye(attn_core::HeadEyeModel { gain_yaw: 0.8, pitch_offset_deg: -10.0, ..Default::default() });
+            t
+        },
     ]
 }
 

@@ -6,7 +6,7 @@ use attn_core::HeadPose;
 use attn_core::math::{Iso3, UnitQuat, Vec3};
 use nalgebra::Vector3;
 use rand::Rng;
-use rand_distr::{Distribution, Normal};
+use rand_distr::{Distribution, LogNormal, Normal};
 use rand_pcg::Pcg64;
 
 /// Parameters of the person and of their head tracker.
@@ -112,9 +112,28 @@ pub fn head_rotation(yaw: f64, pitch: f64, roll: f64) -> UnitQuat {
     base * UnitQuat::from_axis_angle(&Vec3::z_axis(), roll as f32)
 }
 
-/// An angle difference brought into [−π, π): the short way round.
-fn wrap_pi(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+use attn_core::math::wrap_pi;
+
+/// Picks one of `candidates` (index, weight) with probability ∝ weight (the first when all
+/// weights are 0).
+pub(crate) fn pick_by_weight(candidates: &[(usize, f64)], rng: &mut Pcg64) -> usize {
+    let total: f64 = candidates.iter().map(|c| c.1).sum();
+    let mut u = rng.random::<f64>() * total;
+    let mut pick = candidates.first().map_or(0, |c| c.0);
+    for &(j, w) in candidates {
+        pick = j;
+        if u < w {
+            break;
+        }
+        u -= w;
+    }
+    pick
+}
+
+/// A fixation's dwell time: log-normal about `mean_s` (σ 0.5 in log space), within 0.4 s and
+/// four times the mean.
+pub(crate) fn dwell_time(mean_s: f64, rng: &mut Pcg64) -> f64 {
+    LogNormal::new(mean_s.ln() - 0.125, 0.5).map_or(mean_s, |d| d.sample(rng)).clamp(0.4, 4.0 * mean_s)
 }
 
 fn minimum_jerk(t: f64) -> f64 {

@@ -14,10 +14,10 @@
 use attn_core::{NamedTarget, TargetShape};
 use nalgebra::Vector3;
 use rand::Rng;
-use rand_distr::{Distribution, LogNormal};
+
 use rand_pcg::Pcg64;
 
-use crate::behaviour::{Behaviour, Fixation};
+use crate::behaviour::{Behaviour, Fixation, dwell_time, pick_by_weight};
 use crate::surfaces::{box_surface, sphere_surface};
 
 /// The conditions of one draw of the family.
@@ -329,21 +329,11 @@ impl Family {
                 last = None;
                 continue;
             }
-            let allowed: Vec<usize> = (0..self.objects.len()).filter(|&j| Some(j) != last).collect();
-            let total: f64 = allowed.iter().map(|&j| self.objects[j].weight).sum();
-            let mut x = rng.random::<f64>() * total;
-            let mut pick = allowed[0];
-            for &j in &allowed {
-                pick = j;
-                if x < self.objects[j].weight {
-                    break;
-                }
-                x -= self.objects[j].weight;
-            }
+            let candidates: Vec<(usize, f64)> =
+                (0..self.objects.len()).filter(|&j| Some(j) != last).map(|j| (j, self.objects[j].weight)).collect();
+            let pick = pick_by_weight(&candidates, rng);
             let o = &self.objects[pick];
-            let dwell = LogNormal::new(o.dwell_s.ln() - 0.125, 0.5)
-                .map_or(o.dwell_s, |d| d.sample(rng))
-                .clamp(0.4, 4.0 * o.dwell_s);
+            let dwell = dwell_time(o.dwell_s, rng);
             let aim_offset = if o.reading {
                 if c.reading_offset_above { Vector3::z() * c.reading_offset_m } else { o.beyond * c.reading_offset_m }
             } else {

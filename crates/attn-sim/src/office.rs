@@ -5,10 +5,10 @@
 use attn_core::{NamedTarget, TargetShape};
 use nalgebra::Vector3;
 use rand::Rng;
-use rand_distr::{Distribution, LogNormal};
+
 use rand_pcg::Pcg64;
 
-use crate::behaviour::Fixation;
+use crate::behaviour::{Fixation, dwell_time, pick_by_weight};
 use crate::surfaces::box_surface;
 
 /// The seated person's eye.
@@ -171,20 +171,11 @@ pub(crate) fn plan(
         let allowed = |j: usize| {
             Some(j) != last && !(office.objects[j].name == "blocks" && late_blocks.is_some_and(|late| t < late))
         };
-        let total: f64 = (0..office.objects.len()).filter(|&j| allowed(j)).map(|j| office.objects[j].weight).sum();
-        let mut u = rng.random::<f64>() * total;
-        let mut pick = 0;
-        for j in (0..office.objects.len()).filter(|&j| allowed(j)) {
-            pick = j;
-            if u < office.objects[j].weight {
-                break;
-            }
-            u -= office.objects[j].weight;
-        }
+        let candidates: Vec<(usize, f64)> =
+            (0..office.objects.len()).filter(|&j| allowed(j)).map(|j| (j, office.objects[j].weight)).collect();
+        let pick = pick_by_weight(&candidates, rng);
         let o = &office.objects[pick];
-        let dwell = LogNormal::new(o.dwell_s.ln() - 0.125, 0.5)
-            .map_or(o.dwell_s, |d| d.sample(rng))
-            .clamp(0.4, 4.0 * o.dwell_s);
+        let dwell = dwell_time(o.dwell_s, rng);
         out.push(Fixation {
             start_s: t,
             target: Some(pick),

@@ -150,8 +150,8 @@ pub struct Tracker {
 /// [`Evidence::Sight`]: the score of a region the line of sight passes through behind a nearer one.
 const HIDDEN_SCORE: f64 = 0.5;
 
-/// [`Evidence::Sight`]: the regions (components named after targets or undiscovered, then the
-/// named targets' volumes) and the states they score for.
+/// [`Evidence::Sight`]: the regions (the named targets' volumes when there are targets, else the
+/// components) and the states they score for.
 #[derive(Debug, Clone)]
 struct Sight {
     regions: Vec<Region>,
@@ -353,7 +353,7 @@ impl Tracker {
     ) -> Result<Self> {
         let ws = FrameWorkspace::new(&cloud, None)?;
         let component_names = names[..regions].to_vec();
-        let mut tracker = Tracker {
+        let tracker = Tracker {
             cloud,
             fov,
             params,
@@ -375,7 +375,6 @@ impl Tracker {
             sight: None,
             head_eye: HeadEyeModel::identity(),
         };
-        tracker.lay_out_sight();
         Ok(tracker)
     }
 
@@ -649,10 +648,10 @@ impl Tracker {
         let (best, &confidence) =
             self.posterior.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap_or((0, &0.0));
         // the last state is "none" when there is a background (GMM) or always (named)
-        let is_none = match &self.source {
-            _ if self.sight.is_some() => self.sight.as_ref().is_some_and(|s| best == s.none),
-            Source::Gmm { k, .. } => best >= *k,
-            Source::Named { n } => best >= *n,
+        let is_none = match (&self.sight, &self.source) {
+            (Some(sight), _) => best == sight.none,
+            (None, Source::Gmm { k, .. }) => best >= *k,
+            (None, Source::Named { n }) => best >= *n,
         };
         TrackFrame {
             timestamp_ns: t,

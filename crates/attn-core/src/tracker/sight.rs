@@ -14,6 +14,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::fov::HeadPose;
+use crate::math::wrap_pi;
 use crate::targets::NamedTarget;
 
 /// A region for [`Evidence::Sight`](crate::Evidence::Sight): an ellipsoid in world coordinates,
@@ -314,11 +315,6 @@ impl HeadEyeModel {
 
 /// A right-handed basis (`e1`, `e2`, `up`).
 type Basis = (Vector3<f64>, Vector3<f64>, Vector3<f64>);
-
-/// An angle brought into [−π, π).
-fn wrap_pi(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-}
 
 #[cfg(test)]
 mod tests {
