@@ -220,8 +220,7 @@ pub fn run_protocol_with_progress(
     let calibrate = params.tracker.evidence == crate::tracker::Evidence::Sight
         && params.tracker.calibrate_head_eye
         && !targets.is_empty();
-    let fit_head_eye =
-        |frames: &[HeadPose]| crate::tracker::HeadEyeModel::calibrate(frames, targets, params.tracker.gaze_sd_deg);
+    let fit_head_eye = |frames: &[HeadPose]| crate::tracker::HeadEyeModel::calibrate(frames, targets);
     let train_frames = poses.iter().take_while(|p| p.timestamp_ns < train_end).count().max(1);
     let mut head_eye = if calibrate { fit_head_eye(&poses[..train_frames]) } else { Default::default() };
     let mut tracker = new_tracker(model.as_ref())?;

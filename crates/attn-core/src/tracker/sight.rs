@@ -8,8 +8,9 @@
 //! `gaze_pitch = rest_pitch + (pitch − rest_pitch) / gain_pitch + pitch_offset`, angles taken
 //! about the world's up direction (estimated from the head poses: people keep their heads
 //! upright), the rest direction being the head's mean direction. [`HeadEyeModel::calibrate`]
-//! fits the gains and the offset to a stretch of poses without labels: the model under which the
-//! eyes' line of sight lands on the named targets most of the time.
+//! fits the gains and the offsets to a stretch of poses without labels: the model under which
+//! the head's directions are best explained as fixations on the named targets (a mixture, one
+//! component a target, against the head's own spread for `none`).
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -97,18 +98,26 @@ impl Default for HeadEyeModel {
     }
 }
 
-/// The gains and offsets [`HeadEyeModel::calibrate`] tries.
+/// The gains and offsets [`HeadEyeModel::calibrate`] tries first.
 const GAINS_YAW: [f64; 6] = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
 const GAINS_PITCH: [f64; 7] = [0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
 const PITCH_OFFSETS_DEG: [f64; 7] = [-20.0, -15.0, -10.0, -5.0, 0.0, 5.0, 10.0];
-const YAW_OFFSETS_DEG: [f64; 5] = [-16.0, -8.0, 0.0, 8.0, 16.0];
-/// Calibration's prior: the objective (the mean best score, 0–1) loses this much per unit of
-/// gain below 1 and per degree of offset, so that without evidence the model stays the
-/// identity.
-const PRIOR_PER_GAIN: f64 = 0.05;
-const PRIOR_PER_DEGREE: f64 = 0.002;
+const YAW_OFFSETS_DEG: [f64; 5] = [-8.0, -4.0, 0.0, 4.0, 8.0];
+/// The bounds of the search. The eyes' azimuth about the head's axis stays within
+/// `MAX_YAW_OFFSET_DEG` (people centre their eyes in azimuth; a larger offset maps a cluster
+/// of head directions onto the wrong target).
+const MIN_GAIN: f64 = 0.3;
+const MAX_PITCH_OFFSET_DEG: f64 = 30.0;
+const MAX_YAW_OFFSET_DEG: f64 = 10.0;
+/// Calibration's prior: the objective (a mean log-likelihood per frame, nats) loses this much
+/// per unit of gain below 1. Chosen among 0, 0.2 and 0.5 (docs/evaluation.md).
+const PRIOR_PER_GAIN: f64 = 0.2;
 /// Calibration uses at most this many frames (evenly spaced).
 const CALIBRATION_FRAMES: usize = 800;
+/// EM iterations of [`fixation_likelihood`] per candidate model.
+const EM_ITERATIONS: usize = 10;
+/// The smallest head scatter about a fixation [`fixation_likelihood`] fits, degrees.
+const MIN_HEAD_SD_DEG: f64 = 0.5;
 
 impl HeadEyeModel {
     /// The eyes look where the head points.
@@ -173,12 +182,11 @@ impl HeadEyeModel {
         Self::direction(&basis, yaw, pitch)
     }
 
-    /// Fits the model to `poses` (no labels): the up direction and rest direction from the
-    /// head poses, then the gains and the pitch offset, from a grid, that maximise the mean over
-    /// frames of the best target's score `exp(−½ (gap / σ)²)` (1 when the eyes' line passes
-    /// through a target), less a small prior towards the identity. `gaze_sd_deg` is σ.
-    /// Returns the identity without targets or valid poses.
-    pub fn calibrate(poses: &[HeadPose], targets: &[NamedTarget], gaze_sd_deg: f64) -> HeadEyeModel {
+    /// Fits the model to `poses` (no labels): the up direction and the rest direction from
+    /// the head poses, then the gains and offsets, from a grid and a pattern search, that
+    /// maximise the likelihood of the head's angles under [`fixation_likelihood`] less a small
+    /// prior towards gains of 1. Returns the identity without targets or valid poses.
+    pub fn calibrate(poses: &[HeadPose], targets: &[NamedTarget]) -> HeadEyeModel {
         let frames: Vec<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> = poses
             .iter()
             .filter_map(|p| p.world_from_head.as_ref())
@@ -192,48 +200,23 @@ impl HeadEyeModel {
         }
         let step = frames.len().div_ceil(CALIBRATION_FRAMES).max(1);
         let frames: Vec<_> = frames.into_iter().step_by(step).collect();
-        // up: a level head's right axis is horizontal whatever its yaw and pitch, so up is the
-        // direction most perpendicular to the right axes (the scatter matrix's least
-        // eigenvector), on the side of the heads' up axes
-        let scatter = frames.iter().fold(Matrix3::zeros(), |acc, (_, head, up)| {
-            let right = up.cross(head);
-            acc + right * right.transpose()
-        });
-        let eigen = scatter.symmetric_eigen();
-        let least = eigen.eigenvalues.imin();
-        let mean_up = frames.iter().map(|f| f.2).sum::<Vector3<f64>>();
-        let mut up = eigen.eigenvectors.column(least).into_owned();
-        if up.dot(&mean_up) < 0.0 {
-            up = -up;
-        }
-        let mut up = up.try_normalize(1e-9).unwrap_or_else(Vector3::z);
-        // a world axis within 15° is taken as up (most worlds have one; heads tilt a little)
-        for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
-            for axis in [axis, -axis] {
-                if up.dot(&axis) > 15f64.to_radians().cos() {
-                    up = axis;
-                }
-            }
-        }
-        let mut model = HeadEyeModel { up: up.into(), ..HeadEyeModel::identity() };
+        let mut model = HeadEyeModel { up: estimate_up(&frames).into(), ..HeadEyeModel::identity() };
         let basis = model.basis();
-        let angles: Vec<(f64, f64)> = frames.iter().map(|f| Self::angles(&basis, &f.1)).collect();
+        let heads: Vec<(f64, f64)> = frames.iter().map(|f| Self::angles(&basis, &f.1)).collect();
         // the rest direction: the circular mean of yaw, the mean of pitch
         let (mut s, mut c, mut p) = (0.0, 0.0, 0.0);
-        for &(yaw, pitch) in &angles {
+        for &(yaw, pitch) in &heads {
             s += yaw.sin();
             c += yaw.cos();
             p += pitch;
         }
         model.rest_yaw = s.atan2(c);
         model.rest_pitch = p / frames.len() as f64;
+        // per frame and target, what does not depend on the model: the yaw and pitch of the
+        // direction from the eye to the target's centre, and the target's angular radius (its
+        // extent across that direction, averaged over the two axes across it)
         let regions: Vec<Region> = targets.iter().map(|t| Region::of_target(t, 0)).collect();
-        let sigma = gaze_sd_deg.to_radians();
-        // per frame and target, what does not depend on the model: the unit direction from the
-        // eye to the target's centre, and the target's angular radius (its extent across that
-        // direction, averaged over the two axes across it; Region::gap takes the axis towards
-        // the line of sight, which depends on the model)
-        let seen: Vec<(Vector3<f64>, f64)> = frames
+        let seen: Vec<Seen> = frames
             .iter()
             .flat_map(|(eye, _, _)| {
                 regions.iter().map(move |r| {
@@ -241,29 +224,16 @@ impl HeadEyeModel {
                     let distance = to.norm().max(1e-6);
                     let a = to / distance;
                     let across = r.covariance.trace() - (a.transpose() * r.covariance * a)[(0, 0)];
-                    (a, (r.extent * (across / 2.0).max(0.0).sqrt()).atan2(distance))
+                    let (yaw, pitch) = Self::angles(&basis, &a);
+                    Seen { yaw, pitch, radius: (r.extent * (across / 2.0).max(0.0).sqrt()).atan2(distance) }
                 })
             })
             .collect();
-        let n = regions.len();
-        let objective = |m: &HeadEyeModel| {
-            let total: f64 = angles
-                .iter()
-                .zip(seen.chunks_exact(n))
-                .map(|(&(yaw, pitch), seen)| {
-                    let (yaw, pitch) = m.gaze_angles(yaw, pitch);
-                    let g = Self::direction(&basis, yaw, pitch);
-                    // the best target's score: that of the smallest gap
-                    let gap = seen
-                        .iter()
-                        .map(|(a, radius)| g.dot(a).clamp(-1.0, 1.0).acos() - radius)
-                        .fold(f64::INFINITY, f64::min);
-                    if gap <= 0.0 { 1.0 } else { (-0.5 * (gap / sigma).powi(2)).exp() }
-                })
-                .sum();
-            total / angles.len() as f64
+        let mut scratch = Scratch::new(heads.len(), regions.len());
+        let background = head_spread(&heads, &model);
+        let mut objective = |m: &HeadEyeModel| {
+            fixation_likelihood(m, &heads, &seen, &background, &mut scratch)
                 - PRIOR_PER_GAIN * ((1.0 - m.gain_yaw) + (1.0 - m.gain_pitch))
-                - PRIOR_PER_DEGREE * (m.pitch_offset_deg.abs() + m.yaw_offset_deg.abs())
         };
         let mut best = (objective(&model), model);
         for &gain_yaw in &GAINS_YAW {
@@ -290,13 +260,19 @@ impl HeadEyeModel {
                 let m = best.1;
                 let moves = [
                     HeadEyeModel { gain_yaw: (m.gain_yaw + gain_step).min(1.0), ..m },
-                    HeadEyeModel { gain_yaw: (m.gain_yaw - gain_step).max(0.3), ..m },
+                    HeadEyeModel { gain_yaw: (m.gain_yaw - gain_step).max(MIN_GAIN), ..m },
                     HeadEyeModel { gain_pitch: (m.gain_pitch + gain_step).min(1.0), ..m },
-                    HeadEyeModel { gain_pitch: (m.gain_pitch - gain_step).max(0.3), ..m },
-                    HeadEyeModel { pitch_offset_deg: (m.pitch_offset_deg + degree_step).min(30.0), ..m },
-                    HeadEyeModel { pitch_offset_deg: (m.pitch_offset_deg - degree_step).max(-30.0), ..m },
-                    HeadEyeModel { yaw_offset_deg: (m.yaw_offset_deg + degree_step).min(30.0), ..m },
-                    HeadEyeModel { yaw_offset_deg: (m.yaw_offset_deg - degree_step).max(-30.0), ..m },
+                    HeadEyeModel { gain_pitch: (m.gain_pitch - gain_step).max(MIN_GAIN), ..m },
+                    HeadEyeModel {
+                        pitch_offset_deg: (m.pitch_offset_deg + degree_step).min(MAX_PITCH_OFFSET_DEG),
+                        ..m
+                    },
+                    HeadEyeModel {
+                        pitch_offset_deg: (m.pitch_offset_deg - degree_step).max(-MAX_PITCH_OFFSET_DEG),
+                        ..m
+                    },
+                    HeadEyeModel { yaw_offset_deg: (m.yaw_offset_deg + degree_step).min(MAX_YAW_OFFSET_DEG), ..m },
+                    HeadEyeModel { yaw_offset_deg: (m.yaw_offset_deg - degree_step).max(-MAX_YAW_OFFSET_DEG), ..m },
                 ];
                 for m in moves {
                     let o = objective(&m);
@@ -311,6 +287,140 @@ impl HeadEyeModel {
         }
         best.1
     }
+}
+
+/// Up, from frames of (eye, head's line of sight, head's up): a level head's right axis is
+/// horizontal whatever its yaw and pitch, so up is the direction most perpendicular to the
+/// right axes (the scatter matrix's least eigenvector), on the side of the heads' up axes. A
+/// world axis within 15° is taken as up (most worlds have one; heads tilt a little).
+fn estimate_up(frames: &[(Vector3<f64>, Vector3<f64>, Vector3<f64>)]) -> Vector3<f64> {
+    let scatter = frames.iter().fold(Matrix3::zeros(), |acc, (_, head, up)| {
+        let right = up.cross(head);
+        acc + right * right.transpose()
+    });
+    let eigen = scatter.symmetric_eigen();
+    let least = eigen.eigenvalues.imin();
+    let mean_up = frames.iter().map(|f| f.2).sum::<Vector3<f64>>();
+    let mut up = eigen.eigenvectors.column(least).into_owned();
+    if up.dot(&mean_up) < 0.0 {
+        up = -up;
+    }
+    let mut up = up.try_normalize(1e-9).unwrap_or_else(Vector3::z);
+    for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+        for axis in [axis, -axis] {
+            if up.dot(&axis) > 15f64.to_radians().cos() {
+                up = axis;
+            }
+        }
+    }
+    up
+}
+
+/// A target as seen from one frame's eye: the yaw and pitch of the direction to its centre and
+/// its angular radius, radians.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    yaw: f64,
+    pitch: f64,
+    radius: f64,
+}
+
+/// The head's own spread, the background of [`fixation_likelihood`]: per frame, the density of
+/// its angles under a Gaussian with the angles' mean (the rest direction) and variances.
+fn head_spread(heads: &[(f64, f64)], rest: &HeadEyeModel) -> Vec<f64> {
+    let offset = |&(yaw, pitch): &(f64, f64)| (wrap_pi(yaw - rest.rest_yaw) * pitch.cos(), pitch - rest.rest_pitch);
+    let n = heads.len().max(1) as f64;
+    let (vy, vp) = heads.iter().map(offset).fold((0.0, 0.0), |(a, b), (dy, dp)| (a + dy * dy, b + dp * dp));
+    let (vy, vp) = (vy / n + 1e-6, vp / n + 1e-6);
+    heads.iter().map(offset).map(|(dy, dp)| gaussian_2d(dy, dp, vy, vp)).collect()
+}
+
+fn gaussian_2d(dx: f64, dy: f64, vx: f64, vy: f64) -> f64 {
+    (-0.5 * (dx * dx / vx + dy * dy / vy)).exp() / (std::f64::consts::TAU * (vx * vy).sqrt())
+}
+
+/// Buffers of [`fixation_likelihood`], laid out once per calibration.
+struct Scratch {
+    /// Per frame and target: the head's offset (yaw · cos pitch, pitch) from where it would
+    /// point while the eyes fixate the target's centre.
+    residuals: Vec<(f64, f64)>,
+    posterior: Vec<f64>,
+    weights: Vec<f64>,
+    totals: Vec<f64>,
+}
+
+impl Scratch {
+    fn new(frames: usize, targets: usize) -> Scratch {
+        Scratch {
+            residuals: vec![(0.0, 0.0); frames * targets],
+            posterior: vec![0.0; targets + 1],
+            weights: vec![0.0; targets + 1],
+            totals: vec![0.0; targets + 1],
+        }
+    }
+}
+
+/// The mean log-likelihood per frame of the head's angles under `m` as a mixture. While the
+/// eyes fixate target T, the head points at `rest + gain · (T − offset − rest)` (the inverse
+/// of [`HeadEyeModel::gaze`]), scattered by a Gaussian of variance σ_h² plus the target's
+/// spread, `(gain · radius)² / 4` per axis (a disc seen uniformly, shrunk by the gain); the
+/// rest of the time (`none`) the head's angles follow its own spread, `background`. The
+/// components' weights and σ_h are fitted by EM. The background is what makes this a fair
+/// test: a model wins only by explaining the head's directions better than the head's own
+/// spread does, so it cannot win by pulling every target towards where the head rests.
+fn fixation_likelihood(
+    m: &HeadEyeModel,
+    heads: &[(f64, f64)],
+    seen: &[Seen],
+    background: &[f64],
+    scratch: &mut Scratch,
+) -> f64 {
+    let n = seen.len() / heads.len().max(1);
+    let (oy, op) = (m.yaw_offset_deg.to_radians(), m.pitch_offset_deg.to_radians());
+    for ((&(yaw, pitch), seen), res) in
+        heads.iter().zip(seen.chunks_exact(n)).zip(scratch.residuals.chunks_exact_mut(n))
+    {
+        for (t, r) in seen.iter().zip(res.iter_mut()) {
+            let py = m.rest_yaw + m.gain_yaw * wrap_pi(t.yaw - oy - m.rest_yaw);
+            let pp = m.rest_pitch + m.gain_pitch * (t.pitch - op - m.rest_pitch);
+            *r = (wrap_pi(yaw - py) * pitch.cos(), pitch - pp);
+        }
+    }
+    let Scratch { residuals, posterior, weights, totals } = scratch;
+    weights.fill(1.0 / (n + 1) as f64);
+    let mut s2 = 3f64.to_radians().powi(2);
+    let mut log_likelihood = 0.0;
+    for _ in 0..EM_ITERATIONS {
+        totals.fill(0.0);
+        let (mut squares, mut count) = (0.0, 0.0);
+        log_likelihood = 0.0;
+        for ((res, seen), bg) in residuals.chunks_exact(n).zip(seen.chunks_exact(n)).zip(background) {
+            for (j, (&(dy, dp), t)) in res.iter().zip(seen).enumerate() {
+                let spread = t.radius * t.radius / 4.0;
+                let (vy, vp) = (s2 + m.gain_yaw.powi(2) * spread, s2 + m.gain_pitch.powi(2) * spread);
+                posterior[j] = weights[j] * gaussian_2d(dy, dp, vy, vp);
+            }
+            posterior[n] = weights[n] * bg;
+            let z = posterior.iter().sum::<f64>().max(1e-300);
+            log_likelihood += z.ln();
+            for (j, p) in posterior.iter().enumerate() {
+                let w = p / z;
+                totals[j] += w;
+                if j < n {
+                    // σ_h's update, the targets' own spread taken out
+                    let ((dy, dp), spread) = (res[j], seen[j].radius.powi(2) / 4.0);
+                    squares += w * (dy * dy + dp * dp - (m.gain_yaw.powi(2) + m.gain_pitch.powi(2)) * spread);
+                    count += 2.0 * w;
+                }
+            }
+        }
+        let sum: f64 = totals.iter().sum();
+        for (w, t) in weights.iter_mut().zip(totals.iter()) {
+            *w = (t / sum).max(1e-6);
+        }
+        s2 = (squares / count.max(1e-12)).max(MIN_HEAD_SD_DEG.to_radians().powi(2));
+    }
+    log_likelihood / heads.len() as f64
 }
 
 /// A right-handed basis (`e1`, `e2`, `up`).
@@ -370,7 +480,7 @@ mod tests {
     fn calibration_recovers_the_heads_share_of_gaze_shifts() {
         for gains in [(0.7, 0.8), (1.0, 1.0), (0.6, 0.5)] {
             let (poses, targets, truth) = undershooting_session(gains);
-            let m = HeadEyeModel::calibrate(&poses, &targets, 6.0);
+            let m = HeadEyeModel::calibrate(&poses, &targets);
             assert!((m.gain_yaw - gains.0).abs() <= 0.05, "{gains:?}: {m:?}");
             assert!((m.gain_pitch - gains.1).abs() <= 0.15, "{gains:?}: {m:?}");
             // the model's line of sight lands within a few degrees of where the eyes looked
@@ -387,8 +497,59 @@ mod tests {
         }
         // no targets, no poses: the identity
         let (poses, _, _) = undershooting_session((0.7, 0.7));
-        assert!(HeadEyeModel::calibrate(&poses, &[], 6.0).is_identity());
-        assert!(HeadEyeModel::calibrate(&[], &[], 6.0).is_identity());
+        assert!(HeadEyeModel::calibrate(&poses, &[]).is_identity());
+        assert!(HeadEyeModel::calibrate(&[], &[]).is_identity());
+    }
+
+    #[test]
+    fn a_large_near_target_does_not_swallow_the_calibration() {
+        // a 56 cm sphere 0.6 m ahead and below (about 50° across) beside four small targets
+        // 2 m away: rotating every line of sight onto the large one lands the eyes "on a
+        // target" in most frames, but explains the head's directions worse than the true model
+        let eye = Vector3::new(0.0, 0.0, 1.2);
+        let dir = |yaw: f64, pitch: f64| {
+            let (y, p) = (f64::to_radians(yaw), f64::to_radians(pitch));
+            Vector3::new(-y.sin() * p.cos(), y.cos() * p.cos(), p.sin())
+        };
+        let small = [(-35.0, 5.0), (-12.0, 15.0), (14.0, 8.0), (38.0, -5.0)];
+        let mut targets: Vec<NamedTarget> = small
+            .iter()
+            .enumerate()
+            .map(|(j, &(yaw, pitch))| NamedTarget {
+                name: format!("small{j}"),
+                shape: crate::TargetShape::Sphere { center: (eye + dir(yaw, pitch) * 2.0).into(), radius: 0.04 },
+                action: None,
+            })
+            .collect();
+        targets.push(NamedTarget {
+            name: "large".into(),
+            shape: crate::TargetShape::Sphere { center: (eye + dir(0.0, -30.0) * 0.6).into(), radius: 0.28 },
+            action: None,
+        });
+        let fixations = [small[0], small[1], (0.0, -30.0), small[2], small[3], (0.0, -30.0)];
+        let gains = (0.7, 0.6);
+        let (mut poses, mut truth) = (Vec::new(), Vec::new());
+        for k in 0..900u64 {
+            let (yaw, pitch) = fixations[(k as usize / 25 * 5) % fixations.len()];
+            let head = dir(gains.0 * yaw, gains.1 * pitch);
+            let e = eye.cast::<f32>();
+            let iso = crate::look_at(e, e + head.cast::<f32>(), crate::math::Vec3::z()).unwrap();
+            poses.push(HeadPose::new(k * 33_333_333, iso));
+            truth.push(dir(yaw, pitch));
+        }
+        let m = HeadEyeModel::calibrate(&poses, &targets);
+        assert!((m.gain_yaw - gains.0).abs() <= 0.1, "{m:?}");
+        assert!((m.gain_pitch - gains.1).abs() <= 0.15, "{m:?}");
+        // the eyes' line reaches each small target in the frames that fixate it
+        let hits = poses
+            .iter()
+            .zip(&truth)
+            .filter(|(p, t)| {
+                let head = (p.world_from_head.unwrap().rotation * crate::math::Vec3::z()).cast::<f64>();
+                m.gaze(&head).angle(t).to_degrees() < 4.0
+            })
+            .count();
+        assert!(hits as f64 > 0.9 * poses.len() as f64, "{hits} of {} ({m:?})", poses.len());
     }
 
     #[test]
