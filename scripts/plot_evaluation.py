@@ -44,9 +44,10 @@ for ax, (column, label, log) in zip(axes.flat, conditions):
     ax.set_ylim(-0.1, 1.0)
 for ax in axes[:, 0]:
     ax.set_ylabel("Cohen's κ (valid poses, after 60 s)")
-axes[0, 0].legend(fontsize=8, loc="lower right")
+handles, labels = axes[0, 0].get_legend_handles_labels()
+fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=3)
 fig.suptitle(f"κ on {family.case.nunique()} held-out draws of the family, by condition")
-fig.tight_layout()
+fig.tight_layout(rect=(0, 0.07, 1, 1))
 fig.savefig(out / "sensitivity.png", dpi=110)
 
 sets = list(dict.fromkeys(report.set))

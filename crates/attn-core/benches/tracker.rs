@@ -1,8 +1,8 @@
 //! Frame cost of the trackers on the attention benchmark's scene (1M points, 60° pyramid,
 //! τ = 8, far 5 m, about 76 % of the points in view), and of fitting the weighted GMM.
 //!
-//! Run: `cargo bench -p attn-core --bench tracker`. Ids: `tracker/<kind>/<view>/<threads>/<size>`
-//! and `gmm/fit/<k>/<size>`.
+//! Run: `cargo bench -p attn-core --bench tracker`. Ids: `tracker/<kind>/<view>/<threads>/<size>`,
+//! `gmm/fit/<k>/<size>` and `head_eye/calibrate/<targets>` (the head–eye fit on 800 frames).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use attn_core::math::{Iso3, UnitQuat, Vec3};
 use attn_core::{
-    Components, Evidence, FovParams, GmmParams, HeadPose, HmmParams, NamedTarget, PointCloud, TargetShape, Tracker,
+    Components, Evidence, FovParams, GmmParams, HeadEyeModel, HeadPose, HmmParams, NamedTarget, PointCloud, TargetShape, Tracker,
     TrackerParams, fit_gmm,
 };
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -148,5 +148,38 @@ fn bench_fit(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_trackers, bench_fit);
+/// The head–eye fit of a 27 s window at 30 Hz (800 frames, as many as it uses) with `n` small
+/// targets on an arc 1.5 m ahead, fixated in turn by a head that makes 70 % of each shift.
+fn bench_calibrate(c: &mut Criterion) {
+    let mut group = c.benchmark_group("head_eye/calibrate");
+    group.sample_size(10);
+    for n in [3usize, 8] {
+        let eye = Vec3::new(0.0, 0.0, 1.2);
+        let direction = |yaw: f32, pitch: f32| Vec3::new(-yaw.sin() * pitch.cos(), yaw.cos() * pitch.cos(), pitch.sin());
+        let angles: Vec<(f32, f32)> =
+            (0..n).map(|j| ((j as f32 / (n - 1) as f32 - 0.5) * 1.2, -0.2 + 0.1 * (j % 3) as f32)).collect();
+        let targets: Vec<NamedTarget> = angles
+            .iter()
+            .enumerate()
+            .map(|(j, &(yaw, pitch))| NamedTarget {
+                name: format!("t{j}"),
+                shape: TargetShape::Sphere { center: (eye + direction(yaw, pitch) * 1.5).cast::<f64>().into(), radius: 0.05 },
+                action: None,
+            })
+            .collect();
+        let poses: Vec<HeadPose> = (0..800u64)
+            .map(|k| {
+                let (yaw, pitch) = angles[(k as usize / 30 * 7) % n];
+                let head = direction(0.7 * yaw, 0.7 * pitch);
+                HeadPose::new(k * 33_333_333, attn_core::look_at(eye, eye + head, Vec3::z()).unwrap())
+            })
+            .collect();
+        group.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter(|| black_box(HeadEyeModel::calibrate(&poses, &targets)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_trackers, bench_fit, bench_calibrate);
 criterion_main!(benches);

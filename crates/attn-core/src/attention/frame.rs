@@ -224,6 +224,7 @@ pub(crate) fn for_each_maybe_parallel<T: Sync, F: Fn(&T) + Sync + Send>(items: &
 
 /// Items per parallel task of [`fold_maybe_parallel`]: enough that the accumulator's copies
 /// and the task's overhead are small against the task's work.
+#[cfg(feature = "rayon")]
 const FOLD_CHUNK: usize = 32;
 
 /// Folds the items into accumulators (one per task of [`FOLD_CHUNK`] items, updated in place)

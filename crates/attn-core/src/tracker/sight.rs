@@ -229,26 +229,47 @@ impl HeadEyeModel {
                 })
             })
             .collect();
-        let mut scratch = Scratch::new(heads.len(), regions.len());
         let background = head_spread(&heads, &model);
-        let mut objective = |m: &HeadEyeModel| {
-            fixation_likelihood(m, &heads, &seen, &background, &mut scratch)
+        let objective = |m: &HeadEyeModel, scratch: &mut Scratch| {
+            fixation_likelihood(m, &heads, &seen, &background, scratch)
                 - PRIOR_PER_GAIN * ((1.0 - m.gain_yaw) + (1.0 - m.gain_pitch))
         };
-        let mut best = (objective(&model), model);
-        for &gain_yaw in &GAINS_YAW {
-            for &gain_pitch in &GAINS_PITCH {
-                for &pitch_offset_deg in &PITCH_OFFSETS_DEG {
-                    for &yaw_offset_deg in &YAW_OFFSETS_DEG {
-                        let m = HeadEyeModel { gain_yaw, gain_pitch, pitch_offset_deg, yaw_offset_deg, ..model };
-                        let o = objective(&m);
-                        if o > best.0 {
-                            best = (o, m);
-                        }
-                    }
-                }
+        let new_scratch = || Scratch::new(heads.len(), regions.len());
+        // the grid, in parallel (one scratch per worker); the first best in grid order wins,
+        // so the fit does not depend on the number of threads
+        let grid: Vec<HeadEyeModel> = std::iter::once(model)
+            .chain(GAINS_YAW.iter().flat_map(|&gain_yaw| {
+                GAINS_PITCH.iter().flat_map(move |&gain_pitch| {
+                    PITCH_OFFSETS_DEG.iter().flat_map(move |&pitch_offset_deg| {
+                        YAW_OFFSETS_DEG.iter().map(move |&yaw_offset_deg| HeadEyeModel {
+                            gain_yaw,
+                            gain_pitch,
+                            pitch_offset_deg,
+                            yaw_offset_deg,
+                            ..model
+                        })
+                    })
+                })
+            }))
+            .collect();
+        #[cfg(feature = "rayon")]
+        let scores: Vec<f64> = {
+            use rayon::prelude::*;
+            grid.par_iter().map_init(new_scratch, |scratch, m| objective(m, scratch)).collect()
+        };
+        #[cfg(not(feature = "rayon"))]
+        let scores: Vec<f64> = {
+            let mut scratch = new_scratch();
+            grid.iter().map(|m| objective(m, &mut scratch)).collect()
+        };
+        let mut best = (scores[0], grid[0]);
+        for (&o, &m) in scores.iter().zip(&grid) {
+            if o > best.0 {
+                best = (o, m);
             }
         }
+        let mut scratch = new_scratch();
+        let mut objective = |m: &HeadEyeModel| objective(m, &mut scratch);
         // then a pattern search about the best grid point, halving the steps
         let (mut gain_step, mut degree_step) = (0.05, 2.5);
         for _ in 0..4 {
