@@ -11,8 +11,8 @@ use std::sync::Arc;
 
 use attn_core::math::{Iso3, UnitQuat, Vec3};
 use attn_core::{
-    Components, Evidence, FovParams, GmmParams, HeadEyeModel, HeadPose, HmmParams, NamedTarget, PointCloud, TargetShape, Tracker,
-    TrackerParams, fit_gmm,
+    Components, Evidence, FovParams, GmmParams, HeadEyeModel, HeadPose, HmmParams, NamedTarget, PointCloud,
+    TargetShape, Tracker, TrackerParams, fit_gmm,
 };
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
@@ -155,7 +155,8 @@ fn bench_calibrate(c: &mut Criterion) {
     group.sample_size(10);
     for n in [3usize, 8] {
         let eye = Vec3::new(0.0, 0.0, 1.2);
-        let direction = |yaw: f32, pitch: f32| Vec3::new(-yaw.sin() * pitch.cos(), yaw.cos() * pitch.cos(), pitch.sin());
+        let direction =
+            |yaw: f32, pitch: f32| Vec3::new(-yaw.sin() * pitch.cos(), yaw.cos() * pitch.cos(), pitch.sin());
         let angles: Vec<(f32, f32)> =
             (0..n).map(|j| ((j as f32 / (n - 1) as f32 - 0.5) * 1.2, -0.2 + 0.1 * (j % 3) as f32)).collect();
         let targets: Vec<NamedTarget> = angles
@@ -163,7 +164,10 @@ fn bench_calibrate(c: &mut Criterion) {
             .enumerate()
             .map(|(j, &(yaw, pitch))| NamedTarget {
                 name: format!("t{j}"),
-                shape: TargetShape::Sphere { center: (eye + direction(yaw, pitch) * 1.5).cast::<f64>().into(), radius: 0.05 },
+                shape: TargetShape::Sphere {
+                    center: (eye + direction(yaw, pitch) * 1.5).cast::<f64>().into(),
+                    radius: 0.05,
+                },
                 action: None,
             })
             .collect();
