@@ -102,6 +102,11 @@ pub enum Command {
     )]
     Simulate(SimulateArgs),
     /// Score a track against ground-truth labels (accuracy, Cohen's κ, failure rates).
+    ///
+    /// A label is matched to the track row within half the labels' median frame interval. When
+    /// no label matches a row (the two files on different clocks, say an OpenFace CSV whose
+    /// clock starts at 0 against labels stamped since the epoch) it is an error that shows both
+    /// spans; when fewer than half match, the score is printed with a warning and exit code 3.
     #[command(
         after_help = "Example:\n  attn eval --track out/track.csv --labels sim/labels.csv --skip-seconds 60 --json"
     )]

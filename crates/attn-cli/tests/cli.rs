@@ -293,3 +293,47 @@ fn demo_exits_0() {
     let stdout = text(&o.stdout);
     assert!(stdout.contains("Cohen's κ") && stdout.contains("screen"), "{stdout}");
 }
+
+/// A score is only as good as the frames it matched. Ten frames at 10 Hz, tracked `a`; the labels
+/// on the same clock score 1.0, labels on a clock that starts at 0 (an OpenFace CSV against an
+/// epoch log) match nothing and are an error naming both spans, and labels of which only 4 of
+/// 10 match are scored with a warning and exit 3.
+#[test]
+fn eval_refuses_labels_on_another_clock_and_warns_when_few_match() {
+    let dir = tempfile::tempdir().unwrap();
+    let epoch = 1_700_000_000_000_000_000u64;
+    let mut track = String::from("timestamp_ns,target,confidence,state,p_a,p_none\n");
+    for k in 0..10u64 {
+        track += &format!("{},a,0.9,tracking,0.9,0.1\n", epoch + k * 100_000_000);
+    }
+    let track_path = dir.path().join("track.csv");
+    std::fs::write(&track_path, track).unwrap();
+    let labels = |start: u64, name: &str| {
+        let mut text = String::from("timestamp_ns,target,pose_valid\n");
+        for k in 0..10u64 {
+            text += &format!("{},a,1\n", start + k * 100_000_000);
+        }
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let eval = |labels: &std::path::Path| {
+        attn(&["eval", "--track", track_path.to_str().unwrap(), "--labels", labels.to_str().unwrap(), "--json"])
+    };
+    let o = eval(&labels(epoch, "same.csv"));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(e["accuracy"].as_f64(), Some(1.0));
+    // a clock that starts at 0: nothing matches
+    let o = eval(&labels(0, "zero.csv"));
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(err.contains("none of the 10 labelled frames") && err.contains("same clock"), "{err}");
+    assert!(err.contains("0.000–0.900 s") && err.contains("1700000000.000–1700000000.900 s"), "{err}");
+    // six frames later: the last 4 labels meet track rows, the first 6 lie before the track
+    let o = eval(&labels(epoch - 600_000_000, "late.csv"));
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("only 4 of 10 labelled frames"), "{}", text(&o.stderr));
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(e["matched"].as_u64(), Some(4));
+}

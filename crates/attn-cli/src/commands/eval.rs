@@ -86,12 +86,61 @@ impl std::fmt::Display for Displacement {
     }
 }
 
+/// The time span of some stamps, seconds, for messages.
+fn span_s(stamps: impl Iterator<Item = u64>) -> Option<(f64, f64)> {
+    stamps.fold(None, |acc, t| {
+        let t = t as f64 * 1e-9;
+        Some(acc.map_or((t, t), |(a, b): (f64, f64)| (a.min(t), b.max(t))))
+    })
+}
+
+/// A score is only as good as the frames it matched: no labelled frame, or no track row near
+/// any label, is an error that shows both clocks; fewer than half matched is a warning (exit 3).
+fn check_matched(
+    track: &attn_io::write::TrackTable,
+    labels: &[attn_core::eval::Label],
+    e: &Evaluation,
+    skip_seconds: f64,
+) -> Result<Outcome> {
+    let clocks = || {
+        let show = |s: Option<(f64, f64)>| s.map_or("no rows".to_owned(), |(a, b)| format!("{a:.3}–{b:.3} s"));
+        format!(
+            "the track spans {}, the labels {} (their stamps in seconds)",
+            show(span_s(track.rows.iter().map(|r| r.timestamp_ns))),
+            show(span_s(labels.iter().map(|l| l.timestamp_ns)))
+        )
+    };
+    if e.frames == 0 {
+        anyhow::bail!("no labelled frame to score after skipping {skip_seconds} s: {}", clocks());
+    }
+    if e.matched == 0 {
+        anyhow::bail!(
+            "none of the {} labelled frames has a track row at its time: {}; are both on the same clock?",
+            e.frames,
+            clocks()
+        );
+    }
+    if 2 * e.matched < e.frames {
+        log::warn!(
+            "only {} of {} labelled frames have a track row at their time ({:.0} %): the rest are scored as \
+             misses; {}",
+            e.matched,
+            e.frames,
+            100.0 * e.matched as f64 / e.frames as f64,
+            clocks()
+        );
+        return Ok(Outcome::Warnings);
+    }
+    Ok(Outcome::Success)
+}
+
 pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
     let track = attn_io::write::read_track(&args.track)
         .with_context(|| format!("reading the track {}", args.track.display()))?;
     let labels = attn_io::write::read_labels(&args.labels)
         .with_context(|| format!("reading the labels {}", args.labels.display()))?;
     let e = score(&track, &labels, args.skip_seconds);
+    let matched = check_matched(&track, &labels, &e, args.skip_seconds)?;
     let displacement = match (&args.targets, &args.model, &args.scene) {
         (Some(t), Some(m), Some(s)) => {
             let targets = attn_io::targets::read_targets(t).with_context(|| format!("reading {}", t.display()))?;
@@ -110,7 +159,7 @@ pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
             v["gmm_mean_displacement"] = serde_json::to_value(d)?;
         }
         writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
-        return Ok(Outcome::Success);
+        return Ok(matched);
     }
     writeln!(
         out,
@@ -154,7 +203,7 @@ pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
             writeln!(out, "GMM: {} ({} component(s)): {t}", t.name, t.components)?;
         }
     }
-    Ok(Outcome::Success)
+    Ok(matched)
 }
 
 fn truncate(s: &str) -> String {
