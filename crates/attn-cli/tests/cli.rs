@@ -230,6 +230,23 @@ fn openface_and_tf_sessions_read_back() {
         "--no-viz",
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
+    // the labels are on the CSV's clock (from 0): every labelled frame meets its track row, and
+    // the track is right (measured κ 0.940 on valid poses)
+    let o = attn(&[
+        "eval",
+        "--track",
+        out.join("track.csv").to_str().unwrap(),
+        "--labels",
+        of.join("labels.csv").to_str().unwrap(),
+        "--skip-seconds",
+        "40",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    eprintln!("OpenFace: κ {} on valid poses, {} of {} matched", e["kappa_valid"], e["matched"], e["frames"]);
+    assert_eq!(e["matched"], e["frames"], "{e}");
+    assert!(e["kappa_valid"].as_f64().unwrap() > 0.8, "{e}");
     let tf = dir.path().join("tf");
     simulate(&tf, &["--tf"]);
     let o = attn(&["inspect", tf.join("poses.mcap").to_str().unwrap()]);

@@ -27,7 +27,8 @@ pub fn labels(s: &Scenario) -> Vec<Label> {
 }
 
 /// Writes a scenario into `dir`: poses (mcap PoseStamped, TF or OpenFace CSV), scene.ply,
-/// targets.json, labels.csv. Returns the pose file.
+/// targets.json, labels.csv. Returns the pose file. The labels are on the pose file's clock: an
+/// OpenFace CSV's `timestamp` starts at 0 with the first frame, and so do its labels.
 pub fn write_scenario(dir: &Path, s: &Scenario, tf: bool, openface: bool) -> Result<std::path::PathBuf> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let poses = s.frames.measured_poses();
@@ -53,7 +54,14 @@ pub fn write_scenario(dir: &Path, s: &Scenario, tf: bool, openface: bool) -> Res
         &dir.join("targets.json"),
         &attn_io::targets::Targets { frame_id: "world".into(), targets: s.targets.clone() },
     )?;
-    attn_io::write::write_labels(&dir.join("labels.csv"), &labels(s))?;
+    let mut labels = labels(s);
+    if openface {
+        let t0 = poses.first().map_or(0, |p| p.timestamp_ns);
+        for l in &mut labels {
+            l.timestamp_ns -= t0;
+        }
+    }
+    attn_io::write::write_labels(&dir.join("labels.csv"), &labels)?;
     if let Some(c) = &s.conditions {
         attn_io::write::write_json(&dir.join("conditions.json"), c)?;
     }
