@@ -44,6 +44,29 @@ pub struct PoseArgs {
     /// OpenFace with several faces: the face to track (default: every face, each in its own folder).
     #[arg(long, value_name = "ID")]
     pub face_id: Option<u32>,
+    /// Add this many seconds (may be negative) to every frame's time, to align the log with
+    /// another clock: an OpenFace CSV's clock starts at 0, so `--time-offset 1700000000.5` puts
+    /// it on labels or logs stamped since the epoch. The outputs carry the shifted times.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = parse_offset)]
+    pub time_offset: Option<i64>,
+}
+
+/// `--time-offset`: decimal seconds, read exactly to the nanosecond (`-12.5`, `1700000000.033333333`).
+fn parse_offset(text: &str) -> std::result::Result<i64, String> {
+    let bad = || format!("`{text}`: expected decimal seconds, such as 1700000000.5 or -2.25, at most 9 decimals");
+    let (negative, digits) = match text.strip_prefix('-') {
+        Some(rest) => (true, rest),
+        None => (false, text.strip_prefix('+').unwrap_or(text)),
+    };
+    let (whole, fraction) = digits.split_once('.').unwrap_or((digits, ""));
+    let all_digits = |s: &str| s.bytes().all(|b| b.is_ascii_digit());
+    if (whole.is_empty() && fraction.is_empty()) || !all_digits(whole) || !all_digits(fraction) || fraction.len() > 9 {
+        return Err(bad());
+    }
+    let whole: i64 = if whole.is_empty() { 0 } else { whole.parse().map_err(|_| bad())? };
+    let fraction: i64 = format!("{fraction:0<9}").parse().map_err(|_| bad())?;
+    let ns = whole.checked_mul(1_000_000_000).and_then(|w| w.checked_add(fraction)).ok_or_else(bad)?;
+    Ok(if negative { -ns } else { ns })
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -89,6 +112,7 @@ impl PoseArgs {
             head_axes: self.head_axes.map(HeadAxes::from),
             camera_pose,
             min_confidence: self.min_confidence,
+            time_offset_ns: self.time_offset.unwrap_or(0),
             ..PoseOptions::default()
         })
     }
@@ -468,6 +492,17 @@ mod tests {
     use super::*;
 
     const BOUNDS: ([f32; 3], [f32; 3]) = ([0.0; 3], [1.0; 3]);
+
+    #[test]
+    fn time_offsets_are_read_exactly_to_the_nanosecond() {
+        assert_eq!(parse_offset("1700000000.033333333"), Ok(1_700_000_000_033_333_333));
+        assert_eq!(parse_offset("-2.25"), Ok(-2_250_000_000));
+        assert_eq!(parse_offset("+3"), Ok(3_000_000_000));
+        assert_eq!(parse_offset(".5"), Ok(500_000_000));
+        for bad in ["", "-", ".", "1e9", "1.0000000001", "nan", "1,5", "99999999999999999999"] {
+            assert!(parse_offset(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn the_eye_lead_defaults_to_the_evaluated_value_and_the_paper_has_none() {

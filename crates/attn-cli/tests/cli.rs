@@ -247,6 +247,57 @@ fn openface_and_tf_sessions_read_back() {
     eprintln!("OpenFace: κ {} on valid poses, {} of {} matched", e["kappa_valid"], e["matched"], e["frames"]);
     assert_eq!(e["matched"], e["frames"], "{e}");
     assert!(e["kappa_valid"].as_f64().unwrap() > 0.8, "{e}");
+    // --time-offset puts the CSV on labels stamped since the epoch, to the nanosecond
+    let labels = std::fs::read_to_string(of.join("labels.csv")).unwrap();
+    let offset = 1_700_000_000_123_456_789u64;
+    let shifted: String = labels
+        .lines()
+        .enumerate()
+        .map(|(i, line)| match (i, line.split_once(',')) {
+            (0, _) | (_, None) => format!("{line}\n"),
+            (_, Some((t, rest))) => format!("{},{rest}\n", t.parse::<u64>().unwrap() + offset),
+        })
+        .collect();
+    std::fs::write(of.join("labels_epoch.csv"), shifted).unwrap();
+    let run_offset = |offset: &str, out: &Path| {
+        attn(&[
+            "run",
+            "--poses",
+            of.join("poses.csv").to_str().unwrap(),
+            "--camera-pose",
+            cam.to_str().unwrap(),
+            "--scene",
+            of.join("scene.ply").to_str().unwrap(),
+            "--targets",
+            of.join("targets.json").to_str().unwrap(),
+            "--train-seconds",
+            "40",
+            "--time-offset",
+            offset,
+            "--out",
+            out.to_str().unwrap(),
+            "--no-viz",
+            "--no-gmm",
+        ])
+    };
+    let shifted_out = dir.path().join("of_epoch");
+    let o = run_offset("1700000000.123456789", &shifted_out);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = attn(&[
+        "eval",
+        "--track",
+        shifted_out.join("track.csv").to_str().unwrap(),
+        "--labels",
+        of.join("labels_epoch.csv").to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(e["matched"], e["frames"], "{e}");
+    // an offset that moves frames before 0 is an error
+    let o = run_offset("-5", &dir.path().join("of_negative"));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("time offset of -5.000000000 s"), "{}", text(&o.stderr));
     let tf = dir.path().join("tf");
     simulate(&tf, &["--tf"]);
     let o = attn(&["inspect", tf.join("poses.mcap").to_str().unwrap()]);

@@ -48,6 +48,9 @@ pub struct PoseOptions {
     pub camera_pose: Option<Isometry3<f64>>,
     /// OpenFace: frames with a lower `confidence` are "no pose".
     pub min_confidence: f64,
+    /// Added to every frame's time, nanoseconds (may be negative): aligns a log with another
+    /// clock, as an OpenFace CSV, whose clock starts at 0, with labels stamped since the epoch.
+    pub time_offset_ns: i64,
 }
 
 impl Default for PoseOptions {
@@ -61,6 +64,7 @@ impl Default for PoseOptions {
             tf_tolerance_s: 0.5,
             camera_pose: None,
             min_confidence: 0.5,
+            time_offset_ns: 0,
         }
     }
 }
@@ -156,6 +160,27 @@ pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     };
     if logs.iter().all(|l| l.poses.is_empty()) {
         return Err(Error::Empty { path: path.to_path_buf(), what: "no frame could be read".into() });
+    }
+    shift_times(logs, options.time_offset_ns, path)
+}
+
+/// Adds `offset_ns` to every frame's time; a time that would fall before 0 or beyond u64 is an
+/// error naming the frame.
+fn shift_times(mut logs: Vec<PoseLog>, offset_ns: i64, path: &Path) -> Result<Vec<PoseLog>> {
+    if offset_ns == 0 {
+        return Ok(logs);
+    }
+    for log in &mut logs {
+        for p in &mut log.poses {
+            p.timestamp_ns = p.timestamp_ns.checked_add_signed(offset_ns).ok_or_else(|| Error::Unsupported {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "a time offset of {:.9} s moves the frame at {:.9} s outside the clock's range (0 to 584 years)",
+                    offset_ns as f64 * 1e-9,
+                    p.timestamp_ns as f64 * 1e-9
+                ),
+            })?;
+        }
     }
     Ok(logs)
 }
