@@ -112,9 +112,10 @@ fn pose_report(log: &crate::poses::PoseLog) -> PoseReport {
 /// # Errors
 /// The readers' errors.
 pub fn inspect(path: &Path) -> Result<(Inspection, Report)> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    let ext = crate::sniff::format_of(path)?;
     let mut report = Report::default();
     let inspection = match ext.as_str() {
+        "db3" => return Err(crate::sniff::sqlite_bag(path)),
         "mcap" => {
             let c = contents(path, &mut report)?;
             let readable = readable_topics(&c.topics);

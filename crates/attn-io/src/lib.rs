@@ -21,6 +21,7 @@ pub mod inspect;
 pub mod mcap;
 pub mod poses;
 mod report;
+pub mod sniff;
 pub mod targets;
 pub mod write;
 

@@ -140,3 +140,24 @@ fn py_feat_openface_csv_loads_100_frames() {
     }
     assert!(log.with_pose() >= 95);
 }
+
+/// The readers go by content: the nav2 MCAP under another name reads as the same poses, and a
+/// rosbag2 SQLite bag is named for what it is, with the way to convert it.
+#[test]
+fn files_are_recognised_by_content_not_name() {
+    let (Some(bag), Some(db3)) = (shared("mcap/nav2_turtlebot.mcap"), shared("rosbag2/sqlite3_talker/talker.db3"))
+    else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let renamed = dir.path().join("recording.bin");
+    std::fs::copy(&bag, &renamed).unwrap();
+    let options = PoseOptions { topic: Some("/odom".into()), head_axes: Some(HeadAxes::Optical), ..Default::default() };
+    let a = read_poses(&bag, &options).unwrap().remove(0);
+    let b = read_poses(&renamed, &options).unwrap().remove(0);
+    assert_eq!(a.poses, b.poses);
+    match read_poses(&db3, &PoseOptions::default()) {
+        Err(Error::Unsupported { reason, .. }) => assert!(reason.contains("ros2 bag convert"), "{reason}"),
+        other => panic!("{other:?}"),
+    }
+}

@@ -56,12 +56,13 @@ impl Cloud {
 /// The format reader's errors; [`Error::Unsupported`] for other extensions; [`Error::Empty`] for
 /// a cloud without a single finite point.
 pub fn read_cloud(path: &Path) -> Result<Cloud> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    let ext = crate::sniff::format_of(path)?;
     let cloud = match ext.as_str() {
         "ply" => ply::read_ply(path)?,
         "pcd" => pcd::read_pcd(path)?,
         "xyz" | "txt" | "pts" => xyz::read_xyz(path)?,
         "mcap" => mcap_cloud::read_mcap_cloud(path)?,
+        "db3" => return Err(crate::sniff::sqlite_bag(path)),
         _ => {
             return Err(Error::Unsupported {
                 path: path.to_path_buf(),

@@ -132,9 +132,10 @@ pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut
 /// The reader's errors; [`Error::Unsupported`] for an unknown extension; [`Error::Empty`] when no
 /// frame could be read.
 pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    let ext = crate::sniff::format_of(path)?;
     let logs = match ext.as_str() {
         "mcap" => vec![crate::mcap::read_mcap_poses(path, options)?],
+        "db3" => return Err(crate::sniff::sqlite_bag(path)),
         "csv" => {
             let header = first_line(path)?;
             if header.contains("pose_Tx") {

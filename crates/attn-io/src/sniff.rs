@@ -1,0 +1,83 @@
+//! What a file holds, by its first bytes, before its extension: an MCAP log named `.bin`, a PLY
+//! named `.dat` or a rosbag2 SQLite bag are recognised whatever their names.
+
+use std::io::Read;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// MCAP's magic (the MCAP specification, "Magic").
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+/// SQLite's header string (sqlite.org, "Database File Format", 1.3.1).
+const SQLITE_MAGIC: &[u8] = b"SQLite format 3\0";
+/// Zstandard's frame magic (RFC 8878, 3.1.1) and LZ4's (the LZ4 frame format).
+const ZSTD_MAGIC: &[u8] = &[0x28, 0xB5, 0x2F, 0xFD];
+const LZ4_MAGIC: &[u8] = &[0x04, 0x22, 0x4D, 0x18];
+
+/// The format of `path` as a lower-case extension: `mcap`, `ply`, `pcd` or `db3` when the
+/// content says so, else the file's own extension (empty without one). A zstd or LZ4
+/// compressed file is an error that says how to decompress it.
+///
+/// # Errors
+/// [`Error::Read`] when the file cannot be opened; [`Error::Unsupported`] for compressed files.
+pub fn format_of(path: &Path) -> Result<String> {
+    let mut head = Vec::with_capacity(16);
+    std::fs::File::open(path).and_then(|f| f.take(16).read_to_end(&mut head)).map_err(|e| Error::read(path, e))?;
+    let compressed = |tool: &str| Error::Unsupported {
+        path: path.to_path_buf(),
+        reason: format!("a {tool}-compressed file; decompress it first (`{tool} -d FILE`), then read the result"),
+    };
+    let by_content = if head.starts_with(MCAP_MAGIC) {
+        Some("mcap")
+    } else if head.starts_with(SQLITE_MAGIC) {
+        Some("db3")
+    } else if head.starts_with(b"ply\n") || head.starts_with(b"ply\r\n") {
+        Some("ply")
+    } else if head.starts_with(b"# .PCD") {
+        Some("pcd")
+    } else if head.starts_with(ZSTD_MAGIC) {
+        return Err(compressed("zstd"));
+    } else if head.starts_with(LZ4_MAGIC) {
+        return Err(compressed("lz4"));
+    } else {
+        None
+    };
+    Ok(match by_content {
+        Some(f) => f.to_owned(),
+        None => path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default(),
+    })
+}
+
+/// The error for a rosbag2 SQLite bag, which attn does not read yet.
+pub(crate) fn sqlite_bag(path: &Path) -> Error {
+    Error::Unsupported {
+        path: path.to_path_buf(),
+        reason: "a rosbag2 SQLite bag (.db3), which attn does not read yet; convert it to MCAP with \
+                 `ros2 bag convert` (storage_id: mcap)"
+            .to_owned(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn content_decides_before_the_extension() {
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, bytes: &[u8]| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, bytes).unwrap();
+            p
+        };
+        assert_eq!(format_of(&write("log.bin", b"\x89MCAP0\r\n\x01rest")).unwrap(), "mcap");
+        assert_eq!(format_of(&write("bag_0", b"SQLite format 3\0....")).unwrap(), "db3");
+        assert_eq!(format_of(&write("scan.dat", b"ply\nformat ascii 1.0\n")).unwrap(), "ply");
+        assert_eq!(format_of(&write("room.txt", b"# .PCD v0.7\n")).unwrap(), "pcd");
+        assert_eq!(format_of(&write("poses.CSV", b"timestamp_ns,x\n")).unwrap(), "csv");
+        assert_eq!(format_of(&write("empty.xyz", b"")).unwrap(), "xyz");
+        let err = format_of(&write("log.mcap.zst", &[0x28, 0xB5, 0x2F, 0xFD, 0])).unwrap_err().to_string();
+        assert!(err.contains("zstd -d"), "{err}");
+        assert!(format_of(&dir.path().join("missing.mcap")).is_err());
+    }
+}
