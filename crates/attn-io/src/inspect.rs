@@ -112,6 +112,15 @@ fn pose_report(log: &crate::poses::PoseLog) -> PoseReport {
 /// # Errors
 /// The readers' errors.
 pub fn inspect(path: &Path) -> Result<(Inspection, Report)> {
+    if path.is_dir() {
+        // a rosbag2 bag folder: its first storage file (the others hold the same topics)
+        let files = crate::sniff::bag_files(path)?;
+        let (inspection, mut report) = inspect(&files[0])?;
+        if files.len() > 1 {
+            report.note(&format!("a bag of {} split files; this describes the first", files.len()));
+        }
+        return Ok((inspection, report));
+    }
     let ext = crate::sniff::format_of(path)?;
     let mut report = Report::default();
     let inspection = match ext.as_str() {

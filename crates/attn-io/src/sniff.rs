@@ -48,6 +48,47 @@ pub fn format_of(path: &Path) -> Result<String> {
     })
 }
 
+/// The storage files of a rosbag2 bag folder (one with `metadata.yaml`, as `ros2 bag record`
+/// leaves it), in recording order: split files end in `_<n>` before the extension. MCAP storage
+/// only; SQLite storage is an error saying how to convert it.
+///
+/// # Errors
+/// [`Error::Unsupported`] for a folder without `metadata.yaml`, without storage files, or with
+/// SQLite storage; [`Error::Read`] when it cannot be listed.
+pub fn bag_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
+    if !dir.join("metadata.yaml").is_file() {
+        return Err(Error::Unsupported {
+            path: dir.to_path_buf(),
+            reason: "a folder that is not a rosbag2 bag (it has no metadata.yaml); give a file".to_owned(),
+        });
+    }
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(|e| Error::read(dir, e))? {
+        let path = entry.map_err(|e| Error::read(dir, e))?.path();
+        if !path.is_file() || path.file_name().is_some_and(|n| n == "metadata.yaml") {
+            continue;
+        }
+        match format_of(&path)?.as_str() {
+            "mcap" => files.push(path),
+            "db3" => return Err(sqlite_bag(&path)),
+            _ => {}
+        }
+    }
+    if files.is_empty() {
+        return Err(Error::Unsupported {
+            path: dir.to_path_buf(),
+            reason: "a rosbag2 bag folder without MCAP storage files".to_owned(),
+        });
+    }
+    // recording order: the split index `_<n>` before the extension, then the name
+    let split = |p: &Path| -> u64 {
+        let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+        stem.rsplit_once('_').and_then(|(_, n)| n.parse().ok()).unwrap_or(0)
+    };
+    files.sort_by(|a, b| split(a).cmp(&split(b)).then_with(|| a.cmp(b)));
+    Ok(files)
+}
+
 /// The error for a rosbag2 SQLite bag, which attn does not read yet.
 pub(crate) fn sqlite_bag(path: &Path) -> Error {
     Error::Unsupported {

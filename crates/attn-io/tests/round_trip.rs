@@ -39,6 +39,29 @@ fn mcap_pose_logs_round_trip() {
     }
 }
 
+/// A rosbag2 bag folder as `ros2 bag record` leaves it (metadata.yaml and split MCAP files,
+/// named `_0`, `_1`, … `_10`) reads as the poses of all its files, in time order.
+#[test]
+fn a_bag_folder_reads_as_its_split_files_together() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("rosbag2_2026_12_16");
+    std::fs::create_dir(&bag).unwrap();
+    std::fs::write(bag.join("metadata.yaml"), "rosbag2_bagfile_information:\n  storage_identifier: mcap\n").unwrap();
+    let poses = without_gaps(&turning_head(66));
+    for (k, part) in poses.chunks(6).enumerate() {
+        write_pose_stamped(&bag.join(format!("rosbag2_2026_12_16_{k}.mcap")), "/head", "world", part, 0).unwrap();
+    }
+    let log = read_poses(&bag, &PoseOptions::default()).unwrap().remove(0);
+    assert!(log.source.contains("11 split files"), "{}", log.source);
+    same_poses(&poses, &log.poses, 1e-5).unwrap();
+    // a folder that is not a bag, and a bag with SQLite storage, say what they are
+    let err = read_poses(dir.path(), &PoseOptions::default()).unwrap_err().to_string();
+    assert!(err.contains("no metadata.yaml"), "{err}");
+    std::fs::write(bag.join("rosbag2_2026_12_16_0.db3"), b"SQLite format 3\0").unwrap();
+    let err = read_poses(&bag, &PoseOptions::default()).unwrap_err().to_string();
+    assert!(err.contains("ros2 bag convert"), "{err}");
+}
+
 #[test]
 fn pose_tables_round_trip_with_their_gaps() {
     let dir = tempfile::tempdir().unwrap();

@@ -132,6 +132,9 @@ pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut
 /// The reader's errors; [`Error::Unsupported`] for an unknown extension; [`Error::Empty`] when no
 /// frame could be read.
 pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
+    if path.is_dir() {
+        return shift_times(vec![read_bag_folder(path, options)?], options.time_offset_ns, path);
+    }
     let ext = crate::sniff::format_of(path)?;
     let logs = match ext.as_str() {
         "mcap" => vec![crate::mcap::read_mcap_poses(path, options)?],
@@ -163,6 +166,28 @@ pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
         return Err(Error::Empty { path: path.to_path_buf(), what: "no frame could be read".into() });
     }
     shift_times(logs, options.time_offset_ns, path)
+}
+
+/// A rosbag2 bag folder: its split MCAP files read in recording order as one log.
+fn read_bag_folder(dir: &Path, options: &PoseOptions) -> Result<PoseLog> {
+    let files = crate::sniff::bag_files(dir)?;
+    let count = files.len();
+    let mut logs = files.iter().map(|f| crate::mcap::read_mcap_poses(f, options));
+    let mut log =
+        logs.next().unwrap_or_else(|| Err(Error::Empty { path: dir.to_path_buf(), what: "no file".into() }))?;
+    for next in logs {
+        let next = next?;
+        log.poses.extend(next.poses);
+        log.report.merge(next.report);
+    }
+    log.poses.sort_by_key(|p| p.timestamp_ns);
+    if count > 1 {
+        log.source = format!("{} ({count} split files of a rosbag2 bag)", log.source);
+    }
+    if log.poses.is_empty() {
+        return Err(Error::Empty { path: dir.to_path_buf(), what: "no frame could be read".into() });
+    }
+    Ok(log)
 }
 
 /// Adds `offset_ns` to every frame's time; a time that would fall before 0 or beyond u64 is an
