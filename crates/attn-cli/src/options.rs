@@ -65,7 +65,10 @@ fn parse_offset(text: &str) -> std::result::Result<i64, String> {
     }
     let whole: i64 = if whole.is_empty() { 0 } else { whole.parse().map_err(|_| bad())? };
     let fraction: i64 = format!("{fraction:0<9}").parse().map_err(|_| bad())?;
-    let ns = whole.checked_mul(1_000_000_000).and_then(|w| w.checked_add(fraction)).ok_or_else(bad)?;
+    let ns = whole
+        .checked_mul(1_000_000_000)
+        .and_then(|w| w.checked_add(fraction))
+        .ok_or_else(|| format!("`{text}`: the offset must lie within ±9.2e9 s"))?;
     Ok(if negative { -ns } else { ns })
 }
 

@@ -44,6 +44,7 @@ struct PoseKw {
     camera_pose: Option<String>,
     min_confidence: Option<f64>,
     face_id: Option<u32>,
+    time_offset: Option<f64>,
 }
 
 impl PoseKw {
@@ -56,6 +57,8 @@ impl PoseKw {
         a.opt("--camera-pose", self.camera_pose.as_ref());
         a.opt("--min-confidence", self.min_confidence);
         a.opt("--face-id", self.face_id);
+        // nine decimals: the CLI reads decimal seconds exactly, and rejects exponents
+        a.opt("--time-offset", self.time_offset.map(|s| format!("{s:.9}")));
     }
 }
 
@@ -74,9 +77,10 @@ fn one_log<T>(mut logs: Vec<T>, face_ids: impl Fn(&T) -> Option<u32>) -> PyResul
 /// metres, ``orientation`` (T, 4) float64 ``[x, y, z, w]``, ``valid`` (T,) bool; rows without a
 /// pose are NaN. The orientation is in attn's head frame (z forward, x right, y down), which is
 /// ``head_axes="optical"``: feed it back with ``update_many(..., head_axes="optical")``. Also
-/// ``head_axes`` (the source's convention), ``source`` and ``face_id``.
+/// ``head_axes`` (the source's convention), ``source`` and ``face_id``. ``time_offset``
+/// (seconds) is added to every frame's time, as ``attn run --time-offset``.
 #[pyfunction]
-#[pyo3(signature = (path, *, topic = None, frame = None, world_frame = None, time = None, head_axes = None, camera_pose = None, min_confidence = None, face_id = None))]
+#[pyo3(signature = (path, *, topic = None, frame = None, world_frame = None, time = None, head_axes = None, camera_pose = None, min_confidence = None, face_id = None, time_offset = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn read_poses<'py>(
     py: Python<'py>,
@@ -89,8 +93,9 @@ pub fn read_poses<'py>(
     camera_pose: Option<String>,
     min_confidence: Option<f64>,
     face_id: Option<u32>,
+    time_offset: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let kw = PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id };
+    let kw = PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset };
     let mut a = Argv::default();
     a.path("--poses", &path);
     kw.push(&mut a);
@@ -234,7 +239,7 @@ impl PyRunResult {
 /// With ``out`` (a folder), also writes what ``attn run`` writes there. Any other option of
 /// ``attn run --help`` goes in ``options``, e.g. ``options=["--envelope", "cone", "--paper"]``.
 #[pyfunction]
-#[pyo3(signature = (poses, scene, *, targets = None, train_seconds = None, model = None, paper = false, out = None, topic = None, frame = None, world_frame = None, time = None, head_axes = None, camera_pose = None, min_confidence = None, face_id = None, options = Vec::new()))]
+#[pyo3(signature = (poses, scene, *, targets = None, train_seconds = None, model = None, paper = false, out = None, topic = None, frame = None, world_frame = None, time = None, head_axes = None, camera_pose = None, min_confidence = None, face_id = None, time_offset = None, options = Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     py: Python<'_>,
@@ -253,9 +258,10 @@ pub fn run(
     camera_pose: Option<String>,
     min_confidence: Option<f64>,
     face_id: Option<u32>,
+    time_offset: Option<f64>,
     options: Vec<String>,
 ) -> PyResult<PyRunResult> {
-    let kw = PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id };
+    let kw = PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset };
     let mut a = Argv::default();
     a.path("--poses", &poses);
     a.path("--scene", &scene);

@@ -65,6 +65,18 @@ def test_read_poses_then_update_many_equals_the_runs_map(office: Path):
     np.testing.assert_allclose(amap.values(), r.attention_map, rtol=2e-5, atol=1e-6)
 
 
+def test_time_offset_shifts_every_frame_exactly(office: Path):
+    base = attn.read_poses(office / "poses.mcap")["timestamp_ns"]
+    later = attn.read_poses(office / "poses.mcap", time_offset=2.5)["timestamp_ns"]
+    earlier = attn.read_poses(office / "poses.mcap", time_offset=-0.000001)["timestamp_ns"]
+    assert (later - base == 2_500_000_000).all()
+    assert (base - earlier == 1_000).all()
+    with pytest.raises(attn.AttnError, match="outside the clock"):
+        attn.read_poses(office / "poses.mcap", time_offset=-2e9)
+    with pytest.raises(ValueError, match="within"):
+        attn.read_poses(office / "poses.mcap", time_offset=-1e10)
+
+
 def test_file_errors(tmp_path: Path):
     with pytest.raises(FileNotFoundError):
         attn.read_poses(tmp_path / "missing.mcap")

@@ -253,6 +253,7 @@ def read_poses(
     camera_pose: Optional[str] = None,
     min_confidence: Optional[float] = None,
     face_id: Optional[int] = None,
+    time_offset: Optional[float] = None,
 ) -> dict[str, Any]: ...
 def read_cloud(path: _Path) -> npt.NDArray[np.float32]: ...
 
@@ -296,6 +297,7 @@ def run(
     camera_pose: Optional[str] = None,
     min_confidence: Optional[float] = None,
     face_id: Optional[int] = None,
+    time_offset: Optional[float] = None,
     options: Sequence[str] = ...,
 ) -> RunResult: ...
 def num_threads() -> int: ...
