@@ -212,38 +212,28 @@ fn openface_and_tf_sessions_read_back() {
     let cam = of.join("camera.json");
     let o = attn(&["inspect", of.join("poses.csv").to_str().unwrap()]);
     assert!(o.status.success() && text(&o.stdout).contains("OpenFace"), "{}", text(&o.stdout));
+    let run = |out: &Path, extra: &[&str]| {
+        let (poses, scene, targets) = (of.join("poses.csv"), of.join("scene.ply"), of.join("targets.json"));
+        let mut args = vec!["run", "--poses", poses.to_str().unwrap(), "--camera-pose", cam.to_str().unwrap()];
+        args.extend(["--scene", scene.to_str().unwrap(), "--targets", targets.to_str().unwrap()]);
+        args.extend(["--train-seconds", "40", "--out", out.to_str().unwrap(), "--no-viz"]);
+        args.extend_from_slice(extra);
+        attn(&args)
+    };
+    let eval = |out: &Path, labels: &str, extra: &[&str]| {
+        let (track, labels) = (out.join("track.csv"), of.join(labels));
+        let mut args = vec!["eval", "--track", track.to_str().unwrap(), "--labels", labels.to_str().unwrap(), "--json"];
+        args.extend_from_slice(extra);
+        let o = attn(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
     let out = dir.path().join("of_out");
-    let o = attn(&[
-        "run",
-        "--poses",
-        of.join("poses.csv").to_str().unwrap(),
-        "--camera-pose",
-        cam.to_str().unwrap(),
-        "--scene",
-        of.join("scene.ply").to_str().unwrap(),
-        "--targets",
-        of.join("targets.json").to_str().unwrap(),
-        "--train-seconds",
-        "40",
-        "--out",
-        out.to_str().unwrap(),
-        "--no-viz",
-    ]);
+    let o = run(&out, &[]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     // the labels are on the CSV's clock (from 0): every labelled frame meets its track row, and
     // the track is right (measured κ 0.940 on valid poses)
-    let o = attn(&[
-        "eval",
-        "--track",
-        out.join("track.csv").to_str().unwrap(),
-        "--labels",
-        of.join("labels.csv").to_str().unwrap(),
-        "--skip-seconds",
-        "40",
-        "--json",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let e = eval(&out, "labels.csv", &["--skip-seconds", "40"]);
     eprintln!("OpenFace: κ {} on valid poses, {} of {} matched", e["kappa_valid"], e["matched"], e["frames"]);
     assert_eq!(e["matched"], e["frames"], "{e}");
     assert!(e["kappa_valid"].as_f64().unwrap() > 0.8, "{e}");
@@ -259,43 +249,13 @@ fn openface_and_tf_sessions_read_back() {
         })
         .collect();
     std::fs::write(of.join("labels_epoch.csv"), shifted).unwrap();
-    let run_offset = |offset: &str, out: &Path| {
-        attn(&[
-            "run",
-            "--poses",
-            of.join("poses.csv").to_str().unwrap(),
-            "--camera-pose",
-            cam.to_str().unwrap(),
-            "--scene",
-            of.join("scene.ply").to_str().unwrap(),
-            "--targets",
-            of.join("targets.json").to_str().unwrap(),
-            "--train-seconds",
-            "40",
-            "--time-offset",
-            offset,
-            "--out",
-            out.to_str().unwrap(),
-            "--no-viz",
-            "--no-gmm",
-        ])
-    };
     let shifted_out = dir.path().join("of_epoch");
-    let o = run_offset("1700000000.123456789", &shifted_out);
+    let o = run(&shifted_out, &["--time-offset", "1700000000.123456789", "--no-gmm"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let o = attn(&[
-        "eval",
-        "--track",
-        shifted_out.join("track.csv").to_str().unwrap(),
-        "--labels",
-        of.join("labels_epoch.csv").to_str().unwrap(),
-        "--json",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let e = eval(&shifted_out, "labels_epoch.csv", &[]);
     assert_eq!(e["matched"], e["frames"], "{e}");
     // an offset that moves frames before 0 is an error
-    let o = run_offset("-5", &dir.path().join("of_negative"));
+    let o = run(&dir.path().join("of_negative"), &["--time-offset", "-5", "--no-gmm"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o.stderr).contains("time offset of -5.000000000 s"), "{}", text(&o.stderr));
     let tf = dir.path().join("tf");

@@ -124,7 +124,6 @@ pub fn inspect(path: &Path) -> Result<(Inspection, Report)> {
     let ext = crate::sniff::format_of(path)?;
     let mut report = Report::default();
     let inspection = match ext.as_str() {
-        "db3" => return Err(crate::sniff::sqlite_bag(path)),
         "mcap" => {
             let c = contents(path, &mut report)?;
             let readable = readable_topics(&c.topics);

@@ -14,12 +14,14 @@ const SQLITE_MAGIC: &[u8] = b"SQLite format 3\0";
 const ZSTD_MAGIC: &[u8] = &[0x28, 0xB5, 0x2F, 0xFD];
 const LZ4_MAGIC: &[u8] = &[0x04, 0x22, 0x4D, 0x18];
 
-/// The format of `path` as a lower-case extension: `mcap`, `ply`, `pcd` or `db3` when the
-/// content says so, else the file's own extension (empty without one). A zstd or LZ4
-/// compressed file is an error that says how to decompress it.
+/// The format of `path` as a lower-case extension: `mcap`, `ply` or `pcd` when the content
+/// says so, else the file's own extension (empty without one). A rosbag2 SQLite bag, which attn
+/// does not read yet, is an error saying how to convert it; a zstd or LZ4 compressed file one
+/// saying how to decompress it.
 ///
 /// # Errors
-/// [`Error::Read`] when the file cannot be opened; [`Error::Unsupported`] for compressed files.
+/// [`Error::Read`] when the file cannot be opened; [`Error::Unsupported`] for SQLite and
+/// compressed files.
 pub fn format_of(path: &Path) -> Result<String> {
     let mut head = Vec::with_capacity(16);
     std::fs::File::open(path).and_then(|f| f.take(16).read_to_end(&mut head)).map_err(|e| Error::read(path, e))?;
@@ -30,7 +32,12 @@ pub fn format_of(path: &Path) -> Result<String> {
     let by_content = if head.starts_with(MCAP_MAGIC) {
         Some("mcap")
     } else if head.starts_with(SQLITE_MAGIC) {
-        Some("db3")
+        return Err(Error::Unsupported {
+            path: path.to_path_buf(),
+            reason: "a rosbag2 SQLite bag (.db3), which attn does not read yet; convert it to MCAP with \
+                     `ros2 bag convert` (storage_id: mcap)"
+                .to_owned(),
+        });
     } else if head.starts_with(b"ply\n") || head.starts_with(b"ply\r\n") {
         Some("ply")
     } else if head.starts_with(b"# .PCD") {
@@ -68,10 +75,9 @@ pub fn bag_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
         if !path.is_file() || path.file_name().is_some_and(|n| n == "metadata.yaml") {
             continue;
         }
-        match format_of(&path)?.as_str() {
-            "mcap" => files.push(path),
-            "db3" => return Err(sqlite_bag(&path)),
-            _ => {}
+        // SQLite storage is format_of's error
+        if format_of(&path)? == "mcap" {
+            files.push(path);
         }
     }
     if files.is_empty() {
@@ -89,16 +95,6 @@ pub fn bag_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     Ok(files)
 }
 
-/// The error for a rosbag2 SQLite bag, which attn does not read yet.
-pub(crate) fn sqlite_bag(path: &Path) -> Error {
-    Error::Unsupported {
-        path: path.to_path_buf(),
-        reason: "a rosbag2 SQLite bag (.db3), which attn does not read yet; convert it to MCAP with \
-                 `ros2 bag convert` (storage_id: mcap)"
-            .to_owned(),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,7 +108,8 @@ mod tests {
             p
         };
         assert_eq!(format_of(&write("log.bin", b"\x89MCAP0\r\n\x01rest")).unwrap(), "mcap");
-        assert_eq!(format_of(&write("bag_0", b"SQLite format 3\0....")).unwrap(), "db3");
+        let err = format_of(&write("bag_0", b"SQLite format 3\0....")).unwrap_err().to_string();
+        assert!(err.contains("rosbag2 SQLite bag") && err.contains("ros2 bag convert"), "{err}");
         assert_eq!(format_of(&write("scan.dat", b"ply\nformat ascii 1.0\n")).unwrap(), "ply");
         assert_eq!(format_of(&write("room.txt", b"# .PCD v0.7\n")).unwrap(), "pcd");
         assert_eq!(format_of(&write("poses.CSV", b"timestamp_ns,x\n")).unwrap(), "csv");

@@ -269,7 +269,7 @@ impl HeadEyeModel {
             }
         }
         let mut scratch = new_scratch();
-        let mut objective = |m: &HeadEyeModel| objective(m, &mut scratch);
+        let mut score = |m: &HeadEyeModel| objective(m, &mut scratch);
         // then a pattern search about the best grid point, halving the steps
         let (mut gain_step, mut degree_step) = (0.05, 2.5);
         for _ in 0..4 {
@@ -296,7 +296,7 @@ impl HeadEyeModel {
                     HeadEyeModel { yaw_offset_deg: (m.yaw_offset_deg - degree_step).max(-MAX_YAW_OFFSET_DEG), ..m },
                 ];
                 for m in moves {
-                    let o = objective(&m);
+                    let o = score(&m);
                     if o > best.0 + 1e-9 {
                         best = (o, m);
                         improved = true;
@@ -408,6 +408,7 @@ fn fixation_likelihood(
         }
     }
     let Scratch { residuals, posterior, weights, totals } = scratch;
+    let (gy2, gp2) = (m.gain_yaw.powi(2), m.gain_pitch.powi(2));
     weights.fill(1.0 / (n + 1) as f64);
     let mut s2 = 3f64.to_radians().powi(2);
     let mut log_likelihood = 0.0;
@@ -418,7 +419,7 @@ fn fixation_likelihood(
         for ((res, seen), bg) in residuals.chunks_exact(n).zip(seen.chunks_exact(n)).zip(background) {
             for (j, (&(dy, dp), t)) in res.iter().zip(seen).enumerate() {
                 let spread = t.radius * t.radius / 4.0;
-                let (vy, vp) = (s2 + m.gain_yaw.powi(2) * spread, s2 + m.gain_pitch.powi(2) * spread);
+                let (vy, vp) = (s2 + gy2 * spread, s2 + gp2 * spread);
                 posterior[j] = weights[j] * gaussian_2d(dy, dp, vy, vp);
             }
             posterior[n] = weights[n] * bg;
@@ -429,8 +430,8 @@ fn fixation_likelihood(
                 totals[j] += w;
                 if j < n {
                     // σ_h's update, the targets' own spread taken out
-                    let ((dy, dp), spread) = (res[j], seen[j].radius.powi(2) / 4.0);
-                    squares += w * (dy * dy + dp * dp - (m.gain_yaw.powi(2) + m.gain_pitch.powi(2)) * spread);
+                    let ((dy, dp), spread) = (res[j], seen[j].radius * seen[j].radius / 4.0);
+                    squares += w * (dy * dy + dp * dp - (gy2 + gp2) * spread);
                     count += 2.0 * w;
                 }
             }
@@ -467,33 +468,46 @@ mod tests {
         assert!((g.z.asin().to_degrees() + 10.0).abs() < 1e-9);
     }
 
+    const EYE: Vector3<f64> = Vector3::new(0.0, 0.0, 1.2);
+
+    /// The unit direction of yaw and pitch (degrees) about +z, yaw 0 along +y.
+    fn dir(yaw: f64, pitch: f64) -> Vector3<f64> {
+        let (y, p) = (yaw.to_radians(), pitch.to_radians());
+        Vector3::new(-y.sin() * p.cos(), y.cos() * p.cos(), p.sin())
+    }
+
+    /// A sphere of `radius` at `distance` from the eye in the direction (`yaw`, `pitch`).
+    fn sphere(name: String, (yaw, pitch): (f64, f64), distance: f64, radius: f64) -> NamedTarget {
+        let center = (EYE + dir(yaw, pitch) * distance).into();
+        NamedTarget { name, shape: crate::TargetShape::Sphere { center, radius }, action: None }
+    }
+
+    /// `frames` head poses at 30 Hz from [`EYE`] fixating `fixations` (yaw and pitch, degrees) in
+    /// turn, `per` frames each, stepping `stride` through the list; the head makes `gains` of each
+    /// shift from straight ahead (+y). Also where the eyes looked, per frame.
+    fn fixating(
+        fixations: &[(f64, f64)],
+        frames: u64,
+        (per, stride): (usize, usize),
+        gains: (f64, f64),
+    ) -> (Vec<HeadPose>, Vec<Vector3<f64>>) {
+        let e = EYE.cast::<f32>();
+        (0..frames)
+            .map(|k| {
+                let (yaw, pitch) = fixations[(k as usize / per * stride) % fixations.len()];
+                let head = dir(gains.0 * yaw, gains.1 * pitch).cast::<f32>();
+                let iso = crate::look_at(e, e + head, crate::math::Vec3::z()).unwrap();
+                (HeadPose::new(k * 33_333_333, iso), dir(yaw, pitch))
+            })
+            .unzip()
+    }
+
     /// A seated person looking at five small targets in turn, the head making `gains` of each
     /// shift from straight ahead (+y).
     fn undershooting_session(gains: (f64, f64)) -> (Vec<HeadPose>, Vec<NamedTarget>, Vec<Vector3<f64>>) {
-        let eye = Vector3::new(0.0, 0.0, 1.2);
         let angles = [(-30.0, -10.0), (-15.0, 5.0), (0.0, -20.0), (15.0, 0.0), (30.0, -12.0)];
-        let dir = |yaw: f64, pitch: f64| {
-            let (y, p) = (f64::to_radians(yaw), f64::to_radians(pitch));
-            Vector3::new(-y.sin() * p.cos(), y.cos() * p.cos(), p.sin())
-        };
-        let targets: Vec<NamedTarget> = angles
-            .iter()
-            .enumerate()
-            .map(|(j, &(yaw, pitch))| NamedTarget {
-                name: format!("t{j}"),
-                shape: crate::TargetShape::Sphere { center: (eye + dir(yaw, pitch)).into(), radius: 0.03 },
-                action: None,
-            })
-            .collect();
-        let (mut poses, mut truth) = (Vec::new(), Vec::new());
-        for k in 0..600u64 {
-            let (yaw, pitch) = angles[(k as usize / 20 * 3) % 5];
-            let head = dir(gains.0 * yaw, gains.1 * pitch);
-            let e = eye.cast::<f32>();
-            let iso = crate::look_at(e, e + head.cast::<f32>(), crate::math::Vec3::z()).unwrap();
-            poses.push(HeadPose::new(k * 33_333_333, iso));
-            truth.push(dir(yaw, pitch));
-        }
+        let targets = angles.iter().enumerate().map(|(j, &a)| sphere(format!("t{j}"), a, 1.0, 0.03)).collect();
+        let (poses, truth) = fixating(&angles, 600, (20, 3), gains);
         (poses, targets, truth)
     }
 
@@ -527,37 +541,13 @@ mod tests {
         // a 56 cm sphere 0.6 m ahead and below (about 50° across) beside four small targets
         // 2 m away: rotating every line of sight onto the large one lands the eyes "on a
         // target" in most frames, but explains the head's directions worse than the true model
-        let eye = Vector3::new(0.0, 0.0, 1.2);
-        let dir = |yaw: f64, pitch: f64| {
-            let (y, p) = (f64::to_radians(yaw), f64::to_radians(pitch));
-            Vector3::new(-y.sin() * p.cos(), y.cos() * p.cos(), p.sin())
-        };
         let small = [(-35.0, 5.0), (-12.0, 15.0), (14.0, 8.0), (38.0, -5.0)];
-        let mut targets: Vec<NamedTarget> = small
-            .iter()
-            .enumerate()
-            .map(|(j, &(yaw, pitch))| NamedTarget {
-                name: format!("small{j}"),
-                shape: crate::TargetShape::Sphere { center: (eye + dir(yaw, pitch) * 2.0).into(), radius: 0.04 },
-                action: None,
-            })
-            .collect();
-        targets.push(NamedTarget {
-            name: "large".into(),
-            shape: crate::TargetShape::Sphere { center: (eye + dir(0.0, -30.0) * 0.6).into(), radius: 0.28 },
-            action: None,
-        });
+        let mut targets: Vec<NamedTarget> =
+            small.iter().enumerate().map(|(j, &a)| sphere(format!("small{j}"), a, 2.0, 0.04)).collect();
+        targets.push(sphere("large".into(), (0.0, -30.0), 0.6, 0.28));
         let fixations = [small[0], small[1], (0.0, -30.0), small[2], small[3], (0.0, -30.0)];
         let gains = (0.7, 0.6);
-        let (mut poses, mut truth) = (Vec::new(), Vec::new());
-        for k in 0..900u64 {
-            let (yaw, pitch) = fixations[(k as usize / 25 * 5) % fixations.len()];
-            let head = dir(gains.0 * yaw, gains.1 * pitch);
-            let e = eye.cast::<f32>();
-            let iso = crate::look_at(e, e + head.cast::<f32>(), crate::math::Vec3::z()).unwrap();
-            poses.push(HeadPose::new(k * 33_333_333, iso));
-            truth.push(dir(yaw, pitch));
-        }
+        let (poses, truth) = fixating(&fixations, 900, (25, 5), gains);
         let m = HeadEyeModel::calibrate(&poses, &targets);
         assert!((m.gain_yaw - gains.0).abs() <= 0.1, "{m:?}");
         assert!((m.gain_pitch - gains.1).abs() <= 0.15, "{m:?}");

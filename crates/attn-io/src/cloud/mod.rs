@@ -62,7 +62,6 @@ pub fn read_cloud(path: &Path) -> Result<Cloud> {
         "pcd" => pcd::read_pcd(path)?,
         "xyz" | "txt" | "pts" => xyz::read_xyz(path)?,
         "mcap" => mcap_cloud::read_mcap_cloud(path)?,
-        "db3" => return Err(crate::sniff::sqlite_bag(path)),
         _ => {
             return Err(Error::Unsupported {
                 path: path.to_path_buf(),

@@ -124,7 +124,9 @@ pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut
         .collect()
 }
 
-/// Reads head poses from a file (see the [module docs](self)).
+/// Reads head poses from a file, or from a rosbag2 bag folder (`metadata.yaml` and split MCAP
+/// files, read as one log); the format is taken from the content first (see the
+/// [module docs](self) and [`crate::sniff`]).
 ///
 /// Returns one log per person: several only for an OpenFace CSV that tracks several faces.
 ///
@@ -132,13 +134,18 @@ pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut
 /// The reader's errors; [`Error::Unsupported`] for an unknown extension; [`Error::Empty`] when no
 /// frame could be read.
 pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
-    if path.is_dir() {
-        return shift_times(vec![read_bag_folder(path, options)?], options.time_offset_ns, path);
+    let logs = if path.is_dir() { vec![read_bag_folder(path, options)?] } else { read_file(path, options)? };
+    if logs.iter().all(|l| l.poses.is_empty()) {
+        return Err(Error::Empty { path: path.to_path_buf(), what: "no frame could be read".into() });
     }
+    shift_times(logs, options.time_offset_ns, path)
+}
+
+/// One pose file, by its format.
+fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     let ext = crate::sniff::format_of(path)?;
-    let logs = match ext.as_str() {
+    Ok(match ext.as_str() {
         "mcap" => vec![crate::mcap::read_mcap_poses(path, options)?],
-        "db3" => return Err(crate::sniff::sqlite_bag(path)),
         "csv" => {
             let header = first_line(path)?;
             if header.contains("pose_Tx") {
@@ -161,31 +168,21 @@ pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
                 reason: format!("unknown pose file extension `.{ext}` (expected .mcap, .csv, .jsonl)"),
             });
         }
-    };
-    if logs.iter().all(|l| l.poses.is_empty()) {
-        return Err(Error::Empty { path: path.to_path_buf(), what: "no frame could be read".into() });
-    }
-    shift_times(logs, options.time_offset_ns, path)
+    })
 }
 
 /// A rosbag2 bag folder: its split MCAP files read in recording order as one log.
 fn read_bag_folder(dir: &Path, options: &PoseOptions) -> Result<PoseLog> {
     let files = crate::sniff::bag_files(dir)?;
-    let count = files.len();
-    let mut logs = files.iter().map(|f| crate::mcap::read_mcap_poses(f, options));
-    let mut log =
-        logs.next().unwrap_or_else(|| Err(Error::Empty { path: dir.to_path_buf(), what: "no file".into() }))?;
-    for next in logs {
-        let next = next?;
+    let mut log = crate::mcap::read_mcap_poses(&files[0], options)?;
+    for file in &files[1..] {
+        let next = crate::mcap::read_mcap_poses(file, options)?;
         log.poses.extend(next.poses);
         log.report.merge(next.report);
     }
     log.poses.sort_by_key(|p| p.timestamp_ns);
-    if count > 1 {
-        log.source = format!("{} ({count} split files of a rosbag2 bag)", log.source);
-    }
-    if log.poses.is_empty() {
-        return Err(Error::Empty { path: dir.to_path_buf(), what: "no frame could be read".into() });
+    if files.len() > 1 {
+        log.source = format!("{} ({} split files of a rosbag2 bag)", log.source, files.len());
     }
     Ok(log)
 }
