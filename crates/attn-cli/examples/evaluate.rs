@@ -18,7 +18,7 @@
 //!
 //! κ is over frames with a trustworthy pose, after the 60 s training window, as `attn eval`
 //! scores. Each configuration is a set of `attn run` options turned into parameters by the CLI's
-//! own code (`attn_cli::options::pipeline_from_args`). DIR/runs.csv has one row per run with the
+//! own code (`attn_cli::options::run_options_from_args`, then `RunOptions::build`). DIR/runs.csv has one row per run with the
 //! draw's conditions, for the sensitivity plots.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stdout, clippy::print_stderr)]
 
@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use attn_cli::commands::eval::mean_displacement;
-use attn_cli::options::pipeline_from_args;
+use attn_cli::options::run_options_from_args;
 use attn_core::eval::{Label, Predicted, evaluate};
 use attn_core::{HeadPose, NamedTarget, PointCloud, Start, run_protocol};
 use attn_sim::{Conditions, Preset, SimParams, simulate};
@@ -120,7 +120,7 @@ fn vr_cases(root: &Path) -> Vec<Case> {
     dirs.sort();
     dirs.iter()
         .map(|d| {
-            let poses = attn_cli::read_pose_logs(&["--poses".into(), d.join("poses.csv").display().to_string()])
+            let poses = attn_io::poses::read_poses(&d.join("poses.csv"), &attn_io::poses::PoseOptions::default())
                 .unwrap()
                 .remove(0)
                 .poses;
@@ -181,7 +181,7 @@ fn run(case: &Case, config: &Config, fast: bool) -> Option<Score> {
     } else {
         let cloud = Arc::new(PointCloud::new(&case.points).ok()?);
         let flags: Vec<&str> = config.flags.iter().map(String::as_str).collect();
-        let mut pipe = pipeline_from_args(&flags, config.paper, cloud.bounds()).unwrap();
+        let mut pipe = run_options_from_args(&flags, config.paper).unwrap().build(cloud.bounds()).unwrap();
         pipe.protocol.tracker.parallel = false;
         if fast {
             // with named targets, sight evidence does not use the GMM: the track is the same
@@ -348,7 +348,7 @@ fn main() {
     let chosen = &configs[best.1];
     let params = |flags: &[String], paper| {
         let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
-        format!("{:?}", pipeline_from_args(&flags, paper, ([0.0; 3], [1.0; 3])).unwrap())
+        run_options_from_args(&flags, paper).unwrap()
     };
     let same = params(&chosen.flags, false) == params(&[], false);
     let mut report = report_configs();

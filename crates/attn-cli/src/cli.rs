@@ -55,6 +55,15 @@ pub enum TrackFormat {
     Jsonl,
 }
 
+impl From<TrackFormat> for attn_io::pipeline::TrackFormat {
+    fn from(f: TrackFormat) -> Self {
+        match f {
+            TrackFormat::Csv => attn_io::pipeline::TrackFormat::Csv,
+            TrackFormat::Jsonl => attn_io::pipeline::TrackFormat::Jsonl,
+        }
+    }
+}
+
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Simulate an office session, run the pipeline on it and compare with the truth.
@@ -236,8 +245,8 @@ pub struct InspectArgs {
 pub struct SimulateArgs {
     /// The scenario: office (seated at a desk), search (walking a room with bottles) or family
     /// (each seed draws its scene and person from ranges; conditions.json records the draw).
-    #[arg(long, default_value = "office")]
-    pub preset: String,
+    #[arg(long, value_enum, default_value_t = PresetArg::Office)]
+    pub preset: PresetArg,
     /// The seed: varies the layout, the visit order and the durations.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -251,14 +260,37 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub tf: bool,
     /// Pose file format: mcap (ROS 2) or openface (CSV as OpenFace writes it, plus camera.json).
-    #[arg(long, default_value = "mcap")]
-    pub format: String,
+    #[arg(long, value_enum, default_value_t = PoseFormat::Mcap)]
+    pub format: PoseFormat,
     /// A perfect head tracker: no noise, dropouts, glitches or head–eye decoupling.
     #[arg(long)]
     pub ideal: bool,
     /// Where to write.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum PresetArg {
+    Office,
+    Search,
+    Family,
+}
+
+impl From<PresetArg> for attn_sim::Preset {
+    fn from(p: PresetArg) -> Self {
+        match p {
+            PresetArg::Office => attn_sim::Preset::Office,
+            PresetArg::Search => attn_sim::Preset::Search,
+            PresetArg::Family => attn_sim::Preset::Family,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum PoseFormat {
+    Mcap,
+    Openface,
 }
 
 #[derive(Debug, clap::Args)]

@@ -47,11 +47,10 @@ pub mod load {
     use std::path::Path;
     use std::sync::Arc;
 
-    use anyhow::{Context, Result, bail};
+    use anyhow::Result;
     use attn_core::PointCloud;
-    use attn_io::Report;
-    use attn_io::cloud::{Cloud, read_cloud};
-    use attn_io::poses::{PoseLog, read_poses};
+    use attn_io::cloud::Cloud;
+    use attn_io::poses::PoseLog;
 
     use crate::context::Ctx;
     use crate::options::PoseArgs;
@@ -59,49 +58,11 @@ pub mod load {
     /// Reads the pose log(s), keeping one face if asked.
     pub fn poses(ctx: &Ctx, args: &PoseArgs) -> Result<Vec<PoseLog>> {
         let options = args.options()?;
-        let mut logs = read_poses(&args.poses, &options)
-            .with_context(|| format!("reading poses from {}", args.poses.display()))?;
-        if let Some(id) = args.face_id {
-            logs.retain(|l| l.face_id == Some(id));
-            if logs.is_empty() {
-                bail!("no face {id} in {}", args.poses.display());
-            }
-        }
-        for l in &logs {
-            ctx.note(format!(
-                "poses: {} frames ({} with a pose) from {} [{} axes]",
-                l.poses.len(),
-                l.with_pose(),
-                l.source,
-                l.head_axes
-            ));
-            if l.report.lost_data() || !l.report.notes.is_empty() {
-                ctx.note(format!("poses: {}", l.report));
-            }
-        }
-        Ok(logs)
+        Ok(attn_io::pipeline::read_pose_logs(&args.poses, &options, &mut crate::context::Progress::new(ctx, ""))?)
     }
 
     /// Reads the scene and indexes it.
     pub fn scene(ctx: &Ctx, path: &Path) -> Result<(Cloud, Arc<PointCloud>)> {
-        let cloud = read_cloud(path).with_context(|| format!("reading the scene {}", path.display()))?;
-        let index = PointCloud::new(&cloud.points).with_context(|| format!("indexing the scene {}", path.display()))?;
-        ctx.note(format!(
-            "scene: {} points ({} finite) from {} [{}]",
-            cloud.points.len(),
-            index.len(),
-            path.display(),
-            cloud.format
-        ));
-        Ok((cloud, Arc::new(index)))
-    }
-
-    /// Merges the reports of what was read.
-    pub fn merged(reports: &[&Report]) -> Report {
-        let mut all = Report::default();
-        for r in reports {
-            all.merge((*r).clone());
-        }
-        all
+        Ok(attn_io::pipeline::read_scene(path, &mut crate::context::Progress::new(ctx, ""))?)
     }
 }

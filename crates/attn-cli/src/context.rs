@@ -57,6 +57,36 @@ impl Ctx {
     }
 }
 
+/// Notes and a progress bar for the library's long calls ([`attn_io::pipeline::Observer`]).
+#[derive(Debug)]
+pub struct Progress<'a> {
+    ctx: &'a Ctx,
+    bar: indicatif::ProgressBar,
+}
+
+impl<'a> Progress<'a> {
+    /// A bar labelled `what`, drawn once the first progress arrives.
+    pub fn new(ctx: &'a Ctx, what: &str) -> Self {
+        Progress { ctx, bar: ctx.bar(0, what) }
+    }
+
+    /// Clears the bar.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl attn_io::pipeline::Observer for Progress<'_> {
+    fn note(&mut self, text: &str) {
+        self.bar.suspend(|| self.ctx.note(text));
+    }
+
+    fn progress(&mut self, done: usize, total: usize) {
+        self.bar.set_length(total as u64);
+        self.bar.set_position(done as u64);
+    }
+}
+
 /// Logging on stderr: warnings by default, `-v` info, `-vv` debug, `-vvv` trace, `-q` errors.
 pub fn init_logging(g: &GlobalArgs) {
     let level = if g.quiet {

@@ -1,16 +1,15 @@
 //! Option groups shared by the commands, and their conversion to the core's parameters.
 //!
-//! The defaults here are attn's defaults (chosen by evaluation, docs/evaluation.md); `--paper`
-//! switches to Veronese et al.'s configuration.
+//! Each group sets its part of the library's [`RunOptions`], whose defaults (chosen by
+//! evaluation, docs/evaluation.md) are the flags' defaults; `--paper` is
+//! [`RunOptions::paper`]. Values out of range are usage errors (exit 2) with clap's message.
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use attn_core::gmm::WeightModel;
-use attn_core::{
-    Accumulation, Components, Envelope, Evidence, FovParams, GmmParams, HeadAxes, HmmParams, Kernel, MapParams,
-    OcclusionParams, ProtocolParams, Refit, TrackerParams,
-};
+use attn_core::pipeline::{EnvelopeShape, KernelShape, RunOptions, defaults};
+use attn_core::{Accumulation, Evidence, FovParams, GmmParams, HeadAxes, OcclusionParams};
 use attn_io::poses::{PoseOptions, TimeSource};
 use clap::{Args, ValueEnum};
 
@@ -116,6 +115,7 @@ impl PoseArgs {
             camera_pose,
             min_confidence: self.min_confidence,
             time_offset_ns: self.time_offset.unwrap_or(0),
+            face_id: self.face_id,
             ..PoseOptions::default()
         })
     }
@@ -135,6 +135,25 @@ pub enum KernelArg {
     Taper,
 }
 
+/// A value parser: a finite number in `range`, else clap's usage error (exit 2) with `what`.
+fn number_in(range: std::ops::RangeInclusive<f64>, what: &'static str) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |text| match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && range.contains(&v) => Ok(v),
+        _ => Err(format!("`{text}`: expected {what}")),
+    }
+}
+
+/// `--k-range MIN-MAX`: two component counts, MIN ≤ MAX.
+fn parse_k_range(text: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("`{text}`: expected MIN-MAX with 1 ≤ MIN ≤ MAX ≤ 32, for example 2-8");
+    let (a, b) = text.split_once(['-', ':']).ok_or_else(bad)?;
+    let (min, max) = (a.trim().parse::<usize>().map_err(|_| bad())?, b.trim().parse::<usize>().map_err(|_| bad())?);
+    if min == 0 || min > max || max > 32 {
+        return Err(bad());
+    }
+    Ok((min, max))
+}
+
 /// The field of view.
 #[derive(Debug, Clone, Args)]
 pub struct FovArgs {
@@ -142,13 +161,13 @@ pub struct FovArgs {
     #[arg(long, value_enum, default_value_t = EnvelopeArg::Pyramid)]
     pub envelope: EnvelopeArg,
     /// Full aperture in degrees (horizontal for the pyramid).
-    #[arg(long, default_value_t = 60.0, value_name = "DEG")]
+    #[arg(long, default_value_t = defaults::APERTURE_DEG, value_name = "DEG")]
     pub aperture_deg: f64,
     /// Pyramid: vertical aperture in degrees [default: --aperture-deg].
     #[arg(long, value_name = "DEG")]
     pub aperture_v_deg: Option<f64>,
     /// Cylinder radius, metres.
-    #[arg(long, default_value_t = 0.15, value_name = "M")]
+    #[arg(long, default_value_t = defaults::RADIUS, value_name = "M")]
     pub radius: f64,
     /// How attention spreads over the envelope.
     #[arg(long, value_enum, default_value_t = KernelArg::Gaussian)]
@@ -157,43 +176,47 @@ pub struct FovArgs {
     #[arg(long)]
     pub tau: Option<f64>,
     /// Near plane, metres.
-    #[arg(long, default_value_t = 0.05, value_name = "M")]
+    #[arg(long, default_value_t = FovParams::DEFAULT_NEAR, value_name = "M")]
     pub near: f64,
     /// Far plane, metres.
-    #[arg(long, default_value_t = 5.0, value_name = "M")]
+    #[arg(long, default_value_t = FovParams::DEFAULT_FAR, value_name = "M")]
     pub far: f64,
     /// Points hidden behind a nearer surface get no attention (a depth buffer; about twice the cost).
     #[arg(long)]
     pub occlusion: bool,
     /// Occlusion: depth-buffer cells per side.
-    #[arg(long, default_value_t = 128, value_name = "N", requires = "occlusion")]
+    #[arg(long, default_value_t = defaults::OCCLUSION_RESOLUTION, value_name = "N", requires = "occlusion")]
     pub occlusion_resolution: u32,
 }
 
 impl FovArgs {
-    /// The field of view with attn's defaults.
-    pub fn params(&self) -> Result<FovParams> {
-        self.params_for(false)
+    /// Sets the field-of-view options.
+    pub fn apply(&self, o: &mut RunOptions) {
+        o.envelope = match self.envelope {
+            EnvelopeArg::Pyramid => EnvelopeShape::Pyramid,
+            EnvelopeArg::Cone => EnvelopeShape::Cone,
+            EnvelopeArg::Cylinder => EnvelopeShape::Cylinder,
+        };
+        o.aperture_deg = self.aperture_deg;
+        o.aperture_v_deg = self.aperture_v_deg;
+        o.radius = self.radius;
+        o.kernel = match self.kernel {
+            KernelArg::Gaussian => KernelShape::Gaussian,
+            KernelArg::Uniform => KernelShape::Uniform,
+            KernelArg::Taper => KernelShape::Taper,
+        };
+        o.tau = self.tau;
+        o.near = self.near;
+        o.far = self.far;
+        o.occlusion = self.occlusion;
+        o.occlusion_resolution = self.occlusion_resolution;
     }
 
-    /// The field of view; `paper` makes the paper's τ the default.
-    pub fn params_for(&self, paper: bool) -> Result<FovParams> {
-        let tau = self.tau.unwrap_or(if paper { Kernel::DEFAULT_TAU } else { defaults::TAU });
-        let envelope = match self.envelope {
-            EnvelopeArg::Pyramid => {
-                Envelope::pyramid_deg(self.aperture_deg, self.aperture_v_deg.unwrap_or(self.aperture_deg))
-            }
-            EnvelopeArg::Cone => Envelope::cone_deg(self.aperture_deg),
-            EnvelopeArg::Cylinder => Envelope::cylinder(self.radius),
-        };
-        let kernel = match self.kernel {
-            KernelArg::Gaussian => Kernel::Gaussian { tau },
-            KernelArg::Uniform => Kernel::Uniform,
-            KernelArg::Taper => Kernel::Taper,
-        };
-        let p = FovParams::new(envelope).kernel(kernel).near(self.near).far(self.far);
-        p.check().context("checking the field of view")?;
-        Ok(p)
+    /// The field of view with attn's defaults for what is not given.
+    pub fn params(&self) -> Result<FovParams> {
+        let mut o = RunOptions::default();
+        self.apply(&mut o);
+        o.fov().context("checking the field of view")
     }
 
     pub fn occlusion(&self) -> Option<OcclusionParams> {
@@ -246,11 +269,11 @@ pub enum WeightModelArg {
 #[derive(Debug, Clone, Args)]
 pub struct GmmArgs {
     /// Exactly K components (default: choose K by BIC over --k-range).
-    #[arg(long, value_name = "K", conflicts_with = "k_range")]
-    pub k: Option<usize>,
-    /// The range of K tried by BIC, `MIN-MAX`.
-    #[arg(long, value_name = "MIN-MAX", default_value = defaults::K_RANGE)]
-    pub k_range: String,
+    #[arg(long, value_name = "K", conflicts_with = "k_range", value_parser = clap::value_parser!(u32).range(1..=32))]
+    pub k: Option<u32>,
+    /// The range of K tried by BIC, `MIN-MAX` [default: 2-12; 2-8 with --paper].
+    #[arg(long, value_name = "MIN-MAX", value_parser = parse_k_range)]
+    pub k_range: Option<(usize, usize)>,
     /// How attention weights enter the mixture.
     #[arg(long, value_enum, default_value_t = WeightModelArg::Repeated)]
     pub weight_model: WeightModelArg,
@@ -258,43 +281,34 @@ pub struct GmmArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Initialisations per K; the best fit is kept.
-    #[arg(long, default_value_t = 1, value_name = "N")]
-    pub n_init: usize,
+    #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub n_init: u32,
     /// Add a uniform background component over the scene's bounding box.
     #[arg(long)]
     pub background: bool,
 }
 
 impl GmmArgs {
-    pub fn params(&self, bounds: ([f32; 3], [f32; 3])) -> Result<GmmParams> {
-        let components = match self.k {
-            Some(k) => Components::Fixed(k),
-            None => {
-                let (a, b) = self
-                    .k_range
-                    .split_once(['-', ':'])
-                    .with_context(|| format!("--k-range `{}`: expected MIN-MAX, for example 2-8", self.k_range))?;
-                let (min, max) = (a.trim().parse::<usize>(), b.trim().parse::<usize>());
-                let (Ok(min), Ok(max)) = (min, max) else {
-                    bail!("--k-range `{}`: expected MIN-MAX, for example 2-8", self.k_range)
-                };
-                Components::Bic { min, max }
-            }
-        };
-        let mut p = GmmParams::new(components)
-            .weight_model(match self.weight_model {
-                WeightModelArg::Repeated => WeightModel::Repeated,
-                WeightModelArg::Grouped => WeightModel::Grouped,
-            })
-            .seed(self.seed)
-            .n_init(self.n_init);
-        if self.background {
-            let pad = 0.01;
-            let (lo, hi) = bounds;
-            p = p.background(lo.map(|v| f64::from(v) - pad), hi.map(|v| f64::from(v) + pad));
+    /// Sets the mixture's options.
+    pub fn apply(&self, o: &mut RunOptions) {
+        o.k = self.k.map(|k| k as usize);
+        if let Some(range) = self.k_range {
+            o.k_range = range;
         }
-        p.check().context("checking the GMM options")?;
-        Ok(p)
+        o.weight_model = match self.weight_model {
+            WeightModelArg::Repeated => WeightModel::Repeated,
+            WeightModelArg::Grouped => WeightModel::Grouped,
+        };
+        o.seed = self.seed;
+        o.n_init = self.n_init as usize;
+        o.background = self.background;
+    }
+
+    /// The mixture's parameters over a scene with these bounds.
+    pub fn params(&self, bounds: ([f32; 3], [f32; 3])) -> Result<GmmParams> {
+        let mut o = RunOptions::default();
+        self.apply(&mut o);
+        o.gmm(bounds).context("checking the GMM options")
     }
 }
 
@@ -311,27 +325,42 @@ pub enum EvidenceArg {
     Sight,
 }
 
+impl From<Evidence> for EvidenceArg {
+    fn from(e: Evidence) -> Self {
+        match e {
+            Evidence::Raw => EvidenceArg::Raw,
+            Evidence::Normalized => EvidenceArg::Normalized,
+            Evidence::Vote => EvidenceArg::Vote,
+            Evidence::Sight => EvidenceArg::Sight,
+        }
+    }
+}
+
 /// The per-frame tracker and the protocol.
 #[derive(Debug, Clone, Args)]
 pub struct TrackArgs {
     /// How a frame's attention becomes evidence for each target.
-    #[arg(long, value_enum, default_value_t = defaults::EVIDENCE)]
+    #[arg(long, value_enum, default_value_t = EvidenceArg::from(defaults::EVIDENCE))]
     pub evidence: EvidenceArg,
     /// Smooth the target over time with a sticky HMM (suppresses brief glances).
     #[arg(long, default_value_t = defaults::HMM, action = clap::ArgAction::Set, value_name = "BOOL")]
     pub hmm: bool,
     /// HMM: dwell time constant, seconds.
-    #[arg(long, default_value_t = defaults::DWELL, value_name = "S")]
+    #[arg(long, default_value_t = defaults::DWELL, value_name = "S",
+          value_parser = number_in(1e-6..=1e6, "a dwell time constant in seconds, > 0"))]
     pub dwell: f64,
     /// HMM: the largest log-likelihood ratio one frame may contribute, nats.
-    #[arg(long, default_value_t = 1.0, value_name = "NATS")]
+    #[arg(long, default_value_t = defaults::MAX_EVIDENCE, value_name = "NATS",
+          value_parser = number_in(1e-9..=1e9, "a positive number of nats"))]
     pub max_evidence: f64,
     /// Sight evidence: the standard deviation of the eyes about the head's line of sight, degrees.
-    #[arg(long, default_value_t = defaults::GAZE_SD_DEG, value_name = "DEG")]
+    #[arg(long, default_value_t = defaults::GAZE_SD_DEG, value_name = "DEG",
+          value_parser = number_in(0.01..=59.99, "degrees between 0 and 60"))]
     pub gaze_sd_deg: f64,
     /// Sight evidence: a target is tracked when the line of sight passes within about SD
     /// standard deviations of it (otherwise `none`).
-    #[arg(long, default_value_t = defaults::NONE_SD, value_name = "SD")]
+    #[arg(long, default_value_t = defaults::NONE_SD, value_name = "SD",
+          value_parser = number_in(1e-6..=1e6, "a positive number of standard deviations"))]
     pub none_sd: f64,
     /// Sight evidence: fit the head's share of gaze shifts and the eyes' offsets from the head's
     /// axis to the training window (again whenever the frames so far span twice as long; with
@@ -346,37 +375,35 @@ pub struct TrackArgs {
     /// (interpolated), because the eyes reach a new target while the head is still turning
     /// (0: the frame's own pose, as the paper). Needs the poses that far ahead, so a live
     /// tracker using it reports each frame SECONDS late.
-    #[arg(long, default_value_t = defaults::EYE_LEAD, value_name = "SECONDS")]
+    #[arg(long, default_value_t = defaults::EYE_LEAD, value_name = "SECONDS",
+          value_parser = number_in(0.0..=defaults::MAX_EYE_LEAD, "seconds between 0 and 10"))]
     pub eye_lead: f64,
     /// The eyes arrive at the end of a head turn: frames taken while the head turns faster than
     /// DEG degrees per second are tracked from the pose where the turn ends (within 0.6 s;
     /// 0: off). Batch only, like --eye-lead.
-    #[arg(long, default_value_t = defaults::SETTLE_SPEED, value_name = "DEG")]
+    #[arg(long, default_value_t = defaults::SETTLE_SPEED, value_name = "DEG",
+          value_parser = number_in(0.0..=f64::MAX, "0 (off) or a speed in degrees per second"))]
     pub settle_speed_deg_s: f64,
 }
 
 impl TrackArgs {
-    pub fn params(&self) -> TrackerParams {
-        TrackerParams::paper()
-            .evidence(match self.evidence {
-                EvidenceArg::Raw => Evidence::Raw,
-                EvidenceArg::Normalized => Evidence::Normalized,
-                EvidenceArg::Vote => Evidence::Vote,
-                EvidenceArg::Sight => Evidence::Sight,
-            })
-            .gaze_sd_deg(self.gaze_sd_deg)
-            .none_sd(self.none_sd)
-            .calibrate_head_eye(self.calibrate_head_eye)
-            .background(self.background_state)
-            .hmm(self.hmm.then_some(HmmParams { dwell: self.dwell, max_evidence: self.max_evidence }))
-    }
-
-    /// `--eye-lead`, checked.
-    pub fn eye_lead(&self) -> Result<f64> {
-        if !(self.eye_lead.is_finite() && (0.0..=10.0).contains(&self.eye_lead)) {
-            bail!("--eye-lead must be between 0 and 10 seconds, got {}", self.eye_lead);
-        }
-        Ok(self.eye_lead)
+    /// Sets the tracker's options.
+    pub fn apply(&self, o: &mut RunOptions) {
+        o.evidence = match self.evidence {
+            EvidenceArg::Raw => Evidence::Raw,
+            EvidenceArg::Normalized => Evidence::Normalized,
+            EvidenceArg::Vote => Evidence::Vote,
+            EvidenceArg::Sight => Evidence::Sight,
+        };
+        o.hmm = self.hmm;
+        o.dwell = self.dwell;
+        o.max_evidence = self.max_evidence;
+        o.gaze_sd_deg = self.gaze_sd_deg;
+        o.none_sd = self.none_sd;
+        o.calibrate_head_eye = self.calibrate_head_eye;
+        o.background_state = self.background_state;
+        o.eye_lead = self.eye_lead;
+        o.settle_speed_deg_s = self.settle_speed_deg_s;
     }
 }
 
@@ -384,95 +411,43 @@ impl TrackArgs {
 #[derive(Debug, Clone, Args)]
 pub struct ProtocolArgs {
     /// Length of the training window: the GMM is fitted on the first SECONDS of the log.
-    #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
+    #[arg(long, default_value_t = defaults::TRAIN_SECONDS, value_name = "SECONDS",
+          value_parser = number_in(0.0..=f64::MAX, "a training window in seconds, ≥ 0"))]
     pub train_seconds: f64,
     /// Refit every SECONDS after the training window, warm-started (0: fit once, as the paper).
-    #[arg(long, default_value_t = defaults::REFIT_EVERY, value_name = "SECONDS")]
+    #[arg(long, default_value_t = defaults::REFIT_EVERY, value_name = "SECONDS",
+          value_parser = number_in(0.0..=f64::MAX, "0 (fit once) or a period in seconds"))]
     pub refit_every: f64,
 }
 
 impl ProtocolArgs {
-    pub fn refit(&self) -> Refit {
-        if self.refit_every > 0.0 { Refit::Every { seconds: self.refit_every } } else { Refit::Once }
+    /// Sets the protocol's options.
+    pub fn apply(&self, o: &mut RunOptions) {
+        o.train_seconds = self.train_seconds;
+        o.refit_every = self.refit_every;
     }
 }
 
-/// The defaults that evaluation chose (docs/evaluation.md).
-pub mod defaults {
-    use super::EvidenceArg;
-    /// The K range tried by BIC.
-    pub const K_RANGE: &str = "2-12";
-    /// The evidence.
-    pub const EVIDENCE: EvidenceArg = EvidenceArg::Sight;
-    /// The HMM filter.
-    pub const HMM: bool = true;
-    /// The HMM's dwell time constant, seconds.
-    pub const DWELL: f64 = 0.25;
-    /// The Gaussian kernel's τ (the paper's is 8).
-    pub const TAU: f64 = 3.0;
-    /// Refit period, seconds (0 = fit once).
-    pub const REFIT_EVERY: f64 = 30.0;
-    /// How far the eyes lead the head, seconds (the paper: 0).
-    pub const EYE_LEAD: f64 = 0.1;
-    /// Head turns faster than this (degrees per second) are tracked from where they end (0: off).
-    pub const SETTLE_SPEED: f64 = 60.0;
-    /// Sight evidence: the spread of the eyes about the head, degrees.
-    pub const GAZE_SD_DEG: f64 = attn_core::TrackerParams::DEFAULT_GAZE_SD_DEG;
-    /// Sight evidence: the distance, in standard deviations, beyond which a frame is `none`.
-    pub const NONE_SD: f64 = attn_core::TrackerParams::DEFAULT_NONE_SD;
-    /// Sight evidence: calibrate the head–eye model.
-    pub const CALIBRATE_HEAD_EYE: bool = true;
-}
-
-/// Everything `run` needs, as core parameters.
-#[derive(Debug)]
-pub struct Pipeline {
-    pub fov: FovParams,
-    pub protocol: ProtocolParams,
-}
-
-/// Builds the pipeline's parameters; `--paper` overrides the tracker and protocol choices with
-/// the paper's: eq. 15 with raw evidence, no HMM, fit once, K by BIC over 2–8, no eye lead.
-pub fn pipeline(
+/// The options of `attn run` as the library's [`RunOptions`].
+pub fn run_options(
     fov: &FovArgs,
     gmm: &GmmArgs,
     track: &TrackArgs,
     protocol: &ProtocolArgs,
     paper: bool,
-    bounds: ([f32; 3], [f32; 3]),
-) -> Result<Pipeline> {
-    let fov_params = fov.params_for(paper)?;
-    let mut map = MapParams::new(Accumulation::Cumulative);
-    map.occlusion = fov.occlusion();
-    let mut p = ProtocolParams::paper();
-    p.train_seconds = protocol.train_seconds;
-    p.map = map;
-    if paper {
-        p.gmm = GmmParams { components: Components::Bic { min: 2, max: 8 }, ..gmm.params(bounds)? };
-    } else {
-        p.gmm = gmm.params(bounds)?;
-        p.tracker = track.params();
-        p.refit = protocol.refit();
-        p.eye_lead_s = track.eye_lead()?;
-        if !(track.settle_speed_deg_s.is_finite() && track.settle_speed_deg_s >= 0.0) {
-            bail!(
-                "--settle-speed-deg-s must be 0 (off) or a speed in degrees per second, got {}",
-                track.settle_speed_deg_s
-            );
-        }
-        p.settle_speed_deg_s = track.settle_speed_deg_s;
-    }
-    Ok(Pipeline { fov: fov_params, protocol: p })
+) -> RunOptions {
+    let mut o = RunOptions { paper, ..RunOptions::default() };
+    fov.apply(&mut o);
+    gmm.apply(&mut o);
+    track.apply(&mut o);
+    protocol.apply(&mut o);
+    o
 }
 
-/// The pipeline with every default (what `attn run` does without options).
-pub fn default_pipeline(bounds: ([f32; 3], [f32; 3])) -> Result<Pipeline> {
-    pipeline_from_args(&[], false, bounds)
-}
-
-/// The pipeline `attn run` builds from these options (any of `attn run --help`'s field-of-view,
-/// mixture, tracker and protocol options, for example `["--tau", "6"]`), with or without `--paper`.
-pub fn pipeline_from_args(args: &[&str], paper: bool, bounds: ([f32; 3], [f32; 3])) -> Result<Pipeline> {
+/// The options `attn run` takes from these flags (any of `attn run --help`'s field-of-view,
+/// mixture, tracker and protocol options, for example `["--tau", "6"]`), with or without
+/// `--paper`; for the evaluation bench, which names configurations by their flags.
+pub fn run_options_from_args(args: &[&str], paper: bool) -> Result<RunOptions> {
     use clap::Parser;
     #[derive(Parser)]
     struct Options {
@@ -487,14 +462,12 @@ pub fn pipeline_from_args(args: &[&str], paper: bool, bounds: ([f32; 3], [f32; 3
     }
     let d = Options::try_parse_from(std::iter::once("attn").chain(args.iter().copied()))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-    pipeline(&d.fov, &d.gmm, &d.track, &d.protocol, paper, bounds)
+    Ok(run_options(&d.fov, &d.gmm, &d.track, &d.protocol, paper))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const BOUNDS: ([f32; 3], [f32; 3]) = ([0.0; 3], [1.0; 3]);
 
     #[test]
     fn time_offsets_are_read_exactly_to_the_nanosecond() {
@@ -508,14 +481,28 @@ mod tests {
     }
 
     #[test]
-    fn the_eye_lead_defaults_to_the_evaluated_value_and_the_paper_has_none() {
-        assert_eq!(default_pipeline(BOUNDS).unwrap().protocol.eye_lead_s, defaults::EYE_LEAD);
-        assert_eq!(pipeline_from_args(&[], true, BOUNDS).unwrap().protocol.eye_lead_s, 0.0);
-        let p = pipeline_from_args(&["--eye-lead", "0.25"], false, BOUNDS).unwrap();
-        assert_eq!(p.protocol.eye_lead_s, 0.25);
-        for bad in ["--eye-lead=-0.1", "--eye-lead=NaN", "--eye-lead=11"] {
-            let e = pipeline_from_args(&[bad], false, BOUNDS).unwrap_err().to_string();
-            assert!(e.contains("--eye-lead must be between 0 and 10 seconds"), "{bad}: {e}");
+    fn no_flags_are_the_library_defaults_and_paper_is_its_paper() {
+        assert_eq!(run_options_from_args(&[], false).unwrap(), RunOptions::default());
+        assert_eq!(run_options_from_args(&[], true).unwrap(), RunOptions::paper());
+        let o = run_options_from_args(&["--eye-lead", "0.25", "--k-range", "3-5"], false).unwrap();
+        assert_eq!((o.eye_lead, o.k_range), (0.25, (3, 5)));
+    }
+
+    #[test]
+    fn values_out_of_range_are_usage_errors() {
+        for bad in [
+            "--eye-lead=-0.1",
+            "--eye-lead=NaN",
+            "--eye-lead=11",
+            "--k-range=8-2",
+            "--k-range=0-3",
+            "--k=0",
+            "--gaze-sd-deg=0",
+            "--settle-speed-deg-s=-1",
+            "--refit-every=inf",
+        ] {
+            let e = run_options_from_args(&[bad], false).unwrap_err().to_string();
+            assert!(e.contains("invalid value"), "{bad}: {e}");
         }
     }
 }

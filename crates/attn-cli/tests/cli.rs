@@ -54,9 +54,71 @@ fn help_teaches_every_command() {
 fn usage_errors_exit_2() {
     assert_eq!(attn(&["run"]).status.code(), Some(2));
     assert_eq!(attn(&["frobnicate"]).status.code(), Some(2));
-    assert_eq!(
-        attn(&["run", "--poses", "a", "--scene", "b", "--out", "c", "--envelope", "sphere"]).status.code(),
-        Some(2)
+    let run = ["run", "--poses", "a", "--scene", "b", "--out", "c"];
+    for bad in [
+        &["--envelope", "sphere"][..],
+        &["--k-range", "8-2"],
+        &["--eye-lead", "11"],
+        &["--gaze-sd-deg", "0"],
+        &["--k", "0"],
+        &["--refit-every", "nan"],
+    ] {
+        let o = attn(&[&run[..], bad].concat());
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", text(&o.stderr));
+        assert!(text(&o.stderr).contains(bad[0]), "{bad:?}: {}", text(&o.stderr));
+    }
+    for bad in [&["--preset", "bogus"][..], &["--format", "x"]] {
+        let o = attn(&[&["simulate", "--out", "d"][..], bad].concat());
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", text(&o.stderr));
+    }
+}
+
+/// Every key path of a JSON value, with its type: `targets[].dwell_s: number`. The maps keyed
+/// by data (skipped records by kind, notes) are listed as one `object`.
+fn schema(v: &serde_json::Value, path: &str, out: &mut std::collections::BTreeSet<String>) {
+    use serde_json::Value;
+    let kind = match v {
+        Value::Null => "null",
+        Value::Bool(_) => "bool",
+        Value::Number(_) => "number",
+        Value::String(_) => "string",
+        Value::Array(_) => "array",
+        Value::Object(_) => "object",
+    };
+    out.insert(format!("{path}: {kind}"));
+    let keyed_by_data = ["data_loss.skipped", "data_loss.notes"].contains(&path);
+    match v {
+        Value::Object(m) if !keyed_by_data => {
+            for (k, x) in m {
+                schema(x, &if path.is_empty() { k.clone() } else { format!("{path}.{k}") }, out);
+            }
+        }
+        Value::Array(a) => {
+            for x in a {
+                schema(x, &format!("{path}[]"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// summary.json's keys and types against tests/summary_schema.txt (ATTN_BLESS=1 rewrites it,
+/// for a change of the schema that is meant).
+fn check_summary_schema(summary: &serde_json::Value) {
+    let mut keys = std::collections::BTreeSet::new();
+    schema(summary, "", &mut keys);
+    let found: String = keys.iter().filter(|k| !k.starts_with(':')).map(|k| format!("{k}\n")).collect();
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/summary_schema.txt");
+    if std::env::var_os("ATTN_BLESS").is_some() {
+        std::fs::write(&file, &found).unwrap();
+    }
+    let expected = std::fs::read_to_string(&file).unwrap();
+    let (e, f): (Vec<&str>, Vec<&str>) = (expected.lines().collect(), found.lines().collect());
+    let missing: Vec<_> = e.iter().filter(|k| !f.contains(k)).collect();
+    let added: Vec<_> = f.iter().filter(|k| !e.contains(k)).collect();
+    assert!(
+        missing.is_empty() && added.is_empty(),
+        "summary.json's schema changed: missing {missing:?}, new {added:?}"
     );
 }
 
@@ -123,6 +185,7 @@ fn simulate_run_and_eval_end_to_end() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["data_loss"]["lost"], false);
+    check_summary_schema(&summary);
     assert!(
         summary["targets"]
             .as_array()

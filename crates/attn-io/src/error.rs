@@ -176,6 +176,13 @@ pub enum Error {
         /// What is missing.
         what: String,
     },
+    /// An option of the pipeline is out of range (the message names it).
+    #[error("invalid option: {source}")]
+    Options {
+        /// The cause.
+        #[source]
+        source: attn_core::Error,
+    },
     /// The contents are valid but the core rejects them (for example an empty cloud).
     #[error("{source} in {}", path.display())]
     Core {

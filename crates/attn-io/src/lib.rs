@@ -19,6 +19,7 @@ pub mod cloud;
 mod error;
 pub mod inspect;
 pub mod mcap;
+pub mod pipeline;
 pub mod poses;
 mod report;
 pub mod sniff;

@@ -1,4 +1,4 @@
-//! Every error mapping of the bindings, in one place ([`to_py_err`] and friends).
+//! Every error mapping of the bindings, in one place ([`io_err`] and friends).
 //!
 //! - bad arguments (a parameter out of range, a wrong shape, an unknown option) → `ValueError`;
 //! - a file that cannot be opened, read or written → `OSError` (`FileNotFoundError` when missing);
@@ -52,33 +52,10 @@ pub fn io_err(e: attn_io::Error) -> PyErr {
     match e {
         E::Read { source, .. } | E::Write { source, .. } => os_error(&source, message),
         E::Core { source, .. } => with_message(core_err(source), message),
+        // the option's name is the keyword argument's
+        E::Options { .. } => PyValueError::new_err(message),
         _ => FormatError::new_err(message),
     }
-}
-
-/// An error of the CLI's pipeline (`attn.run`): the most specific cause decides the class.
-pub fn to_py_err(e: &anyhow::Error) -> PyErr {
-    let message = format!("{e:#}");
-    for cause in e.chain() {
-        if let Some(io) = cause.downcast_ref::<attn_io::Error>() {
-            return match io {
-                attn_io::Error::Read { source, .. } | attn_io::Error::Write { source, .. } => os_error(source, message),
-                attn_io::Error::Core { source, .. } => with_message(core_err(*source), message),
-                _ => FormatError::new_err(message),
-            };
-        }
-        if let Some(c) = cause.downcast_ref::<attn_core::Error>() {
-            return with_message(core_err(*c), message);
-        }
-        if let Some(source) = cause.downcast_ref::<std::io::Error>() {
-            return os_error(source, message);
-        }
-        if cause.downcast_ref::<serde_json::Error>().is_some() {
-            return FormatError::new_err(message);
-        }
-    }
-    // what is left is the argument parser's complaint
-    PyValueError::new_err(message)
 }
 
 fn os_error(source: &std::io::Error, message: String) -> PyErr {

@@ -1,64 +1,67 @@
-//! `read_poses`, `read_cloud` and `run`: attn's file formats and the CLI's pipeline.
+//! `read_poses`, `read_cloud` and `run`: attn's file formats and its pipeline
+//! ([`attn_io::pipeline::run`], the call `attn run` makes), without any command-line layer.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use attn_core::FrameStatus;
+use attn_core::pipeline::RunOptions;
+use attn_core::{FrameStatus, HeadAxes};
+use attn_io::pipeline::{FaceRun, Outputs, RunRequest, StartFrom, TrackFormat};
+use attn_io::poses::{PoseOptions, TimeSource};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyTuple};
 
-use crate::errors::{io_err, to_py_err};
+use crate::errors::io_err;
 use crate::model::PyGaussianMixture;
 
-/// Command-line arguments from keyword arguments.
-#[derive(Debug, Default)]
-struct Argv(Vec<String>);
-
-impl Argv {
-    fn path(&mut self, flag: &str, p: &Path) {
-        self.0.push(flag.to_owned());
-        self.0.push(p.to_string_lossy().into_owned());
-    }
-    fn opt<T: ToString>(&mut self, flag: &str, v: Option<T>) {
-        if let Some(v) = v {
-            self.0.push(flag.to_owned());
-            self.0.push(v.to_string());
-        }
-    }
-    fn flag(&mut self, flag: &str, on: bool) {
-        if on {
-            self.0.push(flag.to_owned());
-        }
-    }
-}
-
-/// The pose-reading options shared by `read_poses` and `run`.
+/// The pose-reading keyword arguments shared by `read_poses` and `run`.
 #[derive(Debug)]
 struct PoseKw {
     topic: Option<String>,
     frame: Option<String>,
     world_frame: Option<String>,
-    time: Option<String>,
+    time: String,
     head_axes: Option<String>,
     camera_pose: Option<String>,
-    min_confidence: Option<f64>,
+    min_confidence: f64,
     face_id: Option<u32>,
-    time_offset: Option<f64>,
+    time_offset: f64,
 }
 
 impl PoseKw {
-    fn push(&self, a: &mut Argv) {
-        a.opt("--topic", self.topic.as_ref());
-        a.opt("--frame", self.frame.as_ref());
-        a.opt("--world-frame", self.world_frame.as_ref());
-        a.opt("--time", self.time.as_ref());
-        a.opt("--head-axes", self.head_axes.as_ref());
-        a.opt("--camera-pose", self.camera_pose.as_ref());
-        a.opt("--min-confidence", self.min_confidence);
-        a.opt("--face-id", self.face_id);
-        // nine decimals: the CLI reads decimal seconds exactly, and rejects exponents
-        a.opt("--time-offset", self.time_offset.map(|s| format!("{s:.9}")));
+    fn options(&self) -> PyResult<PoseOptions> {
+        let time = match self.time.as_str() {
+            "header" => TimeSource::Header,
+            "log" => TimeSource::Log,
+            other => return Err(PyValueError::new_err(format!("time must be 'header' or 'log', got {other:?}"))),
+        };
+        let camera_pose = match &self.camera_pose {
+            Some(text) => Some(
+                attn_io::targets::parse_camera_pose(text)
+                    .map_err(|e| PyValueError::new_err(format!("camera_pose: {e}")))?,
+            ),
+            None => None,
+        };
+        let offset_ns = (self.time_offset * 1e9).round();
+        if !(offset_ns.is_finite() && offset_ns.abs() < 9.2e18) {
+            return Err(PyValueError::new_err(format!(
+                "time_offset must be finite seconds within ±9.2e9, got {}",
+                self.time_offset
+            )));
+        }
+        Ok(PoseOptions {
+            topic: self.topic.clone(),
+            frame: self.frame.clone(),
+            world_frame: self.world_frame.clone(),
+            time,
+            head_axes: self.head_axes.as_deref().map(crate::geometry::head_axes).transpose()?,
+            camera_pose,
+            min_confidence: self.min_confidence,
+            time_offset_ns: offset_ns as i64,
+            face_id: self.face_id,
+            ..PoseOptions::default()
+        })
     }
 }
 
@@ -71,16 +74,17 @@ fn one_log<T>(mut logs: Vec<T>, face_ids: impl Fn(&T) -> Option<u32>) -> PyResul
 }
 
 /// Reads head poses from a log, exactly as ``attn run`` does: an MCAP (ROS 2 or Foxglove, pose
-/// topic or TF tree), an OpenFace CSV, or a pose table (.csv/.jsonl).
+/// topic or TF tree, or a rosbag2 folder), an OpenFace CSV, or a pose table (.csv/.jsonl).
 ///
 /// Returns a dict of numpy arrays: ``timestamp_ns`` (T,) uint64, ``position`` (T, 3) float64
 /// metres, ``orientation`` (T, 4) float64 ``[x, y, z, w]``, ``valid`` (T,) bool; rows without a
-/// pose are NaN. The orientation is in attn's head frame (z forward, x right, y down), which is
-/// ``head_axes="optical"``: feed it back with ``update_many(..., head_axes="optical")``. Also
-/// ``head_axes`` (the source's convention), ``source`` and ``face_id``. ``time_offset``
-/// (seconds) is added to every frame's time, as ``attn run --time-offset``.
+/// pose are NaN. Whatever the source, the orientation is in REP 103 head axes (x forward, y
+/// left, z up), ``head_axes="rep103"``, the default of ``AttentionMap.update_many`` and
+/// ``Tracker``, so the poses can be passed straight on. Also ``source_head_axes`` (the
+/// convention the file was read in), ``source`` and ``face_id``. ``time_offset`` (seconds) is
+/// added to every frame's time, as ``attn run --time-offset``.
 #[pyfunction]
-#[pyo3(signature = (path, *, topic = None, frame = None, world_frame = None, time = None, head_axes = None, camera_pose = None, min_confidence = None, face_id = None, time_offset = None))]
+#[pyo3(signature = (path, *, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn read_poses<'py>(
     py: Python<'py>,
@@ -88,19 +92,20 @@ pub fn read_poses<'py>(
     topic: Option<String>,
     frame: Option<String>,
     world_frame: Option<String>,
-    time: Option<String>,
+    time: &str,
     head_axes: Option<String>,
     camera_pose: Option<String>,
-    min_confidence: Option<f64>,
+    min_confidence: f64,
     face_id: Option<u32>,
-    time_offset: Option<f64>,
+    time_offset: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let time = time.to_owned();
     let kw = PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset };
-    let mut a = Argv::default();
-    a.path("--poses", &path);
-    kw.push(&mut a);
-    let logs = py.detach(|| attn_cli::read_pose_logs(&a.0)).map_err(|e| to_py_err(&e))?;
+    let options = kw.options()?;
+    let logs = py.detach(|| attn_io::poses::read_poses(&path, &options)).map_err(io_err)?;
     let log = one_log(logs, |l| l.face_id)?;
+    // attn's head frame H (z forward) back to REP 103: R_H = R · C, so R = R_H · C⁻¹
+    let to_rep103 = HeadAxes::Rep103.source_from_head().inverse();
     let n = log.poses.len();
     let mut position = Vec::with_capacity(n * 3);
     let mut orientation = Vec::with_capacity(n * 4);
@@ -109,7 +114,7 @@ pub fn read_poses<'py>(
         match &p.world_from_head {
             Some(iso) => {
                 let t = iso.translation.vector;
-                let q = iso.rotation.coords;
+                let q = (iso.rotation * to_rep103).coords;
                 position.extend([t.x, t.y, t.z].map(f64::from));
                 orientation.extend([q.x, q.y, q.z, q.w].map(f64::from));
                 valid.push(true);
@@ -126,7 +131,8 @@ pub fn read_poses<'py>(
     d.set_item("position", PyArray1::from_vec(py, position).reshape([n, 3])?)?;
     d.set_item("orientation", PyArray1::from_vec(py, orientation).reshape([n, 4])?)?;
     d.set_item("valid", valid.into_pyarray(py))?;
-    d.set_item("head_axes", log.head_axes.name())?;
+    d.set_item("head_axes", HeadAxes::Rep103.name())?;
+    d.set_item("source_head_axes", log.head_axes.name())?;
     d.set_item("source", &log.source)?;
     d.set_item("face_id", log.face_id)?;
     Ok(d)
@@ -146,25 +152,24 @@ pub fn read_cloud<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, Py
 #[pyclass(module = "attn._attn", name = "RunResult", frozen)]
 #[derive(Debug)]
 pub struct PyRunResult {
-    run: attn_cli::FaceRun,
+    run: FaceRun,
 }
 
 #[pymethods]
 impl PyRunResult {
     /// The per-frame track as a dict (pandas-ready: ``pandas.DataFrame(result.track)``), the
-    /// columns of track.csv: ``timestamp_ns``, ``target``, ``confidence``, ``state``, then
-    /// ``p_<name>`` per output name.
+    /// columns of track.csv: ``timestamp_ns``, ``target`` (empty for a frame without a pose or
+    /// with nothing in view), ``confidence``, ``state``, then ``p_<name>`` per output name.
     #[getter]
     fn track<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let r = &self.run.result;
+        let t = self.run.track();
         let d = PyDict::new(py);
-        d.set_item("timestamp_ns", r.frames.iter().map(|f| f.timestamp_ns).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("target", r.target_names.iter().map(|&j| r.names[j].as_str()).collect::<Vec<_>>())?;
-        d.set_item("confidence", r.frames.iter().map(|f| f.confidence).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("state", r.frames.iter().map(|f| f.status.name()).collect::<Vec<_>>())?;
-        let w = r.names.len();
-        for (j, name) in r.names.iter().enumerate() {
-            let col: Vec<f64> = (0..r.frames.len()).map(|i| r.posteriors[i * w + j]).collect();
+        d.set_item("timestamp_ns", t.rows.iter().map(|r| r.timestamp_ns).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("target", t.rows.iter().map(|r| r.target.as_str()).collect::<Vec<_>>())?;
+        d.set_item("confidence", t.rows.iter().map(|r| r.confidence).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("state", t.rows.iter().map(|r| r.state.as_str()).collect::<Vec<_>>())?;
+        for (j, name) in t.names.iter().enumerate() {
+            let col: Vec<f64> = t.rows.iter().map(|r| r.posterior[j]).collect();
             d.set_item(format!("p_{name}"), col.into_pyarray(py))?;
         }
         Ok(d)
@@ -226,7 +231,7 @@ impl PyRunResult {
     /// Whether some input was skipped (the CLI's exit code 3).
     #[getter]
     fn lost_data(&self) -> bool {
-        self.run.lost
+        self.run.lost_data()
     }
 
     fn __repr__(&self) -> String {
@@ -234,52 +239,124 @@ impl PyRunResult {
     }
 }
 
-/// Runs the CLI's pipeline (``attn run``) in-process: fit a GMM on the first ``train_seconds``
-/// of the log (default 60) or start from ``model`` (a model.json path), then track every frame.
-/// With ``out`` (a folder), also writes what ``attn run`` writes there. Any other option of
-/// ``attn run --help`` goes in ``options``, e.g. ``options=["--envelope", "cone", "--paper"]``.
+/// attn's default options, as a dict: the keyword arguments of ``run`` and their defaults
+/// (the defaults of ``attn run``'s flags, chosen by evaluation).
 #[pyfunction]
-#[pyo3(signature = (poses, scene, *, targets = None, train_seconds = None, model = None, paper = false, out = None, topic = None, frame = None, world_frame = None, time = None, head_axes = None, camera_pose = None, min_confidence = None, face_id = None, time_offset = None, options = Vec::new()))]
+pub fn default_options(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let text = serde_json::to_string(&RunOptions::default()).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let v = py.import("json")?.call_method1("loads", (text,))?;
+    let d = v.cast_into::<PyDict>()?;
+    // a pair reads back as a list from JSON; the keyword takes a tuple
+    let k_range =
+        d.get_item("k_range")?.map(|r| PyTuple::new(py, r.try_iter()?.collect::<PyResult<Vec<_>>>()?)).transpose()?;
+    if let Some(k) = k_range {
+        d.set_item("k_range", k)?;
+    }
+    Ok(d)
+}
+
+/// One keyword argument as JSON, for [`RunOptions`]'s deserialiser.
+fn json_value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
+    use serde_json::Value;
+    if v.is_none() {
+        return Ok(Value::Null);
+    }
+    if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
+        return Ok(Value::Bool(b.is_true()));
+    }
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(Value::String(s));
+    }
+    if let Ok(i) = v.extract::<i64>() {
+        return Ok(Value::from(i));
+    }
+    if let Ok(f) = v.extract::<f64>() {
+        return serde_json::Number::from_f64(f)
+            .map(Value::Number)
+            .ok_or_else(|| PyValueError::new_err(format!("{name} must be finite, got {f}")));
+    }
+    if let Ok(pair) = v.extract::<(i64, i64)>() {
+        return Ok(Value::from(vec![pair.0, pair.1]));
+    }
+    Err(PyTypeError::new_err(format!("{name}: unsupported value of type {}", v.get_type().name()?)))
+}
+
+/// [`RunOptions`] from keyword arguments named as its fields; each is checked on its own, so a
+/// bad one is named.
+fn run_options(options: Option<&Bound<'_, PyDict>>) -> PyResult<RunOptions> {
+    let mut all = serde_json::Map::new();
+    if let Some(options) = options {
+        let known = serde_json::to_value(RunOptions::default()).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        for (key, value) in options.iter() {
+            let name: String = key.extract()?;
+            if known.get(&name).is_none() {
+                return Err(PyTypeError::new_err(format!(
+                    "run() got an unexpected keyword argument '{name}' (the options are those of attn.default_options())"
+                )));
+            }
+            let value = json_value(&name, &value)?;
+            let one = serde_json::json!({ name.clone(): value.clone() });
+            serde_json::from_value::<RunOptions>(one).map_err(|e| {
+                PyValueError::new_err(format!("{name}: {}", e.to_string().split(" at line").next().unwrap_or("")))
+            })?;
+            all.insert(name, value);
+        }
+    }
+    serde_json::from_value(serde_json::Value::Object(all)).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// Runs attn's pipeline, the one ``attn run`` runs: fit a GMM on the first ``train_seconds`` of
+/// the log (default 60) or start from ``model`` (a model.json path), or track the ``targets``
+/// directly with ``no_gmm=True``; then track every frame. With ``out`` (a folder), also writes
+/// what ``attn run`` writes there. Every option of ``attn run --help`` is a keyword argument of
+/// the same name (``--eye-lead`` is ``eye_lead=``) and the same default; see
+/// ``attn.default_options()``. ``paper=True`` is Veronese et al.'s configuration.
+#[pyfunction]
+#[pyo3(signature = (poses, scene, *, targets = None, model = None, no_gmm = false, out = None, format = "csv", viz = true, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, **options))]
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     py: Python<'_>,
     poses: PathBuf,
     scene: PathBuf,
     targets: Option<PathBuf>,
-    train_seconds: Option<f64>,
     model: Option<PathBuf>,
-    paper: bool,
+    no_gmm: bool,
     out: Option<PathBuf>,
+    format: &str,
+    viz: bool,
     topic: Option<String>,
     frame: Option<String>,
     world_frame: Option<String>,
-    time: Option<String>,
+    time: &str,
     head_axes: Option<String>,
     camera_pose: Option<String>,
-    min_confidence: Option<f64>,
+    min_confidence: f64,
     face_id: Option<u32>,
-    time_offset: Option<f64>,
-    options: Vec<String>,
+    time_offset: f64,
+    options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyRunResult> {
+    let time = time.to_owned();
     let kw = PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset };
-    let mut a = Argv::default();
-    a.path("--poses", &poses);
-    a.path("--scene", &scene);
-    kw.push(&mut a);
-    if let Some(t) = &targets {
-        a.path("--targets", t);
-    }
-    a.opt("--train-seconds", train_seconds);
-    if let Some(m) = &model {
-        a.path("--model", m);
-    }
-    a.flag("--paper", paper);
-    if let Some(o) = &out {
-        a.path("--out", o);
-    }
-    a.0.extend(options);
-    let write = out.is_some();
-    let runs = py.detach(|| crate::threads::run(|| attn_cli::run_pipeline(&a.0, write))).map_err(|e| to_py_err(&e))?;
+    let start = match (model, no_gmm) {
+        (Some(_), true) => return Err(PyValueError::new_err("model= and no_gmm=True exclude each other")),
+        (Some(m), false) => StartFrom::Model(m),
+        (None, true) if targets.is_none() => {
+            return Err(PyValueError::new_err("no_gmm=True tracks the targets: give targets="));
+        }
+        (None, true) => StartFrom::NamedTargets,
+        (None, false) => StartFrom::Train,
+    };
+    let format = match format {
+        "csv" => TrackFormat::Csv,
+        "jsonl" => TrackFormat::Jsonl,
+        other => return Err(PyValueError::new_err(format!("format must be 'csv' or 'jsonl', got {other:?}"))),
+    };
+    let request =
+        RunRequest { poses, pose_options: kw.options()?, scene, targets, start, options: run_options(options)? };
+    let outputs = out.map(|dir| Outputs { dir, format, viz });
+    let runs = py
+        .detach(|| crate::threads::run(|| attn_io::pipeline::run(&request, outputs.as_ref(), &mut ())))
+        .map_err(io_err)?;
     let run = one_log(runs, |r| r.face_id)?;
     Ok(PyRunResult { run })
 }

@@ -1,7 +1,8 @@
 //! attn's Python bindings: the `attn._attn` extension module of the `attn` wheel.
 //!
 //! The wrappers are thin: every algorithm lives in attn-core, every format in attn-io, and
-//! `attn.run` calls the CLI's own pipeline (attn-cli's library). Inputs are extracted while the
+//! `attn.run` calls the pipeline `attn run` calls ([`attn_io::pipeline::run`]), with
+//! [`attn_core::pipeline::RunOptions`] built from its keyword arguments. Inputs are extracted while the
 //! GIL is held; the engine then runs with the GIL released (`py.detach`). Errors are mapped in
 //! `errors.rs` only.
 
@@ -39,6 +40,7 @@ fn _attn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(io::read_poses, m)?)?;
     m.add_function(wrap_pyfunction!(io::read_cloud, m)?)?;
     m.add_function(wrap_pyfunction!(io::run, m)?)?;
+    m.add_function(wrap_pyfunction!(io::default_options, m)?)?;
     m.add_function(wrap_pyfunction!(threads::num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(threads::_after_fork, m)?)?;
     Ok(())

@@ -1,5 +1,6 @@
-"""Files and the CLI's pipeline from Python: read_poses, read_cloud, run, and the CLI itself."""
+"""Files and the pipeline from Python: read_poses, read_cloud, run, against the CLI itself."""
 
+import ast
 import subprocess
 from pathlib import Path
 
@@ -18,7 +19,11 @@ def test_run_equals_the_cli(office: Path, attn_bin: Path, tmp_path: Path):
         check=True,
     )
     rows = read_track_csv(out / "track.csv")
-    r = attn.run(office / "poses.mcap", office / "scene.ply", targets=office / "targets.json", train_seconds=40)
+    r = attn.run(office / "poses.mcap", office / "scene.ply", targets=office / "targets.json", train_seconds=40,
+                 out=tmp_path / "py")
+    # one pipeline: the same file, byte for byte
+    assert (tmp_path / "py" / "track.csv").read_bytes() == (out / "track.csv").read_bytes()
+    assert (tmp_path / "py" / "model.json").read_bytes() == (out / "model.json").read_bytes()
     track = r.track
     assert len(rows) == len(track["timestamp_ns"]) == r.frames[0]
     assert [int(x["timestamp_ns"]) for x in rows] == track["timestamp_ns"].tolist()
@@ -31,24 +36,50 @@ def test_run_equals_the_cli(office: Path, attn_bin: Path, tmp_path: Path):
     assert r.model is not None
     np.testing.assert_array_equal(cli_model.means, r.model.means)
     assert set(r.names) - {"none"} <= {"screen", "sheet", "blocks", "keyboard", "mouse"}
-    assert r.written == [] and not r.lost_data
+    assert len(r.written) == 5 and not r.lost_data
 
 
 def test_run_writes_the_cli_outputs_and_passes_options(office: Path, tmp_path: Path):
     r = attn.run(office / "poses.mcap", office / "scene.ply", targets=office / "targets.json",
-                 out=tmp_path / "o", options=["--no-viz", "--no-gmm"])
+                 out=tmp_path / "o", viz=False, no_gmm=True)
     names = sorted(Path(p).name for p in r.written)
     assert names == ["attention_map.ply", "summary.json", "track.csv"]
     assert r.model is None
     dwell = {t["name"]: t["dwell_s"] for t in r.targets}
     assert set(dwell) == {"screen", "sheet", "blocks", "keyboard", "mouse"}
-    with pytest.raises(ValueError, match="unexpected argument"):
-        attn.run(office / "poses.mcap", office / "scene.ply", options=["--frobnicate"])
+    assert attn.run(office / "poses.mcap", office / "scene.ply", targets=office / "targets.json").written == []
+
+
+def test_run_errors_name_the_keyword_argument(office: Path):
+    args = (office / "poses.mcap", office / "scene.ply")
+    with pytest.raises(TypeError, match="unexpected keyword argument 'frobnicate'"):
+        attn.run(*args, frobnicate=1)
+    with pytest.raises(ValueError, match="eye_lead.*between 0 and 10"):
+        attn.run(*args, eye_lead=11)
+    with pytest.raises(ValueError, match="envelope.*unknown variant `cones`"):
+        attn.run(*args, envelope="cones")
+    with pytest.raises(ValueError, match="k_range.*min ≤ max"):
+        attn.run(*args, k_range=(8, 2))
+    with pytest.raises(ValueError, match="aperture_deg"):
+        attn.run(*args, aperture_deg="wide")
+    with pytest.raises(ValueError, match="no_gmm=True tracks the targets"):
+        attn.run(*args, no_gmm=True)
+
+
+def test_the_stub_shows_the_defaults_run_uses():
+    """The keyword defaults in _attn.pyi are attn's defaults, as the library holds them."""
+    stub = ast.parse((Path(attn.__file__).parent / "_attn.pyi").read_text())
+    run = next(f for f in stub.body if isinstance(f, ast.FunctionDef) and f.name == "run")
+    shown = {a.arg: ast.literal_eval(d) for a, d in zip(run.args.kwonlyargs, run.args.kw_defaults)}
+    defaults = attn.default_options()
+    assert set(defaults) <= set(shown)
+    for name, value in defaults.items():
+        assert shown[name] == value, name
 
 
 def test_read_poses_then_update_many_equals_the_runs_map(office: Path):
     poses = attn.read_poses(office / "poses.mcap")
-    assert poses["head_axes"] == "rep103" and "PoseStamped" in poses["source"]
+    assert poses["head_axes"] == poses["source_head_axes"] == "rep103" and "PoseStamped" in poses["source"]
     t = poses["timestamp_ns"]
     assert t.dtype == np.uint64 and (np.diff(t.astype(np.int64)) >= 0).all()
     valid = poses["valid"]
@@ -57,12 +88,33 @@ def test_read_poses_then_update_many_equals_the_runs_map(office: Path):
     points = attn.read_cloud(office / "scene.ply")
     assert points.dtype == np.float32 and points.shape[1] == 3
     amap = attn.AttentionMap(attn.PointCloud(points), attn.Pyramid(60), kernel=attn.Gaussian(tau=6))
-    amap.update_many(np.hstack([poses["position"], poses["orientation"]]), t, head_axes="optical")
+    # read_poses' axes are update_many's default: the poses go straight on
+    amap.update_many(np.hstack([poses["position"], poses["orientation"]]), t)
     # the run without the eye lead and the head-turn rule: it then maps each frame's own pose,
     # as update_many does
-    options = ["--k", "3", "--tau", "6", "--aperture-deg", "60", "--eye-lead", "0", "--settle-speed-deg-s", "0"]
-    r = attn.run(office / "poses.mcap", office / "scene.ply", options=options)
+    r = attn.run(office / "poses.mcap", office / "scene.ply", k=3, tau=6, aperture_deg=60, eye_lead=0,
+                 settle_speed_deg_s=0)
     np.testing.assert_allclose(amap.values(), r.attention_map, rtol=2e-5, atol=1e-6)
+
+
+def test_read_poses_gives_rep103_axes_whatever_the_source(attn_bin: Path, tmp_path: Path):
+    """An OpenFace CSV (head axes: −z forward, y down) and a ROS PoseStamped log of the same
+    session come back with the same orientations, in REP 103 axes."""
+    for fmt in ("mcap", "openface"):
+        subprocess.run([str(attn_bin), "-q", "simulate", "--preset", "office", "--seed", "5", "--minutes", "0.2",
+                        "--format", fmt, "--out", str(tmp_path / fmt)], check=True)
+    ros = attn.read_poses(tmp_path / "mcap" / "poses.mcap")
+    face = attn.read_poses(tmp_path / "openface" / "poses.csv", camera_pose=str(tmp_path / "openface" / "camera.json"))
+    assert face["source_head_axes"] == "openface" and face["head_axes"] == "rep103"
+    both = ros["valid"] & face["valid"]
+    assert both.sum() > 100
+
+    def forward(q: np.ndarray) -> np.ndarray:  # R·x̂ for [x, y, z, w]
+        x, y, z, w = q.T
+        return np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], axis=1)
+
+    np.testing.assert_allclose(forward(face["orientation"][both]), forward(ros["orientation"][both]), atol=2e-3)
+    np.testing.assert_allclose(face["position"][both], ros["position"][both], atol=2e-3)
 
 
 def test_time_offset_shifts_every_frame_exactly(office: Path):

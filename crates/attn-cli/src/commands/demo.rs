@@ -5,12 +5,13 @@ use std::io::Write;
 use anyhow::Result;
 use attn_sim::{Preset, SimParams, simulate};
 
-use crate::cli::{DemoArgs, TrackFormat};
+use attn_io::pipeline::{FaceRun, Outputs, RunRequest};
+
+use crate::cli::DemoArgs;
 use crate::commands::Outcome;
 use crate::commands::eval::{mean_displacement, score};
 use crate::commands::simulate::{labels, write_scenario};
 use crate::context::Ctx;
-use crate::options::Pipeline;
 
 pub fn run(ctx: &Ctx, args: DemoArgs) -> Result<Outcome> {
     let params = SimParams { minutes: args.minutes, ..SimParams::new(Preset::Office, args.seed) };
@@ -23,43 +24,30 @@ pub fn run(ctx: &Ctx, args: DemoArgs) -> Result<Outcome> {
         args.seed,
         input.display()
     ));
-    // from the files, as a user would
-    let log = attn_io::poses::read_poses(&pose_file, &attn_io::poses::PoseOptions::default())?.remove(0);
-    let scene = attn_io::cloud::read_cloud(&input.join("scene.ply"))?;
-    let targets = attn_io::targets::read_targets(&input.join("targets.json"))?.targets;
-    let index = std::sync::Arc::new(attn_core::PointCloud::new(&scene.points)?);
-    let Pipeline { fov, protocol, .. } = crate::options::default_pipeline(index.bounds())?;
+    // from the files, as a user would, through the pipeline `attn run` uses
+    let scene = input.join("scene.ply");
+    let request = RunRequest::new(&pose_file, &scene).targets(input.join("targets.json"));
     let start = std::time::Instant::now();
-    let result = attn_core::run_protocol(index.clone(), fov.check()?, &log.poses, &targets, &protocol)?;
+    let mut runs = attn_io::pipeline::run(&request, Some(&Outputs::new(&args.out)), &mut ())?;
     let took = start.elapsed();
-    let report = log.report.clone();
-    let inputs = crate::output::Inputs {
-        poses_file: &pose_file,
-        pose_source: &log.source,
-        head_axes: log.head_axes.to_string(),
-        scene_file: &input.join("scene.ply"),
-        points: &scene.points,
-        finite_points: index.len(),
-        fov: &fov,
-        poses: &log.poses,
-        config: serde_json::json!({"demo": true, "fov": fov}),
-        report: &report,
-    };
-    let written = crate::output::write_all(&args.out, &inputs, &result, TrackFormat::Csv, true)?;
-    let track = crate::output::track_table(&result);
-    let e = score(&track, &labels(&s), protocol.train_seconds);
+    let FaceRun { result, written, .. } = runs.remove(0);
+    let targets = &s.targets;
+    let frames = result.frames.len();
+    let points = &s.points;
+    let track = attn_io::pipeline::track_table(&result);
+    let e = score(&track, &labels(&s), request.options.train_seconds);
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
         "attn demo: {} frames of head poses, {} scene points, tracked in {:.2} s",
-        log.poses.len(),
-        scene.points.len(),
+        frames,
+        points.len(),
         took.as_secs_f64()
     )?;
     if let Some(m) = &result.model {
         writeln!(out, "\ntargets found (GMM, K = {} by BIC) against the scene's objects:", m.k())?;
-        let d = mean_displacement(m, &targets, &scene.points);
-        for t in &targets {
+        let d = mean_displacement(m, targets, points);
+        for t in targets {
             let found = m.components.iter().filter(|c| c.name == t.name).count();
             let dist = d.iter().find(|x| x.name == t.name).map_or_else(|| "not found".to_owned(), ToString::to_string);
             writeln!(out, "  {:<10} {} component(s), {dist}", t.name, found)?;
@@ -69,7 +57,7 @@ pub fn run(ctx: &Ctx, args: DemoArgs) -> Result<Outcome> {
     }
     writeln!(out, "\ndwell per target:")?;
     crate::output::print_report(&result, &mut out)?;
-    writeln!(out, "\nagreement with the truth after the {:.0} s training window:", protocol.train_seconds)?;
+    writeln!(out, "\nagreement with the truth after the {:.0} s training window:", request.options.train_seconds)?;
     writeln!(
         out,
         "  accuracy {:.3}, Cohen's κ {:.3} on frames with a trustworthy pose (κ {:.3} on all)",

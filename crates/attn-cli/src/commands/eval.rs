@@ -144,9 +144,7 @@ pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
     let displacement = match (&args.targets, &args.model, &args.scene) {
         (Some(t), Some(m), Some(s)) => {
             let targets = attn_io::targets::read_targets(t).with_context(|| format!("reading {}", t.display()))?;
-            let model: attn_core::GaussianMixture =
-                serde_json::from_str(&std::fs::read_to_string(m).with_context(|| format!("reading {}", m.display()))?)
-                    .with_context(|| format!("parsing {}", m.display()))?;
+            let model = attn_io::pipeline::read_model(m).with_context(|| format!("parsing {}", m.display()))?;
             let cloud = attn_io::cloud::read_cloud(s).with_context(|| format!("reading {}", s.display()))?;
             Some(mean_displacement(&model, &targets.targets, &cloud.points))
         }

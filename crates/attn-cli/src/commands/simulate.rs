@@ -3,11 +3,11 @@
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use attn_core::eval::Label;
 use attn_sim::{Behaviour, Preset, Scenario, SimParams, simulate};
 
-use crate::cli::SimulateArgs;
+use crate::cli::{PoseFormat, SimulateArgs};
 use crate::commands::Outcome;
 use crate::context::Ctx;
 
@@ -69,12 +69,8 @@ pub fn write_scenario(dir: &Path, s: &Scenario, tf: bool, openface: bool) -> Res
 }
 
 pub fn run(_ctx: &Ctx, args: SimulateArgs) -> Result<Outcome> {
-    let preset: Preset = args.preset.parse().map_err(|e: attn_sim::SimError| anyhow::anyhow!("--preset: {e}"))?;
-    let openface = match args.format.as_str() {
-        "mcap" => false,
-        "openface" => true,
-        other => bail!("--format `{other}`: expected mcap or openface"),
-    };
+    let preset = Preset::from(args.preset);
+    let openface = args.format == PoseFormat::Openface;
     let mut params = SimParams { minutes: args.minutes, hz: args.hz, ..SimParams::new(preset, args.seed) };
     if args.ideal {
         params.behaviour = Behaviour::ideal();

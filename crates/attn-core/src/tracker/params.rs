@@ -152,7 +152,11 @@ impl TrackerParams {
         self
     }
 
-    pub(crate) fn validate(&self) -> Result<()> {
+    /// Checks the parameters (the tracker does when it is built).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) naming the parameter.
+    pub fn validate(&self) -> Result<()> {
         if let Some(h) = &self.hmm {
             check_positive("hmm.dwell", h.dwell)?;
             check_positive("hmm.max_evidence", h.max_evidence)?;

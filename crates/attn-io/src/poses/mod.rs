@@ -51,6 +51,8 @@ pub struct PoseOptions {
     /// Added to every frame's time, nanoseconds (may be negative): aligns a log with another
     /// clock, as an OpenFace CSV, whose clock starts at 0, with labels stamped since the epoch.
     pub time_offset_ns: i64,
+    /// OpenFace with several faces: keep only this `face_id` (default: every face).
+    pub face_id: Option<u32>,
 }
 
 impl Default for PoseOptions {
@@ -65,6 +67,7 @@ impl Default for PoseOptions {
             camera_pose: None,
             min_confidence: 0.5,
             time_offset_ns: 0,
+            face_id: None,
         }
     }
 }
@@ -134,9 +137,17 @@ pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut
 /// The reader's errors; [`Error::Unsupported`] for an unknown extension; [`Error::Empty`] when no
 /// frame could be read.
 pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
-    let logs = if path.is_dir() { vec![read_bag_folder(path, options)?] } else { read_file(path, options)? };
+    let mut logs = if path.is_dir() { vec![read_bag_folder(path, options)?] } else { read_file(path, options)? };
     if logs.iter().all(|l| l.poses.is_empty()) {
         return Err(Error::Empty { path: path.to_path_buf(), what: "no frame could be read".into() });
+    }
+    if let Some(id) = options.face_id {
+        let faces: Vec<String> = logs.iter().filter_map(|l| l.face_id.map(|f| f.to_string())).collect();
+        logs.retain(|l| l.face_id == Some(id));
+        if logs.is_empty() {
+            let has = if faces.is_empty() { "no face ids".to_owned() } else { format!("faces {}", faces.join(", ")) };
+            return Err(Error::Empty { path: path.to_path_buf(), what: format!("no face {id} (the log has {has})") });
+        }
     }
     shift_times(logs, options.time_offset_ns, path)
 }

@@ -13,6 +13,9 @@ pub use labels::{read_labels, write_labels};
 pub use mcap_out::McapOut;
 pub use openface::write_openface_csv;
 pub use poses_mcap::{write_pose_in_frame, write_pose_stamped, write_tf_chain};
-pub use summary::{DataLoss, FrameCounts, ModelSummary, RunSummary, write_json};
+pub use summary::{
+    DataLoss, FrameCounts, ModelSummary, PosesSummary, ProtocolConfig, RunConfig, RunSummary, SceneSummary,
+    Transitions, write_json,
+};
 pub use track::{TrackRow, TrackTable, read_track, write_track_csv, write_track_jsonl};
 pub use viz::{VizInput, ellipsoid, write_viz};

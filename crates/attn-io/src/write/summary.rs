@@ -1,17 +1,25 @@
 //! `summary.json`: what a run found, per target, and what it skipped.
 //!
-//! Keys: `attn_version`; `poses` (file, source, head_axes, `frames` counts); `scene` (file,
+//! Keys: `attn_version`; `poses` (file, source, head_axes); `frames` (counts); `scene` (file,
 //! points, finite_points); `model` (k, converged, iterations, names, log_likelihood, bic,
 //! warnings); `targets` (per target: name, state, first_view_s, first_attended_s, dwell_s,
 //! visits, share); `none_s`, `unknown_s`, `no_pose_s`, `gaps`,
 //! `duration_s`; `transitions` (names, counts[from][to]);
 //! `slices` (STAM gradient slices of the whole-log map); `refits`; `head_eye` (the fitted
-//! head–eye model, with sight evidence); `data_loss` (lost, skipped
-//! records by kind with examples, notes).
+//! head–eye model, with sight evidence); `config` (the command, the options as given, and the
+//! parameters they became); `data_loss` (lost, skipped records by kind with examples, notes).
+//! `crates/attn-cli/tests/summary_schema.txt` lists every key path and its type; the CLI test
+//! keeps the two in step.
 
 use std::path::Path;
 
+use std::path::PathBuf;
+
+use attn_core::attention::Slice;
+use attn_core::pipeline::RunOptions;
+use attn_core::protocol::RefitRecord;
 use attn_core::tracker::TargetSummary;
+use attn_core::{FovParams, GmmParams, MapParams, Refit, TrackerParams};
 
 use crate::error::{Error, Result};
 use crate::report::Report;
@@ -27,6 +35,71 @@ pub struct FrameCounts {
     pub no_pose: u64,
     /// Frames with a pose but nothing in view.
     pub empty_view: u64,
+}
+
+/// The pose file and what was read from it.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PosesSummary {
+    /// The file as given.
+    pub file: PathBuf,
+    /// What was read (format, topic and type, or frame chain).
+    pub source: String,
+    /// The axes convention of the source's head frame.
+    pub head_axes: String,
+}
+
+/// The scene.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SceneSummary {
+    /// The file as given.
+    pub file: PathBuf,
+    /// Points in the file.
+    pub points: usize,
+    /// Finite points (the others are dropped).
+    pub finite_points: usize,
+}
+
+/// How often the tracked target changed from one to another.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Transitions {
+    /// Row and column names: the targets, then `none`.
+    pub names: Vec<String>,
+    /// `counts[from][to]`.
+    pub counts: Vec<Vec<u32>>,
+}
+
+/// The protocol's parameters, as used.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ProtocolConfig {
+    /// The training window, seconds.
+    pub train_seconds: f64,
+    /// The mixture.
+    pub gmm: GmmParams,
+    /// The tracker.
+    pub tracker: TrackerParams,
+    /// Fit once or refit.
+    pub refit: Refit,
+    /// How far the eyes lead the head, seconds.
+    pub eye_lead_s: f64,
+    /// Head turns faster than this (°/s) are tracked from where they end (0: off).
+    pub settle_speed_deg_s: f64,
+    /// The training map.
+    pub map: MapParams,
+    /// `train`, `model` or `named_targets`.
+    pub start: String,
+}
+
+/// The configuration of a run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunConfig {
+    /// The options as given (`attn run`'s flags, Python's keyword arguments).
+    pub options: RunOptions,
+    /// The field of view.
+    pub fov: FovParams,
+    /// The protocol.
+    pub protocol: ProtocolConfig,
+    /// Veronese et al.'s configuration.
+    pub paper: bool,
 }
 
 /// The model, briefly.
@@ -70,16 +143,16 @@ impl From<&Report> for DataLoss {
 }
 
 /// The contents of `summary.json`.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunSummary {
     /// The attn version that wrote it.
     pub attn_version: String,
     /// The pose file and what was read from it.
-    pub poses: serde_json::Value,
+    pub poses: PosesSummary,
     /// Frame counts.
     pub frames: FrameCounts,
     /// The scene.
-    pub scene: serde_json::Value,
+    pub scene: SceneSummary,
     /// The model (absent when tracking named targets without a GMM).
     pub model: Option<ModelSummary>,
     /// Per target.
@@ -97,18 +170,18 @@ pub struct RunSummary {
     pub gaps: u64,
     /// Duration.
     pub duration_s: f64,
-    /// `{names, counts}`.
-    pub transitions: serde_json::Value,
-    /// Gradient slices.
-    pub slices: serde_json::Value,
-    /// Refits.
-    pub refits: serde_json::Value,
+    /// Target changes.
+    pub transitions: Transitions,
+    /// Gradient slices of the whole-log map.
+    pub slices: Vec<Slice>,
+    /// Refits after the first fit.
+    pub refits: Vec<RefitRecord>,
     /// The head–eye model fitted for sight evidence (the head's share of gaze shifts, the
     /// eyes' elevation), if one was.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub head_eye: Option<attn_core::HeadEyeModel>,
     /// The configuration used.
-    pub config: serde_json::Value,
+    pub config: RunConfig,
     /// What was skipped.
     pub data_loss: DataLoss,
 }

@@ -32,6 +32,7 @@ from ._attn import (
     Uniform,
     __version__,
     _after_fork,
+    default_options,
     fit_gmm,
     num_threads,
     read_cloud,
@@ -65,4 +66,5 @@ __all__ = [
     "read_cloud",
     "read_poses",
     "run",
+    "default_options",
 ]

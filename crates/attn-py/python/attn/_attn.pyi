@@ -1,7 +1,7 @@
 """Type stubs of attn's compiled core (checked by mypy.stubtest)."""
 
 import os
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Literal, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -29,6 +29,7 @@ __all__ = [
     "read_poses",
     "read_cloud",
     "run",
+    "default_options",
     "num_threads",
     "_after_fork",
 ]
@@ -248,12 +249,12 @@ def read_poses(
     topic: Optional[str] = None,
     frame: Optional[str] = None,
     world_frame: Optional[str] = None,
-    time: Optional[str] = None,
-    head_axes: Optional[str] = None,
+    time: Literal["header", "log"] = "header",
+    head_axes: Optional[Literal["rep103", "optical", "openface"]] = None,
     camera_pose: Optional[str] = None,
-    min_confidence: Optional[float] = None,
+    min_confidence: float = 0.5,
     face_id: Optional[int] = None,
-    time_offset: Optional[float] = None,
+    time_offset: float = 0.0,
 ) -> dict[str, Any]: ...
 def read_cloud(path: _Path) -> npt.NDArray[np.float32]: ...
 
@@ -285,20 +286,50 @@ def run(
     scene: _Path,
     *,
     targets: Optional[_Path] = None,
-    train_seconds: Optional[float] = None,
     model: Optional[_Path] = None,
-    paper: bool = False,
+    no_gmm: bool = False,
     out: Optional[_Path] = None,
+    format: Literal["csv", "jsonl"] = "csv",
+    viz: bool = True,
     topic: Optional[str] = None,
     frame: Optional[str] = None,
     world_frame: Optional[str] = None,
-    time: Optional[str] = None,
-    head_axes: Optional[str] = None,
+    time: Literal["header", "log"] = "header",
+    head_axes: Optional[Literal["rep103", "optical", "openface"]] = None,
     camera_pose: Optional[str] = None,
-    min_confidence: Optional[float] = None,
+    min_confidence: float = 0.5,
     face_id: Optional[int] = None,
-    time_offset: Optional[float] = None,
-    options: Sequence[str] = ...,
+    time_offset: float = 0.0,
+    envelope: Literal["pyramid", "cone", "cylinder"] = "pyramid",
+    aperture_deg: float = 60.0,
+    aperture_v_deg: Optional[float] = None,
+    radius: float = 0.15,
+    kernel: Literal["gaussian", "uniform", "taper"] = "gaussian",
+    tau: Optional[float] = None,
+    near: float = 0.05,
+    far: float = 5.0,
+    occlusion: bool = False,
+    occlusion_resolution: int = 128,
+    k: Optional[int] = None,
+    k_range: tuple[int, int] = (2, 12),
+    weight_model: Literal["repeated", "grouped"] = "repeated",
+    seed: int = 0,
+    n_init: int = 1,
+    background: bool = False,
+    evidence: Literal["raw", "normalized", "vote", "sight"] = "sight",
+    hmm: bool = True,
+    dwell: float = 0.25,
+    max_evidence: float = 1.0,
+    gaze_sd_deg: float = 6.0,
+    none_sd: float = 2.0,
+    calibrate_head_eye: bool = True,
+    background_state: bool = False,
+    eye_lead: float = 0.1,
+    settle_speed_deg_s: float = 60.0,
+    train_seconds: float = 60.0,
+    refit_every: float = 30.0,
+    paper: bool = False,
 ) -> RunResult: ...
+def default_options() -> dict[str, Any]: ...
 def num_threads() -> int: ...
 def _after_fork() -> None: ...

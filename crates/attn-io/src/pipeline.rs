@@ -1,0 +1,427 @@
+//! `attn run` as one library call: read the poses, the scene and the targets, run the protocol
+//! with [`RunOptions`], and write what `attn run` writes.
+//!
+//! The command line and Python's `attn.run` are thin layers over [`run`]; a Rust program that
+//! calls it gets the same track, byte for byte, as `attn run` with the same options.
+//!
+//! ```no_run
+//! use attn_io::pipeline::{Outputs, RunRequest, run};
+//! let request = RunRequest::new("session.mcap", "room.ply").targets("targets.json");
+//! let runs = run(&request, Some(&Outputs::new("results")), &mut ())?;
+//! for t in &runs[0].result.ledger.targets {
+//!     println!("{}: {:.1} s over {} visits", t.name, t.dwell_s, t.visits);
+//! }
+//! # Ok::<(), attn_io::Error>(())
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use attn_core::pipeline::{Pipeline, RunOptions};
+use attn_core::{FovParams, FrameStatus, GaussianMixture, HeadPose, PointCloud, ProtocolParams, ProtocolResult, Start};
+
+use crate::cloud::{Cloud, read_cloud};
+use crate::error::{Error, Place, Result};
+use crate::poses::{PoseLog, PoseOptions, read_poses};
+use crate::report::Report;
+use crate::write::{
+    DataLoss, FrameCounts, ModelSummary, PosesSummary, ProtocolConfig, RunConfig, RunSummary, SceneSummary, TrackRow,
+    TrackTable, Transitions, VizInput, write_json, write_track_csv, write_track_jsonl, write_viz,
+};
+
+/// How tracking starts.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub enum StartFrom {
+    /// Fit the mixture on the training window (the paper's protocol).
+    #[default]
+    Train,
+    /// Start from a model.json written by an earlier run or by `attn fit`.
+    Model(PathBuf),
+    /// Track the named targets directly, without a mixture.
+    NamedTargets,
+}
+
+/// Everything [`run`] reads, and how it runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRequest {
+    /// The head-pose log (file or rosbag2 folder).
+    pub poses: PathBuf,
+    /// How to read it.
+    pub pose_options: PoseOptions,
+    /// The scene's point cloud.
+    pub scene: PathBuf,
+    /// Named targets (targets.json).
+    pub targets: Option<PathBuf>,
+    /// Fit, start from a model, or track the targets.
+    pub start: StartFrom,
+    /// The pipeline's options (attn's evaluated defaults unless changed).
+    pub options: RunOptions,
+}
+
+impl RunRequest {
+    /// A run of `poses` over `scene` with every default.
+    pub fn new(poses: impl Into<PathBuf>, scene: impl Into<PathBuf>) -> Self {
+        RunRequest {
+            poses: poses.into(),
+            pose_options: PoseOptions::default(),
+            scene: scene.into(),
+            targets: None,
+            start: StartFrom::Train,
+            options: RunOptions::default(),
+        }
+    }
+
+    /// With named targets.
+    pub fn targets(mut self, path: impl Into<PathBuf>) -> Self {
+        self.targets = Some(path.into());
+        self
+    }
+
+    /// With these options.
+    pub fn options(mut self, options: RunOptions) -> Self {
+        self.options = options;
+        self
+    }
+}
+
+/// The format of the per-frame track.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrackFormat {
+    /// track.csv.
+    #[default]
+    Csv,
+    /// track.jsonl, one object per frame.
+    Jsonl,
+}
+
+/// Where and what [`run`] writes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Outputs {
+    /// The folder (one sub-folder `face_<id>` per face when an OpenFace log has several).
+    pub dir: PathBuf,
+    /// The track's format.
+    pub format: TrackFormat,
+    /// Also write viz.mcap (for Foxglove).
+    pub viz: bool,
+}
+
+impl Outputs {
+    /// Every output, the track as CSV, into `dir`.
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Outputs { dir: dir.into(), format: TrackFormat::Csv, viz: true }
+    }
+}
+
+/// What a run tells as it goes: notes on what was read, and progress.
+pub trait Observer {
+    /// A line for a person to read (what was read, what was skipped).
+    fn note(&mut self, _text: &str) {}
+    /// `done` of `total` frames tracked.
+    fn progress(&mut self, _done: usize, _total: usize) {}
+}
+
+/// Says nothing.
+impl Observer for () {}
+
+/// The result of [`run`] on one person's poses.
+#[derive(Debug)]
+pub struct FaceRun {
+    /// OpenFace's `face_id`, when the log tracks several faces.
+    pub face_id: Option<u32>,
+    /// What the protocol produced.
+    pub result: ProtocolResult,
+    /// The files written (empty without [`Outputs`]).
+    pub written: Vec<PathBuf>,
+    /// What was skipped or repaired reading the poses and the scene.
+    pub report: Report,
+}
+
+impl FaceRun {
+    /// Whether some input was skipped (the CLI's exit code 3).
+    pub fn lost_data(&self) -> bool {
+        self.report.lost_data()
+    }
+
+    /// The per-frame track, as track.csv holds it.
+    pub fn track(&self) -> TrackTable {
+        track_table(&self.result)
+    }
+}
+
+/// Reads the inputs, runs the protocol on each person's poses and, with `outputs`, writes
+/// track, model, summary, attention map and (unless turned off) viz.mcap.
+///
+/// # Errors
+/// A file that cannot be read (the readers' errors), [`Error::Options`] for an option out of
+/// range, [`Error::Core`] when the protocol cannot run on these inputs, or a write error.
+pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn Observer) -> Result<Vec<FaceRun>> {
+    let logs = read_pose_logs(&request.poses, &request.pose_options, observer)?;
+    let (cloud, index) = read_scene(&request.scene, observer)?;
+    let targets = match &request.targets {
+        Some(p) => crate::targets::read_targets(p)?.targets,
+        None => Vec::new(),
+    };
+    let Pipeline { fov: fov_params, mut protocol } =
+        request.options.build(index.bounds()).map_err(|source| Error::Options { source })?;
+    protocol.start = match &request.start {
+        StartFrom::Train => Start::Train,
+        StartFrom::Model(path) => Start::Model { model: Box::new(read_model(path)?) },
+        StartFrom::NamedTargets => Start::NamedTargets,
+    };
+    let fov = fov_params.check().map_err(|source| Error::Options { source })?;
+    let config = RunConfig::new(&request.options, &fov_params, &protocol);
+    let several = logs.len() > 1;
+    let mut runs = Vec::with_capacity(logs.len());
+    for log in &logs {
+        let result = attn_core::run_protocol_with_progress(
+            index.clone(),
+            fov,
+            &log.poses,
+            &targets,
+            &protocol,
+            &mut |done, total| observer.progress(done, total),
+        )
+        .map_err(|source| Error::Core { path: request.poses.clone(), source })?;
+        let mut report = log.report.clone();
+        report.merge(cloud.report.clone());
+        let written = match outputs {
+            Some(o) => {
+                let dir = match (several, log.face_id) {
+                    (true, Some(f)) => o.dir.join(format!("face_{f}")),
+                    _ => o.dir.clone(),
+                };
+                let inputs = Inputs {
+                    poses_file: &request.poses,
+                    log,
+                    scene_file: &request.scene,
+                    points: &cloud.points,
+                    finite_points: index.len(),
+                    fov: &fov_params,
+                    config: config.clone(),
+                    report: &report,
+                };
+                write_outputs(&dir, &inputs, &result, o.format, o.viz)?
+            }
+            None => Vec::new(),
+        };
+        if report.lost_data() {
+            observer.note(&format!("warning: input was skipped ({report}); summary.json lists it"));
+        }
+        runs.push(FaceRun { face_id: log.face_id, result, written, report });
+    }
+    Ok(runs)
+}
+
+/// Reads the pose log(s), as [`read_poses`], and notes what was read.
+///
+/// # Errors
+/// The readers' errors.
+pub fn read_pose_logs(path: &Path, options: &PoseOptions, observer: &mut dyn Observer) -> Result<Vec<PoseLog>> {
+    let logs = read_poses(path, options)?;
+    for l in &logs {
+        observer.note(&format!(
+            "poses: {} frames ({} with a pose) from {} [{} axes]",
+            l.poses.len(),
+            l.with_pose(),
+            l.source,
+            l.head_axes
+        ));
+        if l.report.lost_data() || !l.report.notes.is_empty() {
+            observer.note(&format!("poses: {}", l.report));
+        }
+    }
+    Ok(logs)
+}
+
+/// Reads the scene and indexes it.
+///
+/// # Errors
+/// The cloud readers' errors; [`Error::Core`] for a cloud with no finite point.
+pub fn read_scene(path: &Path, observer: &mut dyn Observer) -> Result<(Cloud, Arc<PointCloud>)> {
+    let cloud = read_cloud(path)?;
+    let index = PointCloud::new(&cloud.points).map_err(|source| Error::Core { path: path.to_path_buf(), source })?;
+    observer.note(&format!(
+        "scene: {} points ({} finite) from {} [{}]",
+        cloud.points.len(),
+        index.len(),
+        path.display(),
+        cloud.format
+    ));
+    Ok((cloud, Arc::new(index)))
+}
+
+/// Reads a model.json (written by `attn run`, `attn fit` or [`write_json`]).
+///
+/// # Errors
+/// [`Error::Read`], or [`Error::Parse`] naming the line for a file that is not an attn model.
+pub fn read_model(path: &Path) -> Result<GaussianMixture> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+    serde_json::from_str(&text)
+        .map_err(|e| Error::parse(path, Place::Line(e.line() as u64), format!("not an attn model (model.json): {e}")))
+}
+
+/// The per-frame track of a protocol run.
+pub fn track_table(r: &ProtocolResult) -> TrackTable {
+    let width = r.names.len();
+    let rows = r
+        .frames
+        .iter()
+        .enumerate()
+        .map(|(i, f)| TrackRow {
+            timestamp_ns: f.timestamp_ns,
+            // no evidence (no pose, nothing in view): no target, which differs from `none`
+            target: if f.status == FrameStatus::Ok { r.names[r.target_names[i]].clone() } else { String::new() },
+            confidence: f.confidence,
+            state: f.status.name().to_owned(),
+            posterior: r.posteriors[i * width..(i + 1) * width].to_vec(),
+        })
+        .collect();
+    TrackTable { names: r.names.clone(), rows }
+}
+
+/// What a run read, for the summary and the viz.
+#[derive(Debug)]
+pub struct Inputs<'a> {
+    /// The pose file as given.
+    pub poses_file: &'a Path,
+    /// The log read from it.
+    pub log: &'a PoseLog,
+    /// The scene file as given.
+    pub scene_file: &'a Path,
+    /// The scene's points, in file order.
+    pub points: &'a [[f32; 3]],
+    /// How many of them are finite.
+    pub finite_points: usize,
+    /// The field of view.
+    pub fov: &'a FovParams,
+    /// The configuration, for the summary.
+    pub config: RunConfig,
+    /// What was skipped reading.
+    pub report: &'a Report,
+}
+
+/// Writes every output into `dir`; returns the files written.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_outputs(
+    dir: &Path,
+    inputs: &Inputs<'_>,
+    r: &ProtocolResult,
+    format: TrackFormat,
+    viz: bool,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
+    let mut written = Vec::new();
+    let track = track_table(r);
+    let track_path = dir.join(match format {
+        TrackFormat::Csv => "track.csv",
+        TrackFormat::Jsonl => "track.jsonl",
+    });
+    match format {
+        TrackFormat::Csv => write_track_csv(&track_path, &track)?,
+        TrackFormat::Jsonl => write_track_jsonl(&track_path, &track)?,
+    }
+    written.push(track_path);
+    if let Some(model) = &r.model {
+        let p = dir.join("model.json");
+        write_json(&p, model)?;
+        written.push(p);
+    }
+    let p = dir.join("summary.json");
+    write_json(&p, &summary(inputs, r))?;
+    written.push(p);
+    let p = dir.join("attention_map.ply");
+    crate::cloud::write_ply_with_attention(&p, inputs.points, &r.full_map)?;
+    written.push(p);
+    if viz {
+        let p = dir.join("viz.mcap");
+        let poses: &[HeadPose] = &inputs.log.poses;
+        write_viz(
+            &p,
+            &VizInput {
+                points: inputs.points,
+                attention: &r.full_map,
+                model: r.model.as_ref(),
+                poses,
+                fov: inputs.fov,
+                track: &track,
+            },
+        )?;
+        written.push(p);
+    }
+    Ok(written)
+}
+
+/// The contents of `summary.json`.
+pub fn summary(inputs: &Inputs<'_>, r: &ProtocolResult) -> RunSummary {
+    let l = &r.ledger;
+    let count = |s: FrameStatus| r.frames.iter().filter(|f| f.status == s).count() as u64;
+    RunSummary {
+        attn_version: env!("CARGO_PKG_VERSION").to_owned(),
+        poses: PosesSummary {
+            file: inputs.poses_file.to_path_buf(),
+            source: inputs.log.source.clone(),
+            head_axes: inputs.log.head_axes.to_string(),
+        },
+        frames: FrameCounts {
+            total: r.frames.len() as u64,
+            with_pose: r.frames.len() as u64 - count(FrameStatus::NoPose),
+            no_pose: count(FrameStatus::NoPose),
+            empty_view: count(FrameStatus::EmptyView),
+        },
+        scene: SceneSummary {
+            file: inputs.scene_file.to_path_buf(),
+            points: inputs.points.len(),
+            finite_points: inputs.finite_points,
+        },
+        model: r.model.as_ref().map(|m| ModelSummary {
+            k: m.k(),
+            converged: m.report.converged,
+            iterations: m.report.iterations,
+            names: m.names().iter().map(|s| (*s).to_owned()).collect(),
+            log_likelihood: m.report.log_likelihood,
+            bic: m.report.bic,
+            warnings: m.report.warnings.clone(),
+        }),
+        targets: l.targets.clone(),
+        none_s: l.none_s,
+        unknown_s: l.unknown_s,
+        no_pose_s: l.no_pose_s,
+        gaps: l.gaps,
+        duration_s: l.duration_s,
+        transitions: Transitions { names: l.transition_names.clone(), counts: l.transitions.clone() },
+        slices: r.slices.clone(),
+        refits: r.refits.clone(),
+        head_eye: r.head_eye,
+        config: inputs.config.clone(),
+        data_loss: DataLoss::from(inputs.report),
+    }
+}
+
+impl RunConfig {
+    /// The configuration of a run, as summary.json records it.
+    pub fn new(options: &RunOptions, fov: &FovParams, protocol: &ProtocolParams) -> Self {
+        RunConfig {
+            options: options.clone(),
+            fov: *fov,
+            protocol: ProtocolConfig {
+                train_seconds: protocol.train_seconds,
+                gmm: protocol.gmm.clone(),
+                tracker: protocol.tracker,
+                refit: protocol.refit,
+                eye_lead_s: protocol.eye_lead_s,
+                settle_speed_deg_s: protocol.settle_speed_deg_s,
+                map: protocol.map,
+                start: match &protocol.start {
+                    Start::Train => "train",
+                    Start::Model { .. } => "model",
+                    Start::NamedTargets => "named_targets",
+                }
+                .to_owned(),
+            },
+            paper: options.paper,
+        }
+    }
+}
