@@ -321,3 +321,47 @@ fn the_track_agrees_with_itself() {
         assert!(ok > 1000 && without > 0, "{extra:?}: {ok} frames with evidence, {without} without");
     }
 }
+
+/// A scene far from the origin (UTM-like coordinates, 500 km east and 300 m up) tracks as the
+/// same scene at the origin. Points and head positions are f32, whose spacing there is 3 cm;
+/// a UTM northing (4,000 km) would quantise them to 25 cm, so such logs should be given in a
+/// local frame (docs: the conventions).
+#[test]
+fn a_scene_500_km_from_the_origin_tracks_as_at_the_origin() {
+    use std::sync::Arc;
+
+    use attn_core::{PointCloud, RunOptions, Start, TargetShape, run_protocol};
+    let sc = simulate(&SimParams { minutes: 1.5, ..SimParams::new(Preset::Office, 2) }).unwrap();
+    let track = |offset: [f64; 3]| {
+        let points: Vec<[f32; 3]> =
+            sc.points.iter().map(|p| [0, 1, 2].map(|i| (f64::from(p[i]) + offset[i]) as f32)).collect();
+        let mut targets = sc.targets.clone();
+        for t in &mut targets {
+            match &mut t.shape {
+                TargetShape::Box { center, .. } | TargetShape::Sphere { center, .. } => {
+                    for i in 0..3 {
+                        center[i] += offset[i];
+                    }
+                }
+            }
+        }
+        let mut poses = sc.frames.measured_poses();
+        for p in &mut poses {
+            if let Some(iso) = &mut p.world_from_head {
+                for i in 0..3 {
+                    iso.translation.vector[i] = (f64::from(iso.translation.vector[i]) + offset[i]) as f32;
+                }
+            }
+        }
+        let cloud = Arc::new(PointCloud::new(&points).unwrap());
+        let mut pipe = RunOptions::default().build(cloud.bounds()).unwrap();
+        pipe.protocol.start = Start::NamedTargets;
+        let r = run_protocol(cloud, pipe.fov.check().unwrap(), &poses, &targets, &pipe.protocol).unwrap();
+        r.target_names.iter().map(|&j| r.names[j].clone()).collect::<Vec<_>>()
+    };
+    let (here, far) = (track([0.0; 3]), track([500_000.0, 0.0, 300.0]));
+    assert_eq!(here.len(), far.len());
+    let same = here.iter().zip(&far).filter(|(a, b)| a == b).count() as f64 / here.len() as f64;
+    eprintln!("500 km away: {:.1} % of frames track the same target", 100.0 * same);
+    assert!(same >= 0.97, "only {:.1} % of frames agree", 100.0 * same);
+}

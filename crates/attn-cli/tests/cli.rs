@@ -178,6 +178,15 @@ fn simulate_run_and_eval_end_to_end() {
     for f in ["track.csv", "model.json", "summary.json", "attention_map.ply", "viz.mcap"] {
         assert!(out.join(f).exists(), "{f}");
     }
+    // the Rust API gives the same track, byte for byte (Python's test does the same)
+    let library = dir.path().join("library");
+    let request = attn_io::pipeline::RunRequest::new(sim.join("poses.mcap"), sim.join("scene.ply"))
+        .targets(sim.join("targets.json"))
+        .options(attn_core::RunOptions { train_seconds: 40.0, ..attn_core::RunOptions::default() });
+    attn_io::pipeline::run(&request, Some(&attn_io::pipeline::Outputs::new(&library)), &mut ()).unwrap();
+    for f in ["track.csv", "model.json"] {
+        assert!(std::fs::read(out.join(f)).unwrap() == std::fs::read(library.join(f)).unwrap(), "{f} differs");
+    }
     let track = std::fs::read_to_string(out.join("track.csv")).unwrap();
     let header = track.lines().next().unwrap();
     assert!(header.starts_with("timestamp_ns,target,confidence,state,p_screen,p_sheet,p_blocks"), "{header}");
@@ -334,6 +343,8 @@ fn openface_and_tf_sessions_read_back() {
         "head",
         "--scene",
         tf.join("scene.ply").to_str().unwrap(),
+        "--targets",
+        tf.join("targets.json").to_str().unwrap(),
         "--train-seconds",
         "40",
         "--out",
@@ -341,6 +352,19 @@ fn openface_and_tf_sessions_read_back() {
         "--no-viz",
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
+    // the TF chain's head is the PoseStamped head: the track is right too
+    let tf_eval = |out: &Path| {
+        let (track, labels) = (out.join("track.csv"), tf.join("labels.csv"));
+        let args = ["eval", "--track", track.to_str().unwrap(), "--labels", labels.to_str().unwrap()];
+        let o = attn(&[&args[..], &["--skip-seconds", "40", "--json"]].concat());
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let e = tf_eval(&out);
+    eprintln!("TF chain: κ {} on valid poses, {} of {} matched", e["kappa_valid"], e["matched"], e["frames"]);
+    // a TF chain has no message for a dropped frame (62 of 3300 here), where PoseStamped has NaN
+    assert!(e["matched"].as_f64().unwrap() >= 0.95 * e["frames"].as_f64().unwrap(), "{e}");
+    assert!(e["kappa_valid"].as_f64().unwrap() > 0.8, "{e}");
 }
 
 #[test]

@@ -96,6 +96,7 @@ fn clouds_targets_and_tracks_round_trip() {
     let back = read_cloud(&ply).unwrap();
     assert!(back.fields.iter().any(|f| f == "attention"));
     assert_eq!(back.points, points);
+    assert_eq!(back.attention.as_deref(), Some(&attention[..]), "the attention values come back exactly");
 
     let targets = Targets {
         frame_id: "world".into(),

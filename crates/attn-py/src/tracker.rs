@@ -14,14 +14,15 @@ use crate::model::{PyGaussianMixture, read_targets};
 
 /// Tracks, per frame, the posterior over the model's components (and ``"none"``).
 ///
-/// ``Tracker(cloud, model, fov, *, kernel=Gaussian(8), evidence="vote", hmm=True)``: each point
-/// in view votes for the component whose region holds it, and a sticky HMM (dwell time
-/// ``dwell`` seconds) suppresses brief glances. ``evidence="raw", hmm=False`` is Veronese et
-/// al.'s eq. 15 exactly. ``evidence="sight"`` is the evidence of ``attn run``'s defaults, but
-/// without the head–eye model that ``attn.run`` fits to the training window (the eyes are
-/// taken to look where the head points); use ``attn.run`` for the CLI's pipeline. ``targets`` (a
-/// targets.json path) adds per-target "in view" bookkeeping; ``Tracker.from_targets`` tracks
-/// named targets without a GMM.
+/// ``Tracker(cloud, model, fov, *, kernel=Gaussian(8), evidence="sight", hmm=True, dwell=0.25)``
+/// has the tracker defaults of ``attn run`` and ``attn.run``: sight evidence (how far the line
+/// of sight passes from each region, in angle) and a sticky HMM (dwell time ``dwell`` seconds)
+/// that suppresses brief glances. It sees one frame at a time, so it has neither the eye lead
+/// nor the head–eye model that ``attn.run`` fits to the training window: the eyes are taken to
+/// look where the head points. ``evidence="vote"``: each point in view votes for the component
+/// whose region holds it; ``evidence="raw", hmm=False`` is Veronese et al.'s eq. 15 exactly.
+/// ``targets`` (a targets.json path) adds per-target "in view" bookkeeping;
+/// ``Tracker.from_targets`` tracks named targets without a GMM.
 #[pyclass(module = "attn._attn", name = "Tracker")]
 #[derive(Debug)]
 pub struct PyTracker {
@@ -58,7 +59,7 @@ fn tracker_params(
 #[pymethods]
 impl PyTracker {
     #[new]
-    #[pyo3(signature = (cloud, model, fov, *, kernel = None, evidence = "vote", hmm = true, dwell = 0.5, max_evidence = 1.0, background = false, targets = None, parallel = true))]
+    #[pyo3(signature = (cloud, model, fov, *, kernel = None, evidence = "sight", hmm = true, dwell = 0.25, max_evidence = 1.0, background = false, targets = None, parallel = true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -95,7 +96,7 @@ impl PyTracker {
     /// A tracker over the named targets of a targets.json file, without a GMM: each target's
     /// posterior is its share of the frame's attention; the last state is ``"none"``.
     #[staticmethod]
-    #[pyo3(signature = (cloud, targets, fov, *, kernel = None, hmm = true, dwell = 0.5, max_evidence = 1.0, parallel = true))]
+    #[pyo3(signature = (cloud, targets, fov, *, kernel = None, hmm = true, dwell = 0.25, max_evidence = 1.0, parallel = true))]
     #[allow(clippy::too_many_arguments)]
     fn from_targets(
         py: Python<'_>,
