@@ -234,7 +234,7 @@ fn run_and_score_poses(dir: &Path, poses: &Path, extra: &[&str]) -> attn_core::e
     attn(&args);
     let track = attn_io::write::read_track(&out.join("track.csv")).unwrap();
     let labels = attn_io::write::read_labels(&dir.join("labels.csv")).unwrap();
-    commands::eval::score(&track, &labels, 60.0)
+    attn_io::write::score_track(&track, &labels, 60.0)
 }
 
 /// Three draws of the family the defaults were not chosen on (the evaluation selects on seeds

@@ -26,8 +26,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use attn_cli::commands::eval::mean_displacement;
 use attn_cli::options::run_options_from_args;
+use attn_core::eval::mean_displacement;
 use attn_core::eval::{Label, Predicted, evaluate};
 use attn_core::{HeadPose, NamedTarget, PointCloud, Start, run_protocol};
 use attn_sim::{Conditions, Preset, SimParams, simulate};
@@ -104,7 +104,7 @@ fn simulated(set: &'static str, preset: Preset, seed: u64, minutes: f64) -> Case
     Case {
         set,
         id: format!("{preset:?} {seed}").to_lowercase(),
-        labels: attn_cli::commands::simulate::labels(&s),
+        labels: s.labels(),
         poses: s.frames.measured_poses(),
         points: s.points,
         targets: s.targets,
@@ -172,10 +172,7 @@ fn rule(case: &Case) -> Vec<Predicted> {
 
 fn run(case: &Case, config: &Config, fast: bool) -> Option<Score> {
     let skip = case.labels.iter().map(|l| l.timestamp_ns).min()? + 60_000_000_000;
-    let mut dt: Vec<u64> =
-        case.labels.windows(2).map(|w| w[1].timestamp_ns.saturating_sub(w[0].timestamp_ns)).collect();
-    dt.sort_unstable();
-    let tolerance = dt.get(dt.len() / 2).copied().unwrap_or(0) / 2;
+    let tolerance = attn_core::eval::matching_tolerance(&case.labels);
     let (predicted, model) = if config.rule {
         (rule(case), None)
     } else {

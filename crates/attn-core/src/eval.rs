@@ -250,3 +250,99 @@ mod tests {
         assert!((e.framework_failure_pct - 30.0).abs() < 1e-9); // frames 3, 5 and 7 (no row → none)
     }
 }
+
+/// The tolerance within which a label is matched to a track row: half the labels' median frame
+/// interval (in time order, whatever the file's order), ns.
+pub fn matching_tolerance(labels: &[Label]) -> u64 {
+    let mut t: Vec<u64> = labels.iter().map(|l| l.timestamp_ns).collect();
+    t.sort_unstable();
+    let mut dt: Vec<u64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    dt.sort_unstable();
+    dt.get(dt.len() / 2).copied().unwrap_or(0) / 2
+}
+
+/// [`evaluate`] as `attn eval` scores: the first `skip_seconds` after the first label left out,
+/// labels matched within [`matching_tolerance`].
+pub fn score(labels: &[Label], predicted: &[Predicted], skip_seconds: f64) -> Evaluation {
+    let first = labels.iter().map(|l| l.timestamp_ns).min().unwrap_or(0);
+    let skip_ns = (skip_seconds.max(0.0) * 1e9).min(u64::MAX as f64) as u64;
+    evaluate(labels, predicted, first.saturating_add(skip_ns), matching_tolerance(labels))
+}
+
+/// How far a target's GMM components lie from the target's centroid (the centroid of the scene
+/// points inside the target), metres.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Displacement {
+    /// The target.
+    pub name: String,
+    /// Components named after it.
+    pub components: usize,
+    /// The nearest of their means.
+    pub nearest_m: f64,
+    /// Their means averaged by weight: the mean of the target's part of the mixture. It differs
+    /// from `nearest_m` when the target is split over several components (a 55 cm screen is
+    /// often split in two; the sheets get one component on the page and one where the attention
+    /// of reading lands, beyond it).
+    pub combined_m: f64,
+}
+
+/// [`Displacement`] of every target a component is named after.
+pub fn mean_displacement(
+    model: &crate::GaussianMixture,
+    targets: &[crate::NamedTarget],
+    points: &[[f32; 3]],
+) -> Vec<Displacement> {
+    let mut out = Vec::new();
+    for t in targets {
+        let inside: Vec<[f64; 3]> = points.iter().map(|p| p.map(f64::from)).filter(|p| t.shape.contains(*p)).collect();
+        if inside.is_empty() {
+            continue;
+        }
+        let c = [0, 1, 2].map(|a| inside.iter().map(|p| p[a]).sum::<f64>() / inside.len() as f64);
+        let dist = |m: [f64; 3]| ((0..3).map(|a| (m[a] - c[a]).powi(2)).sum::<f64>()).sqrt();
+        let named: Vec<&crate::gmm::Component> = model.components.iter().filter(|m| m.name == t.name).collect();
+        let weight: f64 = named.iter().map(|m| m.weight).sum();
+        let Some(nearest_m) = named.iter().map(|m| dist(m.mean)).min_by(f64::total_cmp) else { continue };
+        let combined_m = if weight > 0.0 {
+            dist([0, 1, 2].map(|a| named.iter().map(|m| m.weight * m.mean[a]).sum::<f64>() / weight))
+        } else {
+            nearest_m
+        };
+        out.push(Displacement { name: t.name.clone(), components: named.len(), nearest_m, combined_m });
+    }
+    out
+}
+
+impl std::fmt::Display for Displacement {
+    /// "mean 0.7 cm from its centroid", or for a split target "nearest mean 3.7 cm, weighted mean
+    /// 17.4 cm from its centroid".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.components > 1 {
+            write!(
+                f,
+                "nearest mean {:.1} cm, weighted mean {:.1} cm from its centroid",
+                self.nearest_m * 100.0,
+                self.combined_m * 100.0
+            )
+        } else {
+            write!(f, "mean {:.1} cm from its centroid", self.nearest_m * 100.0)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tolerance_tests {
+    use super::*;
+
+    #[test]
+    fn the_tolerance_is_half_the_median_interval_in_time_order() {
+        let label = |t: u64| Label { timestamp_ns: t, target: "a".into(), pose_valid: true };
+        let in_order: Vec<Label> = [0, 10, 20, 30, 40, 100].map(label).into();
+        assert_eq!(matching_tolerance(&in_order), 5);
+        let mut shuffled = in_order.clone();
+        shuffled.swap(0, 4);
+        shuffled.swap(1, 5);
+        assert_eq!(matching_tolerance(&shuffled), 5);
+        assert_eq!(matching_tolerance(&[label(7)]), 0);
+    }
+}

@@ -123,6 +123,23 @@ pub fn write_targets(path: &Path, targets: &Targets) -> Result<()> {
     std::fs::write(path, text + "\n").map_err(|e| Error::write(path, e))
 }
 
+/// The camera pose file that [`parse_camera_pose`] reads.
+#[derive(Deserialize, serde::Serialize)]
+struct CameraFile {
+    position: [f64; 3],
+    orientation_xyzw: [f64; 4],
+}
+
+/// Writes `T_world_camera` (camera in optical axes) as the JSON file [`parse_camera_pose`]
+/// reads: `{"position": [x,y,z], "orientation_xyzw": [qx,qy,qz,qw]}`.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_camera_pose(path: &Path, camera: &nalgebra::Isometry3<f64>) -> Result<()> {
+    let (t, q) = (camera.translation.vector, camera.rotation);
+    crate::write::write_json(path, &CameraFile { position: [t.x, t.y, t.z], orientation_xyzw: [q.i, q.j, q.k, q.w] })
+}
+
 /// Parses a camera pose `x,y,z,qx,qy,qz,qw` (metres; `T_world_camera`, camera in optical axes)
 /// or reads it from a JSON file `{"position": [x,y,z], "orientation_xyzw": [qx,qy,qz,qw]}`.
 ///
@@ -135,13 +152,8 @@ pub fn parse_camera_pose(text: &str) -> Result<nalgebra::Isometry3<f64>> {
         Ok(v) if v.len() == 7 => ([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]]),
         _ => {
             let path = Path::new(text);
-            #[derive(Deserialize)]
-            struct File {
-                position: [f64; 3],
-                orientation_xyzw: [f64; 4],
-            }
             let body = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
-            let f: File = serde_json::from_str(&body)
+            let f: CameraFile = serde_json::from_str(&body)
                 .map_err(|e| Error::parse(path, Place::Line(e.line() as u64), e.to_string()))?;
             (f.position, f.orientation_xyzw)
         }

@@ -25,7 +25,11 @@ pub struct PyPointCloud {
 #[pymethods]
 impl PyPointCloud {
     #[new]
-    fn new(py: Python<'_>, points: PyArrayLike2<'_, f32, AllowTypeChange>) -> PyResult<Self> {
+    fn new(py: Python<'_>, points: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let points: PyArrayLike2<'_, f32, AllowTypeChange> = points.extract().map_err(|_| {
+            let shape = shape_of(points);
+            PyValueError::new_err(format!("points must be an (N, 3) array of x, y, z, got {shape}"))
+        })?;
         let a = points.as_array();
         if a.ncols() != 3 {
             return Err(PyValueError::new_err(format!("points must have shape (N, 3), got {:?}", points.shape())));
@@ -74,6 +78,12 @@ impl PyPointCloud {
             flat[3 * orig as usize..][..3].copy_from_slice(&[p.x, p.y, p.z]);
         }
         PyArray1::from_vec(py, flat).reshape([c.input_len(), 3])
+    }
+
+    /// Pickles as the points in their given order; unpickling indexes them again (the same
+    /// leaves: the order is deterministic), so a cloud can go to the workers of a process pool.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyArray2<f32>>,))> {
+        Ok((py.get_type::<PyPointCloud>().into_any(), (self.points(py)?,)))
     }
 
     fn __repr__(&self) -> String {
@@ -284,6 +294,15 @@ pub fn field_of_view(fov: &Bound<'_, PyAny>, kernel: Option<&Bound<'_, PyAny>>) 
             "fov must be attn.Pyramid, attn.Cone or attn.Cylinder, got {}",
             fov.get_type().name()?
         )))
+    }
+}
+
+/// An argument's shape for an error message: `shape (6,)`, or its type when it is no array.
+pub fn shape_of(v: &Bound<'_, PyAny>) -> String {
+    let shape = v.py().import("numpy").and_then(|np| np.call_method1("shape", (v,))).and_then(|s| s.str());
+    match shape {
+        Ok(s) => format!("shape {s}"),
+        Err(_) => v.get_type().name().map_or_else(|_| "another type".to_owned(), |n| format!("a {n}")),
     }
 }
 

@@ -39,6 +39,11 @@ impl PyGaussianMixture {
         serde_json::to_string_pretty(&self.inner).map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
+    /// Pickles as its JSON (``GaussianMixture.from_json(model.to_json())``).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((py.get_type::<PyGaussianMixture>().getattr("from_json")?, (self.to_json()?,)))
+    }
+
     /// Components.
     #[getter]
     fn k(&self) -> usize {
@@ -158,7 +163,7 @@ pub fn read_targets(path: Option<PathBuf>) -> PyResult<Vec<NamedTarget>> {
 pub fn fit_gmm(
     py: Python<'_>,
     cloud: &PyPointCloud,
-    weights: PyArrayLike1<'_, f32, AllowTypeChange>,
+    weights: &Bound<'_, PyAny>,
     k: Option<usize>,
     k_range: (usize, usize),
     seed: u64,
@@ -171,7 +176,16 @@ pub fn fit_gmm(
     max_iterations: Option<usize>,
 ) -> PyResult<PyGaussianMixture> {
     let c = cloud.inner.clone();
+    let weights: PyArrayLike1<'_, f32, AllowTypeChange> = weights.extract().map_err(|_| {
+        let shape = crate::geometry::shape_of(weights);
+        PyValueError::new_err(format!("weights must be an (N,) array of attention values, got {shape}"))
+    })?;
     let w = weights.as_array();
+    if let Some((i, v)) = w.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v >= 0.0)) {
+        return Err(PyValueError::new_err(format!(
+            "weights must be finite and ≥ 0 (attention values); entry {i} is {v}"
+        )));
+    }
     if w.len() != c.input_len() {
         return Err(PyValueError::new_err(format!(
             "weights has {} entries but the cloud has {} points",

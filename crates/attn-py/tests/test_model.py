@@ -140,3 +140,33 @@ def test_tracker_update_many_equals_update_and_hmm_suppresses_a_glance():
     assert out["target"][-1] == names[right], "the HMM did not follow a 30-frame look"
     assert out["posterior"].shape == (len(seq), len(a.state_names))
     assert a.state_names[-1] == "none"
+
+
+def test_cloud_and_model_pickle_for_process_pools():
+    import pickle
+
+    pts = blobs(500)
+    pts[7] = np.nan  # a dropped point stays dropped, in its place
+    cloud = attn.PointCloud(pts)
+    back = pickle.loads(pickle.dumps(cloud))
+    assert (len(back), back.n_finite, back.leaf_count) == (len(cloud), cloud.n_finite, cloud.leaf_count)
+    np.testing.assert_array_equal(back.points(), cloud.points())
+    model = attn.fit_gmm(cloud, np.ones(len(pts)), k=3)
+    again = pickle.loads(pickle.dumps(model))
+    np.testing.assert_array_equal(again.means, model.means)
+    assert again.names == model.names
+
+
+def test_bad_arrays_say_what_shape_was_expected():
+    with pytest.raises(ValueError, match=r"\(N, 3\) array .* shape \(6,\)"):
+        attn.PointCloud(np.zeros(6))
+    cloud = attn.PointCloud(blobs(100))
+    weights = np.ones(100)
+    weights[3] = np.nan
+    with pytest.raises(ValueError, match="entry 3 is NaN"):
+        attn.fit_gmm(cloud, weights, k=2)
+    weights[3] = -1
+    with pytest.raises(ValueError, match="finite and ≥ 0.*entry 3 is -1"):
+        attn.fit_gmm(cloud, weights, k=2)
+    with pytest.raises(ValueError, match=r"\(N,\) array .* shape \(100, 2\)"):
+        attn.fit_gmm(cloud, np.ones((100, 2)), k=2)

@@ -137,6 +137,23 @@ pub struct Scenario {
     pub conditions: Option<Conditions>,
 }
 
+impl Scenario {
+    /// The ground truth, one label per frame (`none` between targets), as labels.csv holds it.
+    pub fn labels(&self) -> Vec<attn_core::eval::Label> {
+        self.frames
+            .t_ns
+            .iter()
+            .zip(&self.frames.label)
+            .zip(&self.frames.pose_valid)
+            .map(|((&t, l), &v)| attn_core::eval::Label {
+                timestamp_ns: t,
+                target: l.map_or_else(|| "none".to_owned(), |k| self.targets[k].name.clone()),
+                pose_valid: v,
+            })
+            .collect()
+    }
+}
+
 /// Simulates a scenario.
 ///
 /// # Errors

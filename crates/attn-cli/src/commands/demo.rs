@@ -9,9 +9,10 @@ use attn_io::pipeline::{FaceRun, Outputs, RunRequest};
 
 use crate::cli::DemoArgs;
 use crate::commands::Outcome;
-use crate::commands::eval::{mean_displacement, score};
-use crate::commands::simulate::{labels, write_scenario};
+use crate::commands::simulate::write_scenario;
 use crate::context::Ctx;
+use attn_core::eval::mean_displacement;
+use attn_io::write::score_track as score;
 
 pub fn run(ctx: &Ctx, args: DemoArgs) -> Result<Outcome> {
     let params = SimParams { minutes: args.minutes, ..SimParams::new(Preset::Office, args.seed) };
@@ -35,7 +36,7 @@ pub fn run(ctx: &Ctx, args: DemoArgs) -> Result<Outcome> {
     let frames = result.frames.len();
     let points = &s.points;
     let track = attn_io::pipeline::track_table(&result);
-    let e = score(&track, &labels(&s), request.options.train_seconds);
+    let e = score(&track, &s.labels(), request.options.train_seconds);
     let mut out = std::io::stdout().lock();
     writeln!(
         out,

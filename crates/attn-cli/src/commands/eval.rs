@@ -3,88 +3,12 @@
 use std::io::Write;
 
 use anyhow::{Context, Result};
-use attn_core::eval::{Evaluation, Predicted, evaluate};
+use attn_core::eval::{Evaluation, mean_displacement};
+use attn_io::write::score_track as score;
 
 use crate::cli::EvalArgs;
 use crate::commands::Outcome;
 use crate::context::Ctx;
-
-/// Scores `track` against `labels`, skipping the first `skip_seconds`.
-pub fn score(track: &attn_io::write::TrackTable, labels: &[attn_core::eval::Label], skip_seconds: f64) -> Evaluation {
-    let predicted: Vec<Predicted> =
-        // a frame without evidence (empty target) predicts no target: scored as `none`
-        track.rows.iter().map(|r| {
-            let target = if r.target.is_empty() { "none".to_owned() } else { r.target.clone() };
-            Predicted { timestamp_ns: r.timestamp_ns, target }
-        }).collect();
-    let first = labels.iter().map(|l| l.timestamp_ns).min().unwrap_or(0);
-    // half the median frame interval
-    let mut dt: Vec<u64> = labels.windows(2).map(|w| w[1].timestamp_ns.saturating_sub(w[0].timestamp_ns)).collect();
-    dt.sort_unstable();
-    let tolerance = dt.get(dt.len() / 2).copied().unwrap_or(0) / 2;
-    evaluate(labels, &predicted, first.saturating_add((skip_seconds * 1e9) as u64), tolerance)
-}
-
-/// How far a target's GMM components lie from the target's centroid (the centroid of the scene
-/// points inside the target), metres.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Displacement {
-    /// The target.
-    pub name: String,
-    /// Components named after it.
-    pub components: usize,
-    /// The nearest of their means.
-    pub nearest_m: f64,
-    /// Their means averaged by weight: the mean of the target's part of the mixture. It differs
-    /// from `nearest_m` when the target is split over several components (a 55 cm screen is
-    /// often split in two; the sheets get one component on the page and one where the attention
-    /// of reading lands, beyond it).
-    pub combined_m: f64,
-}
-
-/// [`Displacement`] of every target a component is named after.
-pub fn mean_displacement(
-    model: &attn_core::GaussianMixture,
-    targets: &[attn_core::NamedTarget],
-    points: &[[f32; 3]],
-) -> Vec<Displacement> {
-    let mut out = Vec::new();
-    for t in targets {
-        let inside: Vec<[f64; 3]> = points.iter().map(|p| p.map(f64::from)).filter(|p| t.shape.contains(*p)).collect();
-        if inside.is_empty() {
-            continue;
-        }
-        let c = [0, 1, 2].map(|a| inside.iter().map(|p| p[a]).sum::<f64>() / inside.len() as f64);
-        let dist = |m: [f64; 3]| ((0..3).map(|a| (m[a] - c[a]).powi(2)).sum::<f64>()).sqrt();
-        let named: Vec<&attn_core::gmm::Component> = model.components.iter().filter(|m| m.name == t.name).collect();
-        let weight: f64 = named.iter().map(|m| m.weight).sum();
-        let Some(nearest_m) = named.iter().map(|m| dist(m.mean)).min_by(f64::total_cmp) else { continue };
-        let combined_m = if weight > 0.0 {
-            dist([0, 1, 2].map(|a| named.iter().map(|m| m.weight * m.mean[a]).sum::<f64>() / weight))
-        } else {
-            nearest_m
-        };
-        out.push(Displacement { name: t.name.clone(), components: named.len(), nearest_m, combined_m });
-    }
-    out
-}
-
-impl std::fmt::Display for Displacement {
-    /// "mean 0.7 cm from its centroid", or for a split target "nearest mean 3.7 cm, weighted mean
-    /// 17.4 cm from its centroid".
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.components > 1 {
-            write!(
-                f,
-                "nearest mean {:.1} cm, weighted mean {:.1} cm from its centroid",
-                self.nearest_m * 100.0,
-                self.combined_m * 100.0
-            )
-        } else {
-            write!(f, "mean {:.1} cm from its centroid", self.nearest_m * 100.0)
-        }
-    }
-}
 
 /// The time span of some stamps, seconds, for messages.
 fn span_s(stamps: impl Iterator<Item = u64>) -> Option<(f64, f64)> {

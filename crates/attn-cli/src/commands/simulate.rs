@@ -4,27 +4,11 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use attn_core::eval::Label;
 use attn_sim::{Behaviour, Preset, Scenario, SimParams, simulate};
 
 use crate::cli::{PoseFormat, SimulateArgs};
 use crate::commands::Outcome;
 use crate::context::Ctx;
-
-/// The labels of a scenario (one per frame).
-pub fn labels(s: &Scenario) -> Vec<Label> {
-    s.frames
-        .t_ns
-        .iter()
-        .zip(&s.frames.label)
-        .zip(&s.frames.pose_valid)
-        .map(|((&t, l), &v)| Label {
-            timestamp_ns: t,
-            target: l.map_or_else(|| "none".to_owned(), |k| s.targets[k].name.clone()),
-            pose_valid: v,
-        })
-        .collect()
-}
 
 /// Writes a scenario into `dir`: poses (mcap PoseStamped, TF or OpenFace CSV), scene.ply,
 /// targets.json, labels.csv. Returns the pose file. The labels are on the pose file's clock: an
@@ -36,9 +20,7 @@ pub fn write_scenario(dir: &Path, s: &Scenario, tf: bool, openface: bool) -> Res
         let p = dir.join("poses.csv");
         let cam: nalgebra::Isometry3<f64> = nalgebra::convert(s.camera);
         attn_io::write::write_openface_csv(&p, &poses, &cam)?;
-        let q = cam.rotation;
-        let camera = serde_json::json!({"position": [cam.translation.x, cam.translation.y, cam.translation.z], "orientation_xyzw": [q.i, q.j, q.k, q.w]});
-        attn_io::write::write_json(&dir.join("camera.json"), &camera)?;
+        attn_io::targets::write_camera_pose(&dir.join("camera.json"), &cam)?;
         p
     } else if tf {
         let p = dir.join("poses.mcap");
@@ -54,7 +36,7 @@ pub fn write_scenario(dir: &Path, s: &Scenario, tf: bool, openface: bool) -> Res
         &dir.join("targets.json"),
         &attn_io::targets::Targets { frame_id: "world".into(), targets: s.targets.clone() },
     )?;
-    let mut labels = labels(s);
+    let mut labels = s.labels();
     if openface {
         let t0 = poses.first().map_or(0, |p| p.timestamp_ns);
         for l in &mut labels {

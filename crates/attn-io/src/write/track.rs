@@ -178,3 +178,26 @@ fn read_track_jsonl(path: &Path) -> Result<TrackTable> {
     }
     Ok(table)
 }
+
+impl TrackTable {
+    /// The rows as predictions for [`attn_core::eval`]: a frame without evidence (empty target)
+    /// predicts no target, scored as `none`.
+    pub fn predicted(&self) -> Vec<attn_core::eval::Predicted> {
+        self.rows
+            .iter()
+            .map(|r| {
+                let target = if r.target.is_empty() { "none".to_owned() } else { r.target.clone() };
+                attn_core::eval::Predicted { timestamp_ns: r.timestamp_ns, target }
+            })
+            .collect()
+    }
+}
+
+/// Scores a track against labels as `attn eval` does ([`attn_core::eval::score`]).
+pub fn score_track(
+    track: &TrackTable,
+    labels: &[attn_core::eval::Label],
+    skip_seconds: f64,
+) -> attn_core::eval::Evaluation {
+    attn_core::eval::score(labels, &track.predicted(), skip_seconds)
+}
