@@ -10,6 +10,9 @@ use pyo3::prelude::*;
 
 use crate::errors::core_err;
 
+/// What `PointCloud.__reduce__` returns: the class and its constructor's argument.
+type Reduced<'py> = (Bound<'py, PyAny>, (Bound<'py, PyArray2<f32>>,));
+
 /// A scene's points, indexed for attention queries.
 ///
 /// ``PointCloud(points)`` takes an (N, 3) array of x, y, z in metres (float32, or anything numpy
@@ -82,7 +85,7 @@ impl PyPointCloud {
 
     /// Pickles as the points in their given order; unpickling indexes them again (the same
     /// leaves: the order is deterministic), so a cloud can go to the workers of a process pool.
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyArray2<f32>>,))> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((py.get_type::<PyPointCloud>().into_any(), (self.points(py)?,)))
     }
 
