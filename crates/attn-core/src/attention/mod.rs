@@ -9,6 +9,7 @@ mod point_cloud;
 mod slicing;
 
 pub(crate) use frame::fold_maybe_parallel;
+pub(crate) use frame::leaf_moments;
 pub use frame::{FrameWorkspace, LeafStats, score_leaf};
 pub use map::{AttentionMap, FrameStats, FrameStatus, MapTotals};
 pub use occlusion::OcclusionParams;

@@ -72,8 +72,7 @@ pub fn fit_gmm(points: &[[f32; 3]], weights: &[f32], params: &GmmParams) -> Resu
                 }
             }
         }
-        let p = 10 * k - 1 + usize::from(model.background.is_some());
-        let bic = -2.0 * model.report.log_likelihood + p as f64 * (n as f64).ln();
+        let bic = model.bic();
         table.push(BicEntry {
             k,
             bic,

@@ -13,7 +13,9 @@ pub(crate) mod gaussian;
 mod init;
 mod model;
 mod params;
+mod refit;
 
 pub use algorithm::fit_gmm;
 pub use model::{Background, BicEntry, Component, FitReport, GaussianMixture};
 pub use params::{Components, GmmInit, GmmParams, MAX_COMPONENTS, WeightModel};
+pub use refit::refit_gmm;

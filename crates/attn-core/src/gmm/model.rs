@@ -109,6 +109,14 @@ pub struct GaussianMixture {
 }
 
 impl GaussianMixture {
+    /// The Bayesian information criterion of the fit: `−2 log L + p ln n`, with `p = 10K − 1`
+    /// free parameters (weights, means, full covariances; one more with a background
+    /// component) and `n` the points with attention. Lower is better.
+    pub fn bic(&self) -> f64 {
+        let p = 10 * self.k() - 1 + usize::from(self.background.is_some());
+        -2.0 * self.report.log_likelihood + p as f64 * (self.report.n_points as f64).ln()
+    }
+
     /// A model from given components (weights are normalised, together with the background's).
     ///
     /// # Errors

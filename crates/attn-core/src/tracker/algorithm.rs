@@ -3,7 +3,9 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::attention::{FrameStatus, FrameWorkspace, LEAF_SIZE, PointCloud, fold_maybe_parallel, score_leaf};
+use crate::attention::{
+    FrameStatus, FrameWorkspace, LEAF_SIZE, PointCloud, fold_maybe_parallel, leaf_moments, score_leaf,
+};
 use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose};
 use crate::gmm::gaussian::logsumexp;
@@ -696,41 +698,4 @@ fn accumulate_regions(v: &[Real], labels: &[u16], cap: usize, region: &mut [Real
         sum += v;
     }
     region[usize::from(current).min(cap)] += sum;
-}
-
-/// The attention-weighted moments of a leaf about `c`: `Σ v d` (3) and `Σ v d dᵀ` (xx, xy, xz,
-/// yy, yz, zz) with `d = x − c`, compiled for several SIMD levels.
-#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+avx512dq+avx512bw", "x86_64+avx2+avx"))]
-fn leaf_moments(v: &[Real], xs: &[Real], ys: &[Real], zs: &[Real], c: [Real; 3]) -> [Real; 9] {
-    let n = v.len();
-    let (xs, ys, zs) = (&xs[..n], &ys[..n], &zs[..n]);
-    // eight lanes per moment, so that the sums vectorise without reassociation
-    let mut acc = [[0.0 as Real; 8]; 9];
-    let chunks = v.chunks_exact(8).zip(xs.chunks_exact(8)).zip(ys.chunks_exact(8)).zip(zs.chunks_exact(8));
-    for (((v8, x8), y8), z8) in chunks {
-        for l in 0..8 {
-            let (w, dx, dy, dz) = (v8[l], x8[l] - c[0], y8[l] - c[1], z8[l] - c[2]);
-            let (wx, wy, wz) = (w * dx, w * dy, w * dz);
-            acc[0][l] += wx;
-            acc[1][l] += wy;
-            acc[2][l] += wz;
-            acc[3][l] += wx * dx;
-            acc[4][l] += wx * dy;
-            acc[5][l] += wx * dz;
-            acc[6][l] += wy * dy;
-            acc[7][l] += wy * dz;
-            acc[8][l] += wz * dz;
-        }
-    }
-    let i = n - n % 8;
-    let mut out = acc.map(|lanes| lanes.iter().sum::<Real>());
-    for j in i..n {
-        let (w, dx, dy, dz) = (v[j], xs[j] - c[0], ys[j] - c[1], zs[j] - c[2]);
-        let (wx, wy, wz) = (w * dx, w * dy, w * dz);
-        let terms = [wx, wy, wz, wx * dx, wx * dy, wx * dz, wy * dy, wy * dz, wz * dz];
-        for (o, t) in out.iter_mut().zip(terms) {
-            *o += t;
-        }
-    }
-    out
 }

@@ -8,9 +8,12 @@ use std::sync::Arc;
 use crate::attention::{Accumulation, AttentionMap, MapParams, PointCloud, SLICE_LEVELS, Slice, gradient_slices};
 use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose};
-use crate::gmm::{Component, Components, GaussianMixture, GmmInit, GmmParams, fit_gmm};
+use crate::gmm::{Components, GaussianMixture, GmmParams, fit_gmm, refit_gmm};
 use crate::targets::{NamedTarget, name_components, validate_targets};
-use crate::tracker::{AttentionLedger, LedgerSummary, TrackFrame, Tracker, TrackerParams};
+use crate::tracker::{LedgerSummary, TrackFrame, Tracker, TrackerParams};
+
+mod shaping;
+use shaping::{Shaped, Shaper};
 
 /// When the model is (re)fitted.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -226,21 +229,9 @@ pub fn run_protocol_with_progress(
     let mut tracker = new_tracker(model.as_ref())?;
     tracker.set_head_eye(head_eye);
 
-    // Output names: named targets first (in the file's order), then discovered components.
-    let mut names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
-    let register = |names: &mut Vec<String>, model: Option<&GaussianMixture>| {
-        for c in model.iter().flat_map(|m| &m.components) {
-            if c.name != "none" && !names.contains(&c.name) {
-                names.push(c.name.clone());
-            }
-        }
-    };
-    register(&mut names, model.as_ref());
+    let mut shaped = Shaper::new(targets, poses.len());
+    shaped.register(model.as_ref());
 
-    let mut rows: Vec<Vec<f64>> = Vec::with_capacity(poses.len());
-    let mut frames = Vec::with_capacity(poses.len());
-    let mut chosen: Vec<Option<usize>> = Vec::with_capacity(poses.len());
-    let mut in_view_rows: Vec<Vec<bool>> = Vec::with_capacity(poses.len());
     let mut refits = Vec::new();
     let refit_start = if matches!(params.start, Start::Train) { train_end } else { first };
     // with refits, the head–eye model is refitted on all the frames so far each time their
@@ -268,10 +259,10 @@ pub fn run_protocol_with_progress(
             next_refit = pose.timestamp_ns.saturating_add((seconds * 1e9) as u64);
             let values = map.values_leaf_order();
             if let Some(current) = &model
-                && let Some(mut refitted) = refit(&points, &values, current, &params.gmm)?
+                && let Some(mut refitted) = refit_gmm(&points, &values, current, &params.gmm)?
             {
                 name_components(&mut refitted, &cloud, &values, targets)?;
-                register(&mut names, Some(&refitted));
+                shaped.register(Some(&refitted));
                 let mut rebuilt = new_tracker(Some(&refitted))?;
                 rebuilt.carry_over(&tracker);
                 tracker = rebuilt;
@@ -284,57 +275,12 @@ pub fn run_protocol_with_progress(
         if i.is_multiple_of(256) {
             progress(trained + i, total + trained);
         }
-        let state_names = tracker.state_names();
-        let mut row = vec![0.0; names.len() + 1];
-        let index = |name: &str| names.iter().position(|n| n == name).unwrap_or(names.len());
-        for (p, name) in tracker.posterior().iter().zip(state_names) {
-            row[index(name)] += p;
-        }
-        let mut seen = vec![false; names.len()];
-        for (flag, name) in tracker.in_view().iter().zip(tracker.region_names()) {
-            let k = index(name);
-            if *flag && k < names.len() {
-                seen[k] = true;
-            }
-        }
-        // the target is the name with the largest posterior (states of one name summed), and
-        // the confidence its posterior, so that track.csv agrees with itself
-        let mut frame = frame;
-        let best = row.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(k, &p)| (k, p));
-        match best {
-            Some((k, p)) if p > 0.0 && frame.status == crate::attention::FrameStatus::Ok => {
-                frame.confidence = p;
-                chosen.push((k < names.len()).then_some(k));
-            }
-            _ => chosen.push(None),
-        }
-        rows.push(row);
-        in_view_rows.push(seen);
-        frames.push(frame);
+        shaped.record(&tracker, frame);
     }
-    // `none` goes last; rows made before later names appeared are padded.
-    let width = names.len() + 1;
-    let mut posteriors = Vec::with_capacity(rows.len() * width);
-    for row in &rows {
-        let (body, none) = row.split_at(row.len() - 1);
-        posteriors.extend_from_slice(body);
-        posteriors.extend(std::iter::repeat_n(0.0, width - 1 - body.len()));
-        posteriors.push(none[0]);
-    }
-    // the frame period: the median interval between frames
-    let mut intervals: Vec<u64> =
-        poses.windows(2).map(|w| w[1].timestamp_ns.saturating_sub(w[0].timestamp_ns)).collect();
-    intervals.sort_unstable();
-    let period = intervals.get(intervals.len() / 2).copied().unwrap_or(0);
-    let mut ledger = AttentionLedger::with_period(names.clone(), period);
-    for ((frame, target), seen) in frames.iter().zip(&chosen).zip(&in_view_rows) {
-        ledger.record(&TrackFrame { target: *target, ..*frame }, seen);
-    }
-    let target_names = chosen.iter().map(|c| c.unwrap_or(names.len())).collect();
+    let Shaped { names, frames, target_names, posteriors, ledger } = shaped.finish(poses);
     let full_leaf = map.values_leaf_order();
     let slices = gradient_slices(&cloud, &full_leaf, &SLICE_LEVELS)?;
     let full_map = map.values();
-    names.push("none".to_owned());
     progress(total + trained, total + trained);
     Ok(ProtocolResult {
         model,
@@ -343,181 +289,11 @@ pub fn run_protocol_with_progress(
         frames,
         target_names,
         posteriors,
-        ledger: ledger.summary(),
+        ledger,
         training_map,
         full_map,
         slices,
         refits,
         head_eye: calibrate.then_some(head_eye),
     })
-}
-
-/// The component that spreads the most mass along its main axis (weight × largest eigenvalue).
-fn broadest(components: &[Component]) -> Option<usize> {
-    let spread = |c: &Component| {
-        let m = nalgebra::Matrix3::from_fn(|a, b| c.covariance[a][b]);
-        c.weight * m.symmetric_eigenvalues().max()
-    };
-    (0..components.len()).max_by(|&a, &b| spread(&components[a]).total_cmp(&spread(&components[b])))
-}
-
-/// The two halves of [`broadest`]'s component: half its weight each, means one standard
-/// deviation either side along its main axis, the covariance shrunk by ¾ along that axis.
-fn split_broadest(components: &[Component]) -> Option<[Component; 2]> {
-    let c = &components[broadest(components)?];
-    let m = nalgebra::Matrix3::from_fn(|a, b| c.covariance[a][b]);
-    let eigen = m.symmetric_eigen();
-    let (i, &lambda) = eigen.eigenvalues.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
-    if lambda.is_nan() || lambda <= 0.0 {
-        return None;
-    }
-    let v = eigen.eigenvectors.column(i).into_owned();
-    let shrunk = m - v * v.transpose() * (0.75 * lambda);
-    let half = |sign: f64, j: usize| Component {
-        name: format!("target_{}", components.len() + j),
-        weight: c.weight / 2.0,
-        mean: std::array::from_fn(|a| c.mean[a] + sign * lambda.sqrt() * v[a]),
-        covariance: std::array::from_fn(|a| std::array::from_fn(|b| shrunk[(a, b)])),
-    };
-    Some([half(1.0, 0), half(-1.0, 1)])
-}
-
-/// The attended point the model explains worst: the largest attention × −log density.
-fn worst_explained(model: &GaussianMixture, points: &[[f32; 3]], values: &[f32]) -> Result<Option<[f64; 3]>> {
-    let mut worst = (f64::NEG_INFINITY, None);
-    let mut r = vec![0.0; model.k()];
-    let mut terms = vec![0.0; model.k()];
-    for (p, &w) in points.iter().zip(values) {
-        if w <= 0.0 {
-            continue;
-        }
-        let x = p.map(f64::from);
-        model.log_densities_into(x, &mut r)?;
-        for ((t, l), c) in terms.iter_mut().zip(&r).zip(&model.components) {
-            *t = l + c.weight.max(1e-300).ln();
-        }
-        let score = f64::from(w) * -crate::gmm::gaussian::logsumexp(&terms);
-        if score > worst.0 {
-            worst = (score, Some(x));
-        }
-    }
-    Ok(worst.1)
-}
-
-/// A component proposed for a target the current model has none for.
-enum Candidate {
-    /// A new component at the attended point the model explains worst.
-    Seed(Component),
-    /// The two halves of the broadest component ([`split_broadest`]).
-    Split([Component; 2]),
-}
-
-/// Warm-started refit; also tries a component seeded where the model explains the attention
-/// worst and a split of its broadest component (as one more component with BIC, or in place of
-/// the lightest). `None` when no fit is possible (for example no new attention).
-fn refit(
-    points: &[[f32; 3]],
-    values: &[f32],
-    model: &GaussianMixture,
-    gmm: &GmmParams,
-) -> Result<Option<GaussianMixture>> {
-    let given = |components: &[Component]| GmmInit::Given {
-        weights: components.iter().map(|c| c.weight.max(1e-6)).collect(),
-        means: components.iter().map(|c| c.mean).collect(),
-        covariances: components.iter().map(|c| c.covariance).collect(),
-    };
-    let k = model.k();
-    let warm = GmmParams { components: Components::Fixed(k), init: given(&model.components), ..gmm.clone() };
-    let mut best = match fit_gmm(points, values, &warm) {
-        Ok(m) => m,
-        Err(Error::ZeroWeights | Error::TooFewPoints { .. }) => return Ok(None),
-        Err(e) => return Err(e),
-    };
-    let bic = |m: &GaussianMixture| {
-        let p = 10 * m.k() - 1 + usize::from(m.background.is_some());
-        -2.0 * m.report.log_likelihood + p as f64 * (m.report.n_points as f64).ln()
-    };
-    // A new target (one first looked at after the training window) needs a component of its
-    // own, and EM from a warm start rarely moves one there: the nearest component stretches
-    // over both instead. Two candidates for it: a component seeded at the attended point the
-    // model explains worst, and the two halves of the component that spreads the most mass
-    // along its main axis (SMEM's split move, Ueda et al. 2000). With room under the BIC range's
-    // maximum each is tried as an extra component (kept if BIC improves); otherwise, or if
-    // that is refused, in place of the lightest component (kept if the likelihood improves:
-    // the same K, so the same penalty).
-    let mut candidates = Vec::new();
-    if let Some(seed) = worst_explained(&best, points, values)? {
-        let spread = best.components.iter().map(|c| c.covariance).fold([[0.0; 3]; 3], |mut acc, c| {
-            for a in 0..3 {
-                for b in 0..3 {
-                    acc[a][b] += c[a][b] / k as f64;
-                }
-            }
-            acc
-        });
-        let weight = 1.0 / (k + 1) as f64;
-        candidates.push(Candidate::Seed(Component {
-            name: format!("target_{k}"),
-            weight,
-            mean: seed,
-            covariance: spread,
-        }));
-    }
-    if let Some(halves) = split_broadest(&best.components) {
-        candidates.push(Candidate::Split(halves));
-    }
-    let fit_with = |components: &[Component]| {
-        let params =
-            GmmParams { components: Components::Fixed(components.len()), init: given(components), ..gmm.clone() };
-        fit_gmm(points, values, &params).ok()
-    };
-    let mut grown = false;
-    if let Components::Bic { max, .. } = gmm.components
-        && k < max
-    {
-        for candidate in &candidates {
-            let mut components = best.components.clone();
-            match candidate {
-                Candidate::Seed(seed) => components.push(seed.clone()),
-                Candidate::Split(halves) => {
-                    // the two halves replace the component they split
-                    components.remove(broadest(&components).unwrap_or(0));
-                    components.extend(halves.iter().cloned());
-                }
-            }
-            if let Some(fitted) = fit_with(&components)
-                && bic(&fitted) < bic(&best)
-            {
-                best = fitted;
-                grown = true;
-                break;
-            }
-        }
-    }
-    let lightest = (0..k).min_by(|&a, &b| best.components[a].weight.total_cmp(&best.components[b].weight));
-    if !grown
-        && k >= 2
-        && let Some(lightest) = lightest
-    {
-        // each candidate is tried against the best model so far, in the lightest's slot
-        for candidate in &candidates {
-            let mut components = best.components.clone();
-            match candidate {
-                Candidate::Seed(seed) => components[lightest] = seed.clone(),
-                Candidate::Split([first, second]) => {
-                    // the split's component and the lightest give way to the two halves
-                    let Some(split) = broadest(&components).filter(|&j| j != lightest) else { continue };
-                    components[split] = first.clone();
-                    components[lightest] = second.clone();
-                }
-            }
-            if let Some(fitted) = fit_with(&components)
-                && fitted.report.log_likelihood > best.report.log_likelihood
-            {
-                best = fitted;
-            }
-        }
-    }
-    best.report.bic = bic(&best);
-    Ok(Some(best))
 }

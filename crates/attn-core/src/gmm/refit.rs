@@ -1,0 +1,175 @@
+//! Refitting a mixture as attention grows: a warm start from the current model, and the moves
+//! that give a target first looked at after the training window a component of its own.
+
+use crate::error::{Error, Result};
+use crate::gmm::{Component, Components, GaussianMixture, GmmInit, GmmParams, fit_gmm};
+
+/// The component that spreads the most mass along its main axis (weight × largest eigenvalue).
+fn broadest(components: &[Component]) -> Option<usize> {
+    let spread = |c: &Component| {
+        let m = nalgebra::Matrix3::from_fn(|a, b| c.covariance[a][b]);
+        c.weight * m.symmetric_eigenvalues().max()
+    };
+    (0..components.len()).max_by(|&a, &b| spread(&components[a]).total_cmp(&spread(&components[b])))
+}
+
+/// The two halves of [`broadest`]'s component: half its weight each, means one standard
+/// deviation either side along its main axis, the covariance shrunk by ¾ along that axis.
+fn split_broadest(components: &[Component]) -> Option<[Component; 2]> {
+    let c = &components[broadest(components)?];
+    let m = nalgebra::Matrix3::from_fn(|a, b| c.covariance[a][b]);
+    let eigen = m.symmetric_eigen();
+    let (i, &lambda) = eigen.eigenvalues.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+    if lambda.is_nan() || lambda <= 0.0 {
+        return None;
+    }
+    let v = eigen.eigenvectors.column(i).into_owned();
+    let shrunk = m - v * v.transpose() * (0.75 * lambda);
+    let half = |sign: f64, j: usize| Component {
+        name: format!("target_{}", components.len() + j),
+        weight: c.weight / 2.0,
+        mean: std::array::from_fn(|a| c.mean[a] + sign * lambda.sqrt() * v[a]),
+        covariance: std::array::from_fn(|a| std::array::from_fn(|b| shrunk[(a, b)])),
+    };
+    Some([half(1.0, 0), half(-1.0, 1)])
+}
+
+/// The attended point the model explains worst: the largest attention × −log density.
+fn worst_explained(model: &GaussianMixture, points: &[[f32; 3]], values: &[f32]) -> Result<Option<[f64; 3]>> {
+    let mut worst = (f64::NEG_INFINITY, None);
+    let mut r = vec![0.0; model.k()];
+    let mut terms = vec![0.0; model.k()];
+    for (p, &w) in points.iter().zip(values) {
+        if w <= 0.0 {
+            continue;
+        }
+        let x = p.map(f64::from);
+        model.log_densities_into(x, &mut r)?;
+        for ((t, l), c) in terms.iter_mut().zip(&r).zip(&model.components) {
+            *t = l + c.weight.max(1e-300).ln();
+        }
+        let score = f64::from(w) * -crate::gmm::gaussian::logsumexp(&terms);
+        if score > worst.0 {
+            worst = (score, Some(x));
+        }
+    }
+    Ok(worst.1)
+}
+
+/// A component proposed for a target the current model has none for.
+enum Candidate {
+    /// A new component at the attended point the model explains worst.
+    Seed(Component),
+    /// The two halves of the broadest component ([`split_broadest`]).
+    Split([Component; 2]),
+}
+
+/// Warm-started refit of `model` to new attention `values`; also tries a component seeded where the model explains the attention
+/// worst and a split of its broadest component (as one more component with BIC, or in place of
+/// the lightest). `None` when no fit is possible (for example no new attention).
+///
+/// # Errors
+/// The errors of [`fit_gmm`] other than "nothing to fit".
+pub fn refit_gmm(
+    points: &[[f32; 3]],
+    values: &[f32],
+    model: &GaussianMixture,
+    gmm: &GmmParams,
+) -> Result<Option<GaussianMixture>> {
+    let given = |components: &[Component]| GmmInit::Given {
+        weights: components.iter().map(|c| c.weight.max(1e-6)).collect(),
+        means: components.iter().map(|c| c.mean).collect(),
+        covariances: components.iter().map(|c| c.covariance).collect(),
+    };
+    let k = model.k();
+    let warm = GmmParams { components: Components::Fixed(k), init: given(&model.components), ..gmm.clone() };
+    let mut best = match fit_gmm(points, values, &warm) {
+        Ok(m) => m,
+        Err(Error::ZeroWeights | Error::TooFewPoints { .. }) => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let bic = GaussianMixture::bic;
+    // A new target (one first looked at after the training window) needs a component of its
+    // own, and EM from a warm start rarely moves one there: the nearest component stretches
+    // over both instead. Two candidates for it: a component seeded at the attended point the
+    // model explains worst, and the two halves of the component that spreads the most mass
+    // along its main axis (SMEM's split move, Ueda et al. 2000). With room under the BIC range's
+    // maximum each is tried as an extra component (kept if BIC improves); otherwise, or if
+    // that is refused, in place of the lightest component (kept if the likelihood improves:
+    // the same K, so the same penalty).
+    let mut candidates = Vec::new();
+    if let Some(seed) = worst_explained(&best, points, values)? {
+        let spread = best.components.iter().map(|c| c.covariance).fold([[0.0; 3]; 3], |mut acc, c| {
+            for a in 0..3 {
+                for b in 0..3 {
+                    acc[a][b] += c[a][b] / k as f64;
+                }
+            }
+            acc
+        });
+        let weight = 1.0 / (k + 1) as f64;
+        candidates.push(Candidate::Seed(Component {
+            name: format!("target_{k}"),
+            weight,
+            mean: seed,
+            covariance: spread,
+        }));
+    }
+    if let Some(halves) = split_broadest(&best.components) {
+        candidates.push(Candidate::Split(halves));
+    }
+    let fit_with = |components: &[Component]| {
+        let params =
+            GmmParams { components: Components::Fixed(components.len()), init: given(components), ..gmm.clone() };
+        fit_gmm(points, values, &params).ok()
+    };
+    let mut grown = false;
+    if let Components::Bic { max, .. } = gmm.components
+        && k < max
+    {
+        for candidate in &candidates {
+            let mut components = best.components.clone();
+            match candidate {
+                Candidate::Seed(seed) => components.push(seed.clone()),
+                Candidate::Split(halves) => {
+                    // the two halves replace the component they split
+                    components.remove(broadest(&components).unwrap_or(0));
+                    components.extend(halves.iter().cloned());
+                }
+            }
+            if let Some(fitted) = fit_with(&components)
+                && bic(&fitted) < bic(&best)
+            {
+                best = fitted;
+                grown = true;
+                break;
+            }
+        }
+    }
+    let lightest = (0..k).min_by(|&a, &b| best.components[a].weight.total_cmp(&best.components[b].weight));
+    if !grown
+        && k >= 2
+        && let Some(lightest) = lightest
+    {
+        // each candidate is tried against the best model so far, in the lightest's slot
+        for candidate in &candidates {
+            let mut components = best.components.clone();
+            match candidate {
+                Candidate::Seed(seed) => components[lightest] = seed.clone(),
+                Candidate::Split([first, second]) => {
+                    // the split's component and the lightest give way to the two halves
+                    let Some(split) = broadest(&components).filter(|&j| j != lightest) else { continue };
+                    components[split] = first.clone();
+                    components[lightest] = second.clone();
+                }
+            }
+            if let Some(fitted) = fit_with(&components)
+                && fitted.report.log_likelihood > best.report.log_likelihood
+            {
+                best = fitted;
+            }
+        }
+    }
+    best.report.bic = bic(&best);
+    Ok(Some(best))
+}
