@@ -142,6 +142,26 @@ def test_tracker_update_many_equals_update_and_hmm_suppresses_a_glance():
     assert a.state_names[-1] == "none"
 
 
+def test_a_target_split_over_two_components_is_one_name():
+    """Two components named after one target: the posterior is per name, summed over them, and
+    the target is that name, as in track.csv."""
+    pts = blobs(2000)
+    cloud = attn.PointCloud(pts)
+    model = attn.fit_gmm(cloud, np.ones(len(pts)), k=3)
+    data = json.loads(model.to_json())
+    order = np.argsort(model.means[:, 1])
+    for j in order[:2]:  # the two leftmost blobs are one target, "left"
+        data["components"][j]["name"] = "left"
+    merged = attn.GaussianMixture.from_json(json.dumps(data))
+    tracker = attn.Tracker(cloud, merged, attn.Pyramid(30), hmm=False)
+    assert tracker.state_names == ["left", model.names[order[2]], "none"]
+    eye = np.array([0.0, 0.0, 1.0])
+    for j in order[:2]:
+        p = tracker.update(eye, look_at_rep103(eye, model.means[j]), 0)
+        assert len(p) == 3 and p.sum() == pytest.approx(1.0)
+        assert tracker.target == "left" and tracker.confidence == pytest.approx(p[0])
+
+
 def test_cloud_and_model_pickle_for_process_pools():
     import pickle
 
