@@ -124,8 +124,9 @@ pub trait Observer {
 /// Says nothing.
 impl Observer for () {}
 
-/// The result of [`run`] on one person's poses.
-#[derive(Debug)]
+/// The result of [`run`] on one person's poses (serialisable, for the workers of a
+/// distributed engine).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FaceRun {
     /// OpenFace's `face_id`, when the log tracks several faces.
     pub face_id: Option<u32>,

@@ -11,7 +11,7 @@ const EXAMPLES: usize = 3;
 /// Skipping data counts as data loss ([`Report::lost_data`]); the CLI exits with code 3 then.
 /// Frames that the source itself marks as failed (OpenFace `success = 0`) are not loss: they are
 /// kept as "no pose" frames and counted separately.
-#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Report {
     /// Skipped records by kind: count and the first examples.
     pub skipped: BTreeMap<String, Skipped>,
@@ -20,7 +20,7 @@ pub struct Report {
 }
 
 /// A kind of skipped record.
-#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Skipped {
     /// How many.
     pub count: u64,

@@ -234,6 +234,20 @@ impl PyRunResult {
         self.run.lost_data()
     }
 
+    /// Pickles as JSON, for the workers of a process pool or a distributed engine.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let text = serde_json::to_string(&self.run).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok((py.get_type::<PyRunResult>().getattr("_from_json")?, (text,)))
+    }
+
+    /// Unpickles (see ``__reduce__``).
+    #[staticmethod]
+    fn _from_json(text: &str) -> PyResult<Self> {
+        let run =
+            serde_json::from_str(text).map_err(|e| PyValueError::new_err(format!("not a pickled RunResult: {e}")))?;
+        Ok(PyRunResult { run })
+    }
+
     fn __repr__(&self) -> String {
         format!("RunResult({} frames, names={:?})", self.run.result.frames.len(), self.run.result.names)
     }

@@ -37,6 +37,14 @@ def test_run_equals_the_cli(office: Path, attn_bin: Path, tmp_path: Path):
     np.testing.assert_array_equal(cli_model.means, r.model.means)
     assert set(r.names) - {"none"} <= {"screen", "sheet", "blocks", "keyboard", "mouse"}
     assert len(r.written) == 5 and not r.lost_data
+    # a result crosses process boundaries whole
+    import pickle
+
+    back = pickle.loads(pickle.dumps(r))
+    assert back.names == r.names and back.frames == r.frames and back.written == r.written
+    np.testing.assert_array_equal(back.attention_map, r.attention_map)
+    for k, v in r.track.items():
+        np.testing.assert_array_equal(back.track[k], v)
 
 
 def test_run_writes_the_cli_outputs_and_passes_options(office: Path, tmp_path: Path):

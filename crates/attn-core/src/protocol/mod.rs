@@ -109,7 +109,7 @@ pub struct RefitRecord {
 }
 
 /// Everything the protocol produced.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ProtocolResult {
     /// The final model (names included); `None` when tracking named targets without a GMM.
     pub model: Option<GaussianMixture>,

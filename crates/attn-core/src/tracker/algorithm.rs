@@ -25,7 +25,7 @@ pub const MAX_TRACKED_TARGETS: usize = 64;
 const REGION_MAHALANOBIS2: f64 = 11.345;
 
 /// One tracked frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrackFrame {
     /// The frame's time, ns.
     pub timestamp_ns: u64,
