@@ -117,7 +117,7 @@ pub enum Error {
         message: String,
     },
     /// The log has no topic attn can read head poses from.
-    #[error("no head-pose topic in {}; it has: {listing}. Choose one with --topic or a TF frame with --frame", path.display())]
+    #[error("no head-pose topic in {}; it has: {listing}. Choose one with the topic option (--topic; Python topic=) or a TF frame with the frame option (--frame; frame=)", path.display())]
     NoPoseTopic {
         /// The file.
         path: PathBuf,
@@ -125,7 +125,7 @@ pub enum Error {
         listing: Listing,
     },
     /// Several topics could hold the head poses.
-    #[error("several topics could be the head pose ({candidates}); choose one with --topic. The file has: {listing} ({})", path.display())]
+    #[error("several topics could be the head pose ({candidates}); choose one with the topic option (--topic; Python topic=). The file has: {listing} ({})", path.display())]
     AmbiguousPoseTopic {
         /// The file.
         path: PathBuf,

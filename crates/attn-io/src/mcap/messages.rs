@@ -287,7 +287,7 @@ pub fn decode_pose(kind: Kind, data: &[u8]) -> Result<(StampedPose, Option<Strin
             (json_pose(m.timestamp.nanos(), first), None)
         }
         Kind::TfMessage | Kind::FrameTransform { .. } | Kind::FrameTransforms { .. } => {
-            return Err("a transform tree, not a pose: read it with --frame".into());
+            return Err("a transform tree, not a pose: read it with the frame option (--frame; Python frame=)".into());
         }
     })
 }

@@ -38,7 +38,8 @@ pub fn read_mcap_poses(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
                     return Err(Error::Topic {
                         path: path.to_path_buf(),
                         topic: t.clone(),
-                        problem: "carries single poses, not a TF tree: drop --frame".into(),
+                        problem: "carries single poses, not a TF tree: drop the frame option (--frame; Python frame=)"
+                            .into(),
                         listing,
                     });
                 }
@@ -58,7 +59,7 @@ pub fn read_mcap_poses(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
                 return Err(Error::Topic {
                     path: path.to_path_buf(),
                     topic: t.clone(),
-                    problem: "is a TF tree: give the head frame with --frame (and --world-frame)".into(),
+                    problem: "is a TF tree: give the head frame with the frame option (--frame, --world-frame; Python frame=, world_frame=)".into(),
                     listing,
                 });
             }
