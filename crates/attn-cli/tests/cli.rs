@@ -189,12 +189,24 @@ fn simulate_run_and_eval_end_to_end() {
     }
     let track = std::fs::read_to_string(out.join("track.csv")).unwrap();
     let header = track.lines().next().unwrap();
-    assert!(header.starts_with("timestamp_ns,target,confidence,state,p_screen,p_sheet,p_blocks"), "{header}");
+    assert!(header.starts_with("timestamp_ns,time_s,target,confidence,state,p_screen,p_sheet,p_blocks"), "{header}");
     assert!(header.ends_with(",p_none"));
+    let second = track.lines().nth(2).unwrap().split(',').nth(1).unwrap().parse::<f64>().unwrap();
+    assert!((second - 1.0 / 30.0).abs() < 1e-6, "time_s of the second frame: {second}");
+    // visits.csv: a target's rows are its visits, their durations its dwell (summary.json)
+    let visits = std::fs::read_to_string(out.join("visits.csv")).unwrap();
+    assert!(visits.starts_with("target,start_s,end_s,duration_s,frames,mean_confidence\n"), "{visits}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["data_loss"]["lost"], false);
     check_summary_schema(&summary);
+    for t in summary["targets"].as_array().unwrap() {
+        let rows: Vec<Vec<&str>> =
+            visits.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()).filter(|r| r[0] == t["name"]).collect();
+        assert_eq!(rows.len() as u64, t["visits"].as_u64().unwrap(), "{}", t["name"]);
+        let dwell: f64 = rows.iter().map(|r| r[3].parse::<f64>().unwrap()).sum();
+        assert!((dwell - t["dwell_s"].as_f64().unwrap()).abs() < 1e-6, "{}: {dwell}", t["name"]);
+    }
     assert!(
         summary["targets"]
             .as_array()

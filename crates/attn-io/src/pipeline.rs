@@ -26,7 +26,7 @@ use crate::poses::{PoseLog, PoseOptions, read_poses};
 use crate::report::Report;
 use crate::write::{
     DataLoss, FrameCounts, ModelSummary, PosesSummary, ProtocolConfig, RunConfig, RunSummary, SceneSummary, TrackRow,
-    TrackTable, Transitions, VizInput, write_json, write_track_csv, write_track_jsonl, write_viz,
+    TrackTable, Transitions, VizInput, write_json, write_track_csv, write_track_jsonl, write_visits_csv, write_viz,
 };
 
 /// How tracking starts.
@@ -325,6 +325,9 @@ pub fn write_outputs(
         TrackFormat::Jsonl => write_track_jsonl(&track_path, &track)?,
     }
     written.push(track_path);
+    let p = dir.join("visits.csv");
+    write_visits_csv(&p, &r.ledger.visits)?;
+    written.push(p);
     if let Some(model) = &r.model {
         let p = dir.join("model.json");
         write_json(&p, model)?;

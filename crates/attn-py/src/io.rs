@@ -158,13 +158,17 @@ pub struct PyRunResult {
 #[pymethods]
 impl PyRunResult {
     /// The per-frame track as a dict (pandas-ready: ``pandas.DataFrame(result.track)``), the
-    /// columns of track.csv: ``timestamp_ns``, ``target`` (empty for a frame without a pose or
-    /// with nothing in view), ``confidence``, ``state``, then ``p_<name>`` per output name.
+    /// columns of track.csv: ``timestamp_ns``, ``time_s`` (seconds from the first frame),
+    /// ``target`` (empty for a frame without a pose or with nothing in view), ``confidence``,
+    /// ``state``, then ``p_<name>`` per output name.
     #[getter]
     fn track<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let t = self.run.track();
         let d = PyDict::new(py);
         d.set_item("timestamp_ns", t.rows.iter().map(|r| r.timestamp_ns).collect::<Vec<_>>().into_pyarray(py))?;
+        let first = t.rows.first().map_or(0, |r| r.timestamp_ns);
+        let time_s: Vec<f64> = t.rows.iter().map(|r| (r.timestamp_ns - first) as f64 * 1e-9).collect();
+        d.set_item("time_s", time_s.into_pyarray(py))?;
         d.set_item("target", t.rows.iter().map(|r| r.target.as_str()).collect::<Vec<_>>())?;
         d.set_item("confidence", t.rows.iter().map(|r| r.confidence).collect::<Vec<_>>().into_pyarray(py))?;
         d.set_item("state", t.rows.iter().map(|r| r.state.as_str()).collect::<Vec<_>>())?;
@@ -204,6 +208,17 @@ impl PyRunResult {
     fn targets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let text =
             serde_json::to_string(&self.run.result.ledger.targets).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let v = py.import("json")?.call_method1("loads", (text,))?;
+        Ok(v.cast_into::<PyList>()?)
+    }
+
+    /// Every visit to a target, as visits.csv: a list of dicts with ``target``, ``start_s``,
+    /// ``end_s``, ``duration_s``, ``frames``, ``mean_confidence``
+    /// (``pandas.DataFrame(result.visits)``).
+    #[getter]
+    fn visits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let text =
+            serde_json::to_string(&self.run.result.ledger.visits).map_err(|e| PyValueError::new_err(e.to_string()))?;
         let v = py.import("json")?.call_method1("loads", (text,))?;
         Ok(v.cast_into::<PyList>()?)
     }

@@ -35,6 +35,25 @@ pub struct TargetSummary {
     pub share: f64,
 }
 
+/// One visit: a run of frames with one target tracked (as eye trackers' AOI visit exports).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Visit {
+    /// The target's name.
+    pub target: String,
+    /// Seconds from the first frame to the visit's first frame.
+    pub start_s: f64,
+    /// Seconds from the first frame to the end of the visit's last frame (the next frame, at
+    /// most 1.5 frame periods later).
+    pub end_s: f64,
+    /// Time credited to the target in the visit, seconds: `end_s − start_s` less any gap with no
+    /// frame inside it. A target's visits add up to its `dwell_s`.
+    pub duration_s: f64,
+    /// Frames in the visit.
+    pub frames: u64,
+    /// The mean of the frames' confidence.
+    pub mean_confidence: f64,
+}
+
 /// The ledger's totals.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LedgerSummary {
@@ -64,6 +83,9 @@ pub struct LedgerSummary {
     pub frames_no_pose: u64,
     /// Frames with a pose but nothing in view.
     pub frames_empty_view: u64,
+    /// Every visit to a target, in time order.
+    #[serde(default)]
+    pub visits: Vec<Visit>,
 }
 
 /// Accumulates, frame by frame, what a person attended to.
@@ -110,6 +132,19 @@ pub struct AttentionLedger {
     /// The part of intervals longer than the frame period plus a tolerance: no frame at all.
     gap_ns: u64,
     gaps: u64,
+    /// The visits so far; the last may be open.
+    visit_log: Vec<OpenVisit>,
+}
+
+/// A visit as the ledger keeps it (times in ns from the epoch).
+#[derive(Debug, Clone, Copy)]
+struct OpenVisit {
+    target: usize,
+    start_ns: u64,
+    end_ns: u64,
+    dwell_ns: u64,
+    frames: u64,
+    confidence_sum: f64,
 }
 
 /// Without a given period, the ledger takes the median of this many first intervals.
@@ -151,6 +186,7 @@ impl AttentionLedger {
             no_pose_ns: 0,
             gap_ns: 0,
             gaps: 0,
+            visit_log: Vec::new(),
         }
     }
 
@@ -212,6 +248,10 @@ impl AttentionLedger {
             let hold = self.period_ns.map_or(interval, |p| (p as f64 * HOLD_FACTOR) as u64);
             let credited = interval.min(hold);
             self.dwell_ns[i] += credited;
+            if let (Slot::Target(_), Some(v)) = (prev_slot, self.visit_log.last_mut()) {
+                v.dwell_ns += credited;
+                v.end_ns = prev_t + credited;
+            }
             if self.last_status == Some(FrameStatus::NoPose) {
                 self.no_pose_ns += credited;
             }
@@ -225,6 +265,18 @@ impl AttentionLedger {
         if let Slot::Target(j) = slot {
             if prev_slot != Some(slot) {
                 self.visits[j] += 1;
+                self.visit_log.push(OpenVisit {
+                    target: j,
+                    start_ns: t,
+                    end_ns: t,
+                    dwell_ns: 0,
+                    frames: 0,
+                    confidence_sum: 0.0,
+                });
+            }
+            if let Some(v) = self.visit_log.last_mut() {
+                v.frames += 1;
+                v.confidence_sum += frame.confidence;
             }
             self.first_attended_ns[j].get_or_insert(t);
         }
@@ -255,11 +307,16 @@ impl AttentionLedger {
         let mut dwell = self.dwell_ns.clone();
         let mut end = first;
         let mut no_pose_ns = self.no_pose_ns + self.gap_ns;
+        let mut log = self.visit_log.clone();
         if let Some((t, slot)) = self.last {
             // the last frame lasts one period
             let mean = if self.frames > 1 { (t - first) / (self.frames - 1) } else { 0 };
             let last = self.period_ns.unwrap_or(mean);
             dwell[self.index(slot)] += last;
+            if let (Slot::Target(_), Some(v)) = (slot, log.last_mut()) {
+                v.dwell_ns += last;
+                v.end_ns = t + last;
+            }
             if self.last_status == Some(FrameStatus::NoPose) {
                 no_pose_ns += last;
             }
@@ -299,6 +356,17 @@ impl AttentionLedger {
             frames_with_pose: self.frames - self.no_pose,
             frames_no_pose: self.no_pose,
             frames_empty_view: self.empty_view,
+            visits: log
+                .iter()
+                .map(|v| Visit {
+                    target: self.names[v.target].clone(),
+                    start_s: secs(v.start_ns - first),
+                    end_s: secs(v.end_ns - first),
+                    duration_s: secs(v.dwell_ns),
+                    frames: v.frames,
+                    mean_confidence: if v.frames > 0 { v.confidence_sum / v.frames as f64 } else { 0.0 },
+                })
+                .collect(),
         }
     }
 }
@@ -335,6 +403,48 @@ mod tests {
         assert!((s.duration_s - 1.4).abs() < 1e-9);
         let total: f64 = s.targets.iter().map(|t| t.dwell_s).sum::<f64>() + s.none_s + s.unknown_s;
         assert!((total - s.duration_s).abs() < 1e-9, "time adds up: {total} vs {}", s.duration_s);
+        // one visit each; A's ends 150 ms after its last frame, into the gap
+        assert_eq!(s.visits.len(), 2);
+        let (a, b) = (&s.visits[0], &s.visits[1]);
+        assert_eq!((a.target.as_str(), a.frames, b.target.as_str(), b.frames), ("A", 3, "B", 2));
+        assert!(a.start_s == 0.0 && (a.end_s - 0.35).abs() < 1e-9 && (a.duration_s - 0.35).abs() < 1e-9, "{a:?}");
+        assert!((b.start_s - 1.2).abs() < 1e-9 && (b.end_s - 1.4).abs() < 1e-9 && (b.duration_s - 0.2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn visits_add_up_to_the_dwell_and_count_as_the_summary_does() {
+        // 10 Hz: A A none A B B (no pose) B A, with a 1 s gap inside B's second visit
+        let mut l = AttentionLedger::with_period(vec!["A".into(), "B".into()], 100_000_000);
+        let frames = [
+            (0, FrameStatus::Ok, Some(0)),
+            (100, FrameStatus::Ok, Some(0)),
+            (200, FrameStatus::Ok, None),
+            (300, FrameStatus::Ok, Some(0)),
+            (400, FrameStatus::Ok, Some(1)),
+            (500, FrameStatus::Ok, Some(1)),
+            (600, FrameStatus::NoPose, None),
+            (700, FrameStatus::Ok, Some(1)),
+            (1700, FrameStatus::Ok, Some(1)),
+            (1800, FrameStatus::Ok, Some(0)),
+        ];
+        for (ms, status, target) in frames {
+            let mut f = frame(ms, status, target);
+            f.confidence = 0.5 + ms as f64 / 10_000.0;
+            l.record(&f, &[true, true]);
+        }
+        let s = l.summary();
+        let of = |name: &str| s.visits.iter().filter(|v| v.target == name).collect::<Vec<_>>();
+        for t in &s.targets {
+            let visits = of(&t.name);
+            assert_eq!(visits.len() as u32, t.visits, "{}", t.name);
+            let sum: f64 = visits.iter().map(|v| v.duration_s).sum();
+            assert!((sum - t.dwell_s).abs() < 1e-9, "{}: {sum} vs {}", t.name, t.dwell_s);
+        }
+        // B's second visit: 700 ms to 1700 + 100 ms, 1.5 periods credited across the gap
+        let b2 = of("B")[1];
+        assert!((b2.start_s - 0.7).abs() < 1e-9 && (b2.end_s - 1.8).abs() < 1e-9, "{b2:?}");
+        assert!((b2.duration_s - 0.25).abs() < 1e-9 && b2.frames == 2, "{b2:?}");
+        assert!((b2.mean_confidence - (0.57 + 0.67) / 2.0).abs() < 1e-12, "{b2:?}");
     }
 
     #[test]

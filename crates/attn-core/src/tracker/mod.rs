@@ -8,6 +8,6 @@ mod params;
 mod sight;
 
 pub use algorithm::{MAX_TRACKED_TARGETS, TrackFrame, Tracker};
-pub use ledger::{AttentionLedger, LedgerSummary, TargetState, TargetSummary};
+pub use ledger::{AttentionLedger, LedgerSummary, TargetState, TargetSummary, Visit};
 pub use params::{Evidence, HmmParams, TrackerParams};
 pub use sight::HeadEyeModel;

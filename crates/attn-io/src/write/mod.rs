@@ -17,5 +17,5 @@ pub use summary::{
     DataLoss, FrameCounts, ModelSummary, PosesSummary, ProtocolConfig, RunConfig, RunSummary, SceneSummary,
     Transitions, write_json,
 };
-pub use track::{TrackRow, TrackTable, read_track, score_track, write_track_csv, write_track_jsonl};
+pub use track::{TrackRow, TrackTable, read_track, score_track, write_track_csv, write_track_jsonl, write_visits_csv};
 pub use viz::{VizInput, ellipsoid, write_viz};

@@ -1,6 +1,7 @@
 //! `track.csv` / `track.jsonl`: one row per input frame.
 //!
-//! CSV columns: `timestamp_ns,target,confidence,state`, then `p_<name>` for every output name
+//! CSV columns: `timestamp_ns,time_s,target,confidence,state`, then `p_<name>` for every output
+//! name (`time_s`: seconds from the first frame, the clock of visits.csv and summary.json)
 //! (the targets, then `none`). `state` is `ok`, `no_pose` (the head tracker gave no pose) or
 //! `empty_view` (a pose, but nothing of the scene in view). On `ok` rows `target` is the name with
 //! the largest `p_<name>` (`none`: attending to none of the targets) and `confidence` its
@@ -45,11 +46,14 @@ pub struct TrackTable {
 pub fn write_track_csv(path: &Path, track: &TrackTable) -> Result<()> {
     let err = |e: csv::Error| Error::write(path, std::io::Error::other(e));
     let mut w = csv::Writer::from_path(path).map_err(err)?;
-    let mut header = vec!["timestamp_ns".to_owned(), "target".into(), "confidence".into(), "state".into()];
+    let mut header =
+        vec!["timestamp_ns".to_owned(), "time_s".into(), "target".into(), "confidence".into(), "state".into()];
     header.extend(track.names.iter().map(|n| format!("p_{n}")));
     w.write_record(&header).map_err(err)?;
+    let first = track.rows.first().map_or(0, |r| r.timestamp_ns);
     for r in &track.rows {
-        let mut rec = vec![r.timestamp_ns.to_string(), r.target.clone(), number(r.confidence), r.state.clone()];
+        let time_s = number((r.timestamp_ns - first) as f64 * 1e-9);
+        let mut rec = vec![r.timestamp_ns.to_string(), time_s, r.target.clone(), number(r.confidence), r.state.clone()];
         rec.extend(r.posterior.iter().map(|&p| number(p)));
         w.write_record(&rec).map_err(err)?;
     }
@@ -74,11 +78,13 @@ fn number(x: f64) -> String {
 /// [`Error::Write`].
 pub fn write_track_jsonl(path: &Path, track: &TrackTable) -> Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| Error::write(path, e))?);
+    let first = track.rows.first().map_or(0, |r| r.timestamp_ns);
     for r in &track.rows {
         let posterior: serde_json::Map<String, serde_json::Value> =
             track.names.iter().zip(&r.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
         let v = serde_json::json!({
             "timestamp_ns": r.timestamp_ns,
+            "time_s": (r.timestamp_ns - first) as f64 * 1e-9,
             "target": if r.target.is_empty() { serde_json::Value::Null } else { serde_json::json!(r.target) },
             "confidence": r.confidence, "state": r.state, "posterior": posterior,
         });
@@ -100,15 +106,19 @@ pub fn read_track(path: &Path) -> Result<TrackTable> {
         .from_path(path)
         .map_err(|e| Error::read(path, std::io::Error::other(e)))?;
     let headers = r.headers().map_err(|e| Error::parse(path, Place::Header, e.to_string()))?.clone();
+    // `time_s` (from attn 0.1's second round on) is optional: it follows from the stamps
+    let skip = usize::from(headers.get(1) == Some("time_s"));
     let fixed = ["timestamp_ns", "target", "confidence", "state"];
-    if headers.len() < 4 || (0..4).any(|i| &headers[i] != fixed[i]) {
+    let column = |i: usize| if i == 0 { 0 } else { i + skip };
+    if headers.len() < 4 + skip || (0..4).any(|i| &headers[column(i)] != fixed[i]) {
         return Err(Error::parse(
             path,
             Place::Header,
-            format!("expected `{}` then `p_<name>` columns", fixed.join(",")),
+            "expected `timestamp_ns,time_s,target,confidence,state` then `p_<name>` columns",
         ));
     }
-    let names: Vec<String> = headers.iter().skip(4).map(|h| h.strip_prefix("p_").unwrap_or(h).to_owned()).collect();
+    let names: Vec<String> =
+        headers.iter().skip(4 + skip).map(|h| h.strip_prefix("p_").unwrap_or(h).to_owned()).collect();
     let mut rows = Vec::new();
     for (i, rec) in r.records().enumerate() {
         let line = i as u64 + 2;
@@ -130,12 +140,12 @@ pub fn read_track(path: &Path) -> Result<TrackTable> {
                 format!("`{}` is not a time", rec.get(0).unwrap_or("")),
             )
         })?;
-        let posterior = (4..rec.len()).map(num).collect::<Result<Vec<f64>>>()?;
+        let posterior = (4 + skip..rec.len()).map(num).collect::<Result<Vec<f64>>>()?;
         rows.push(TrackRow {
             timestamp_ns: t,
-            target: rec.get(1).unwrap_or("").to_owned(),
-            confidence: num(2)?,
-            state: rec.get(3).unwrap_or("").to_owned(),
+            target: rec.get(column(1)).unwrap_or("").to_owned(),
+            confidence: num(column(2))?,
+            state: rec.get(column(3)).unwrap_or("").to_owned(),
             posterior,
         });
     }
@@ -200,4 +210,28 @@ pub fn score_track(
     skip_seconds: f64,
 ) -> attn_core::eval::Evaluation {
     attn_core::eval::score(labels, &track.predicted(), skip_seconds)
+}
+
+/// Writes `visits.csv`: `target,start_s,end_s,duration_s,frames,mean_confidence`, one row per
+/// visit in time order (seconds from the first frame, as track.csv's `time_s`). A target's
+/// `duration_s` add up to its `dwell_s` in summary.json, and its rows to its `visits`.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_visits_csv(path: &Path, visits: &[attn_core::tracker::Visit]) -> Result<()> {
+    let err = |e: csv::Error| Error::write(path, std::io::Error::other(e));
+    let mut w = csv::Writer::from_path(path).map_err(err)?;
+    w.write_record(["target", "start_s", "end_s", "duration_s", "frames", "mean_confidence"]).map_err(err)?;
+    for v in visits {
+        w.write_record([
+            v.target.clone(),
+            number(v.start_s),
+            number(v.end_s),
+            number(v.duration_s),
+            v.frames.to_string(),
+            number(v.mean_confidence),
+        ])
+        .map_err(err)?;
+    }
+    w.flush().map_err(|e| Error::write(path, e))
 }
