@@ -98,6 +98,16 @@ pub enum Command {
         after_help = "Examples:\n  attn track --poses s.mcap --scene room.ply --model model.json --out results/\n  attn track --poses s.mcap --scene room.ply --targets targets.json --out results/   # no GMM"
     )]
     Track(TrackCmdArgs),
+    /// Draw the pictures of a run from its folder: the attention map from above and from the mean
+    /// head pose, the timeline of targets with the posterior, the dwell per target.
+    ///
+    /// Reads what `attn run` wrote (attention_map.ply, track.csv or track.jsonl, summary.json,
+    /// model.json when there is one) and writes map_top.png, map_view.png, timeline.png and
+    /// dwell.png; with --labels the timeline shows the truth beneath each tracked row.
+    #[command(
+        after_help = "Examples:\n  attn render results/\n  attn render results/ --labels sim/labels.csv --out pictures/"
+    )]
+    Render(RenderArgs),
     /// Show what a log, a point cloud or a targets file holds, and what attn can read from it.
     #[command(after_help = "Examples:\n  attn inspect session.mcap\n  attn inspect room.pcd --json")]
     Inspect(InspectArgs),
@@ -163,6 +173,10 @@ pub struct RunArgs {
     /// Do not write viz.mcap.
     #[arg(long)]
     pub no_viz: bool,
+    /// Do not draw the pictures (map_top.png, map_view.png, timeline.png, dwell.png; `attn
+    /// render` draws them later from the folder).
+    #[arg(long)]
+    pub no_pictures: bool,
     #[command(flatten)]
     pub fov: FovArgs,
     #[command(flatten)]
@@ -230,6 +244,18 @@ pub struct TrackCmdArgs {
     pub fov: FovArgs,
     #[command(flatten)]
     pub track: TrackArgs,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// The folder `attn run` wrote.
+    pub run: PathBuf,
+    /// Ground truth (`timestamp_ns,target,pose_valid`) to show on the timeline.
+    #[arg(long, value_name = "FILE")]
+    pub labels: Option<PathBuf>,
+    /// Where to write the pictures [default: the run's folder].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]

@@ -5,6 +5,7 @@ pub mod eval;
 mod fit;
 mod inspect;
 mod map;
+mod render;
 pub mod run;
 pub mod simulate;
 mod track;
@@ -37,6 +38,7 @@ pub fn dispatch(ctx: &Ctx, command: Command) -> Result<Outcome> {
         Command::Fit(a) => fit::run(ctx, a),
         Command::Track(a) => track::run(ctx, a),
         Command::Inspect(a) => inspect::run(ctx, a),
+        Command::Render(a) => render::run(ctx, a),
         Command::Simulate(a) => simulate::run(ctx, a),
         Command::Eval(a) => eval::run(ctx, a),
     }

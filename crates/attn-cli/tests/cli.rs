@@ -41,7 +41,7 @@ fn help_teaches_every_command() {
     for c in ["demo", "run", "map", "fit", "track", "inspect", "simulate", "eval"] {
         assert!(help.contains(c), "{help}");
     }
-    for c in ["run", "map", "fit", "track", "inspect", "simulate", "eval", "demo"] {
+    for c in ["run", "map", "fit", "track", "render", "inspect", "simulate", "eval", "demo"] {
         let o = attn(&[c, "--help"]);
         assert!(o.status.success());
         assert!(text(&o.stdout).contains("Example"), "{c} --help has examples");
@@ -175,9 +175,23 @@ fn simulate_run_and_eval_end_to_end() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    for f in ["track.csv", "model.json", "summary.json", "attention_map.ply", "viz.mcap"] {
+    for f in ["track.csv", "visits.csv", "model.json", "summary.json", "attention_map.ply", "viz.mcap"] {
         assert!(out.join(f).exists(), "{f}");
     }
+    // attn render draws the pictures again from the folder, with the truth on the timeline,
+    // the same map pictures as attn run drew
+    let pictures = ["map_top.png", "map_view.png", "timeline.png", "dwell.png"];
+    let again = dir.path().join("again");
+    let o = attn(&["render", out.to_str().unwrap(), "--labels", &p("labels.csv"), "--out", again.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in pictures {
+        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 10_000, "{f}");
+        assert!(again.join(f).exists(), "{f}");
+    }
+    assert!(std::fs::read(out.join("map_top.png")).unwrap() == std::fs::read(again.join("map_top.png")).unwrap());
+    let o = attn(&["render", sim.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "a folder that is no run");
+    assert!(text(&o.stderr).contains("attention_map.ply"), "{}", text(&o.stderr));
     // the Rust API gives the same track, byte for byte (Python's test does the same)
     let library = dir.path().join("library");
     let request = attn_io::pipeline::RunRequest::new(sim.join("poses.mcap"), sim.join("scene.ply"))

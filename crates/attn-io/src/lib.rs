@@ -21,6 +21,7 @@ pub mod inspect;
 pub mod mcap;
 pub mod pipeline;
 pub mod poses;
+pub mod render;
 mod report;
 pub mod sniff;
 pub mod targets;

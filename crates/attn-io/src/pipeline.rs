@@ -104,12 +104,15 @@ pub struct Outputs {
     pub format: TrackFormat,
     /// Also write viz.mcap (for Foxglove).
     pub viz: bool,
+    /// Also draw the pictures ([`crate::render`]: map_top.png, map_view.png, timeline.png,
+    /// dwell.png).
+    pub pictures: bool,
 }
 
 impl Outputs {
     /// Every output, the track as CSV, into `dir`.
     pub fn new(dir: impl Into<PathBuf>) -> Self {
-        Outputs { dir: dir.into(), format: TrackFormat::Csv, viz: true }
+        Outputs { dir: dir.into(), format: TrackFormat::Csv, viz: true, pictures: true }
     }
 }
 
@@ -202,7 +205,7 @@ pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn O
                     config: config.clone(),
                     report: &report,
                 };
-                write_outputs(&dir, &inputs, &result, o.format, o.viz)?
+                write_outputs(&dir, &inputs, &result, o)?
             }
             None => Vec::new(),
         };
@@ -306,13 +309,8 @@ pub struct Inputs<'a> {
 ///
 /// # Errors
 /// [`Error::Write`].
-pub fn write_outputs(
-    dir: &Path,
-    inputs: &Inputs<'_>,
-    r: &ProtocolResult,
-    format: TrackFormat,
-    viz: bool,
-) -> Result<Vec<PathBuf>> {
+pub fn write_outputs(dir: &Path, inputs: &Inputs<'_>, r: &ProtocolResult, outputs: &Outputs) -> Result<Vec<PathBuf>> {
+    let (format, viz) = (outputs.format, outputs.viz);
     std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
     let mut written = Vec::new();
     let track = track_table(r);
@@ -355,7 +353,35 @@ pub fn write_outputs(
         )?;
         written.push(p);
     }
+    if outputs.pictures {
+        let pictures = crate::render::Pictures {
+            points: inputs.points,
+            attention: &r.full_map,
+            model: r.model.as_ref(),
+            track: &track,
+            targets: &r.ledger.targets,
+            none_s: r.ledger.none_s,
+            view: mean_view(&inputs.log.poses),
+            labels: None,
+        };
+        written.extend(crate::render::render(dir, &pictures)?);
+    }
     Ok(written)
+}
+
+/// The mean head pose as a viewpoint: the mean position and the mean line of sight of the
+/// frames with a pose.
+pub fn mean_view(poses: &[HeadPose]) -> Option<crate::render::Viewpoint> {
+    let (mut position, mut forward, mut n) = ([0.0f64; 3], [0.0f64; 3], 0usize);
+    for iso in poses.iter().filter_map(|p| p.world_from_head.as_ref()) {
+        let sight = iso.rotation * attn_core::math::Vec3::z();
+        for a in 0..3 {
+            position[a] += f64::from(iso.translation.vector[a]);
+            forward[a] += f64::from(sight[a]);
+        }
+        n += 1;
+    }
+    (n > 0).then(|| crate::render::Viewpoint { position: position.map(|v| v / n as f64), forward })
 }
 
 /// The contents of `summary.json`.
@@ -399,6 +425,7 @@ pub fn summary(inputs: &Inputs<'_>, r: &ProtocolResult) -> RunSummary {
         slices: r.slices.clone(),
         refits: r.refits.clone(),
         head_eye: r.head_eye,
+        view: mean_view(&inputs.log.poses),
         config: inputs.config.clone(),
         data_loss: DataLoss::from(inputs.report),
     }

@@ -7,6 +7,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod bad_input;
+mod pictures;
 mod real_data;
 mod reference;
 mod round_trip;

@@ -341,7 +341,7 @@ fn run_options(options: Option<&Bound<'_, PyDict>>) -> PyResult<RunOptions> {
 /// the same name (``--eye-lead`` is ``eye_lead=``) and the same default; see
 /// ``attn.default_options()``. ``paper=True`` is Veronese et al.'s configuration.
 #[pyfunction]
-#[pyo3(signature = (poses, scene, *, targets = None, model = None, no_gmm = false, out = None, format = "csv", viz = true, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, **options))]
+#[pyo3(signature = (poses, scene, *, targets = None, model = None, no_gmm = false, out = None, format = "csv", viz = true, pictures = true, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, **options))]
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     py: Python<'_>,
@@ -353,6 +353,7 @@ pub fn run(
     out: Option<PathBuf>,
     format: &str,
     viz: bool,
+    pictures: bool,
     topic: Option<String>,
     frame: Option<String>,
     world_frame: Option<String>,
@@ -382,7 +383,7 @@ pub fn run(
     };
     let request =
         RunRequest { poses, pose_options: kw.options()?, scene, targets, start, options: run_options(options)? };
-    let outputs = out.map(|dir| Outputs { dir, format, viz });
+    let outputs = out.map(|dir| Outputs { dir, format, viz, pictures });
     let runs = py
         .detach(|| crate::threads::run(|| attn_io::pipeline::run(&request, outputs.as_ref(), &mut ())))
         .map_err(io_err)?;

@@ -36,7 +36,7 @@ def test_run_equals_the_cli(office: Path, attn_bin: Path, tmp_path: Path):
     assert r.model is not None
     np.testing.assert_array_equal(cli_model.means, r.model.means)
     assert set(r.names) - {"none"} <= {"screen", "sheet", "blocks", "keyboard", "mouse"}
-    assert len(r.written) == 6 and not r.lost_data
+    assert len(r.written) == 10 and not r.lost_data
     np.testing.assert_allclose(track["time_s"], [float(x["time_s"]) for x in rows], atol=1e-9)
     visits = r.visits
     assert visits and {"target", "start_s", "end_s", "duration_s", "frames", "mean_confidence"} == set(visits[0])
@@ -56,7 +56,7 @@ def test_run_equals_the_cli(office: Path, attn_bin: Path, tmp_path: Path):
 
 def test_run_writes_the_cli_outputs_and_passes_options(office: Path, tmp_path: Path):
     r = attn.run(office / "poses.mcap", office / "scene.ply", targets=office / "targets.json",
-                 out=tmp_path / "o", viz=False, no_gmm=True)
+                 out=tmp_path / "o", viz=False, pictures=False, no_gmm=True)
     names = sorted(Path(p).name for p in r.written)
     assert names == ["attention_map.ply", "summary.json", "track.csv", "visits.csv"]
     assert r.model is None

@@ -47,7 +47,8 @@ pub fn request(args: &RunArgs) -> Result<RunRequest> {
 /// Runs the pipeline and writes the outputs into `args.out`.
 pub fn execute(ctx: &Ctx, args: &RunArgs) -> Result<Vec<FaceRun>> {
     let request = request(args)?;
-    let outputs = Outputs { dir: args.out.clone(), format: args.format.into(), viz: !args.no_viz };
+    let outputs =
+        Outputs { dir: args.out.clone(), format: args.format.into(), viz: !args.no_viz, pictures: !args.no_pictures };
     let mut observer = Progress::new(ctx, "tracking");
     let runs = attn_io::pipeline::run(&request, Some(&outputs), &mut observer)?;
     observer.finish();

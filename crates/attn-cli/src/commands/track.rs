@@ -24,7 +24,7 @@ pub fn run(ctx: &Ctx, args: TrackCmdArgs) -> Result<Outcome> {
         start: args.model.clone().map_or(StartFrom::NamedTargets, StartFrom::Model),
         options,
     };
-    let outputs = Outputs { dir: args.out.clone(), format: args.format.into(), viz: false };
+    let outputs = Outputs { dir: args.out.clone(), format: args.format.into(), viz: false, pictures: false };
     let mut observer = Progress::new(ctx, "tracking");
     let runs = attn_io::pipeline::run(&request, Some(&outputs), &mut observer)?;
     observer.finish();

@@ -190,9 +190,9 @@ pub fn write_ply(path: &Path, points: &[[f32; 3]], colors: Option<&[[u8; 3]]>) -
     write(path, vertices, colors.is_some(), false)
 }
 
-/// Writes the attention map: each point with an `attention` float and a colour ramp (dark blue
-/// for none, through green, to yellow for the most attended point; values are scaled by the
-/// maximum).
+/// Writes the attention map: each point with an `attention` float and its colour on the
+/// viridis ramp ([`crate::render::viridis`]: dark purple for none, through green, to yellow for
+/// the most attended point; values are scaled by the maximum).
 ///
 /// # Errors
 /// [`Error::Write`].
@@ -206,12 +206,7 @@ pub fn write_ply_with_attention(path: &Path, points: &[[f32; 3]], attention: &[f
     write(path, vertices, true, true)
 }
 
-/// A perceptual-ish ramp (viridis at five stops, linearly interpolated).
+/// The colour ramp shared with the pictures and viz.mcap.
 fn ramp(t: f32) -> [u8; 3] {
-    const STOPS: [[f32; 3]; 5] =
-        [[68.0, 1.0, 84.0], [59.0, 82.0, 139.0], [33.0, 145.0, 140.0], [94.0, 201.0, 98.0], [253.0, 231.0, 37.0]];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * 4.0;
-    let i = (t.floor() as usize).min(3);
-    let f = t - i as f32;
-    [0, 1, 2].map(|c| (STOPS[i][c] * (1.0 - f) + STOPS[i + 1][c] * f).round() as u8)
+    crate::render::viridis(t)
 }

@@ -180,6 +180,9 @@ pub struct RunSummary {
     /// eyes' elevation), if one was.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub head_eye: Option<attn_core::HeadEyeModel>,
+    /// The mean head pose (position and line of sight), from which map_view.png looks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub view: Option<crate::render::Viewpoint>,
     /// The configuration used.
     pub config: RunConfig,
     /// What was skipped.

@@ -122,7 +122,8 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
         }
         data.extend_from_slice(&a.to_le_bytes());
         let t = if max > 0.0 { (a / max).clamp(0.0, 1.0) } else { 0.0 };
-        data.extend_from_slice(&[(255.0 * t) as u8, (64.0 + 128.0 * t) as u8, (255.0 * (1.0 - t)) as u8, 255]);
+        let [r, g, b] = crate::render::viridis(t);
+        data.extend_from_slice(&[r, g, b, 255]);
     }
     let field = |name: &str, offset, t: packed_element_field::NumericType| PackedElementField {
         name: name.into(),

@@ -298,6 +298,7 @@ def run(
     out: Optional[_Path] = None,
     format: Literal["csv", "jsonl"] = "csv",
     viz: bool = True,
+    pictures: bool = True,
     topic: Optional[str] = None,
     frame: Optional[str] = None,
     world_frame: Optional[str] = None,
