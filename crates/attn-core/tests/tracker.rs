@@ -252,7 +252,19 @@ fn refitting_finds_a_target_first_attended_after_training() {
     assert_eq!(score(&once), 0, "fit once on 10 s: the blocks were never seen in training");
 
     params.refit = Refit::Every { seconds: 3.0 };
-    let refitted = run_protocol(cloud, fov, &poses, &targets, &params).unwrap();
+    // progress counts up to one total, given from the first call (the training window, then
+    // every frame), so that a progress bar does not grow
+    let mut calls = Vec::new();
+    let refitted = attn_core::run_protocol_with_progress(cloud, fov, &poses, &targets, &params, &mut |d, t| {
+        calls.push((d, t));
+    })
+    .unwrap();
+    let training = poses.iter().take_while(|p| p.timestamp_ns < poses[0].timestamp_ns + 10_000_000_000).count();
+    assert!(calls.iter().all(|&(_, t)| t == training + poses.len()), "{calls:?}");
+    assert!(
+        calls.windows(2).all(|w| w[0].0 <= w[1].0)
+            && calls.last() == Some(&(training + poses.len(), training + poses.len()))
+    );
     assert!(!refitted.refits.is_empty());
     // The blocks' first visit (14–18 s) is tracked from the first refit after it began (16 s);
     // their second visit (20–24 s) entirely.

@@ -49,9 +49,36 @@ pub fn format_of(path: &Path) -> Result<String> {
     } else {
         None
     };
-    Ok(match by_content {
-        Some(f) => f.to_owned(),
-        None => path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default(),
+    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    Ok(match (by_content, extension) {
+        (Some(f), _) => f.to_owned(),
+        (None, Some(e)) => e,
+        (None, None) => text_format(path)?.to_owned(),
+    })
+}
+
+/// A file without an extension whose content is no binary format: a CSV by its header (an
+/// OpenFace or pose-table header), JSON lines by a first `{`; otherwise an error that says what
+/// was looked for.
+fn text_format(path: &Path) -> Result<&'static str> {
+    use std::io::BufRead;
+    let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let mut first = String::new();
+    // a binary file is not UTF-8: read_line fails, and nothing is recognised
+    let _ = std::io::BufReader::new(file).take(64 * 1024).read_line(&mut first);
+    let line = first.trim_start_matches('\u{feff}').trim();
+    if line.starts_with('{') {
+        return Ok("jsonl");
+    }
+    if line.contains(',') && (line.contains("timestamp_ns") || line.contains("pose_Tx")) {
+        return Ok("csv");
+    }
+    Err(Error::Unsupported {
+        path: path.to_path_buf(),
+        reason: "a file without an extension whose content attn does not recognise: not MCAP, PLY or PCD (by their \
+                 first bytes), nor a pose CSV (a header with `timestamp_ns` or OpenFace's `pose_Tx`) or JSON lines; \
+                 name it .mcap, .csv, .jsonl, .ply, .pcd or .xyz"
+            .to_owned(),
     })
 }
 
@@ -117,5 +144,11 @@ mod tests {
         let err = format_of(&write("log.mcap.zst", &[0x28, 0xB5, 0x2F, 0xFD, 0])).unwrap_err().to_string();
         assert!(err.contains("zstd -d"), "{err}");
         assert!(format_of(&dir.path().join("missing.mcap")).is_err());
+        // no extension: a text header decides, or the error says what was looked for
+        assert_eq!(format_of(&write("face", b"frame, face_id, timestamp, pose_Tx\n")).unwrap(), "csv");
+        assert_eq!(format_of(&write("table", b"timestamp_ns,x,y,z,qx,qy,qz,qw\n")).unwrap(), "csv");
+        assert_eq!(format_of(&write("lines", b"{\"timestamp_ns\": 0}\n")).unwrap(), "jsonl");
+        let err = format_of(&write("notes", b"hello world\n")).unwrap_err().to_string();
+        assert!(err.contains("without an extension") && err.contains("name it .mcap"), "{err}");
     }
 }

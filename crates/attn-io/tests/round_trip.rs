@@ -77,6 +77,14 @@ fn pose_tables_round_trip_with_their_gaps() {
             same_poses(&poses, &log.poses, 1e-6).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         }
     }
+    // pandas writes a missing value as an empty cell: such a row is a frame without a pose
+    let csv = dir.path().join("pandas.csv");
+    std::fs::write(&csv, "timestamp_ns,x,y,z,qx,qy,qz,qw\n0,0,0,1,0,0,0,1\n33333333,,,,,,,\n66666667,0,0,1,0,0,0,1\n")
+        .unwrap();
+    let log = read_poses(&csv, &PoseOptions::default()).unwrap().remove(0);
+    assert_eq!(log.poses.len(), 3);
+    assert!(log.poses[0].has_pose() && !log.poses[1].has_pose() && log.poses[2].has_pose());
+    assert!(!log.report.lost_data(), "{}", log.report);
 }
 
 #[test]

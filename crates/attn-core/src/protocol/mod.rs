@@ -153,8 +153,8 @@ pub fn run_protocol(
     run_protocol_with_progress(cloud, fov, poses, targets, params, &mut |_, _| {})
 }
 
-/// [`run_protocol`], calling `progress(frames_done, frames_total)` as it goes (twice over the
-/// training window, then once per tracked frame).
+/// [`run_protocol`], calling `progress(done, total)` as it goes: the training window's frames
+/// mapped, then every frame tracked; `total` is the same in every call.
 ///
 /// # Errors
 /// As [`run_protocol`].
@@ -184,12 +184,20 @@ pub fn run_protocol_with_progress(
     let mut map = AttentionMap::new(cloud.clone(), fov, map_params)?;
     let mut trained = 0usize;
     let total = poses.len();
+    // the work: the training window mapped once, then every frame tracked; a fixed total, so
+    // that a progress bar's length does not grow
+    let training = if matches!(params.start, Start::Train) {
+        poses.iter().take_while(|p| p.timestamp_ns < train_end).count()
+    } else {
+        0
+    };
+    let work = training + total;
     if matches!(params.start, Start::Train) {
-        for pose in poses.iter().take_while(|p| p.timestamp_ns < train_end) {
+        for pose in &poses[..training] {
             map.update(pose)?;
             trained += 1;
             if trained.is_multiple_of(256) {
-                progress(trained, total + trained);
+                progress(trained, work);
             }
         }
     }
@@ -273,7 +281,7 @@ pub fn run_protocol_with_progress(
         }
         let frame = tracker.update(pose)?;
         if i.is_multiple_of(256) {
-            progress(trained + i, total + trained);
+            progress(trained + i, work);
         }
         shaped.record(&tracker, frame);
     }
@@ -281,7 +289,7 @@ pub fn run_protocol_with_progress(
     let full_leaf = map.values_leaf_order();
     let slices = gradient_slices(&cloud, &full_leaf, &SLICE_LEVELS)?;
     let full_map = map.values();
-    progress(total + trained, total + trained);
+    progress(work, work);
     Ok(ProtocolResult {
         model,
         initial_model,

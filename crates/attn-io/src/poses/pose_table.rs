@@ -1,6 +1,7 @@
 //! attn's plain pose files: CSV with the header `timestamp_ns,x,y,z,qx,qy,qz,qw`, and JSON lines
 //! with the same keys. Positions in metres, the orientation `[qx, qy, qz, qw]` of the head in
-//! the world; NaN marks a frame without a pose.
+//! the world; NaN (or an empty cell, as pandas writes a missing value) marks a frame without a
+//! pose.
 
 use std::io::{BufRead, Write};
 use std::path::Path;
@@ -62,7 +63,12 @@ pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<PoseLo
             let mut v = [0.0f64; 7];
             for (k, (&j, key)) in idx.iter().zip(KEYS).skip(1).enumerate() {
                 let text = r.get(j).ok_or_else(|| format!("missing `{key}`"))?;
-                v[k] = text.parse().map_err(|_| format!("column `{key}`: `{text}` is not a number"))?;
+                // an empty cell is a missing value, as pandas writes NaN: no pose
+                v[k] = if text.is_empty() {
+                    f64::NAN
+                } else {
+                    text.parse().map_err(|_| format!("column `{key}`: `{text}` is not a number"))?
+                };
             }
             Ok(frame(t, &v))
         });
