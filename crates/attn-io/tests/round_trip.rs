@@ -170,3 +170,70 @@ proptest! {
         prop_assert_eq!(read_cloud(&xyz).unwrap().points, points);
     }
 }
+
+/// viz.mcap for Foxglove: a frame transform per pose, a posterior schema that lists the names,
+/// the field of view deleted on a frame without a pose; and a TF chain whose `/tf_static`
+/// latches (durability transient local) in `ros2 bag play`.
+#[test]
+fn viz_follows_the_head_and_drops_the_field_of_view_without_a_pose() {
+    use attn_io::write::{TrackRow, TrackTable, VizInput, write_tf_chain, write_viz};
+    use foxglove::messages::{FrameTransform, SceneUpdate};
+    use prost::Message;
+
+    let dir = tempfile::tempdir().unwrap();
+    let mut poses = turning_head(20);
+    poses[7] = attn_core::HeadPose::no_pose(poses[7].timestamp_ns);
+    let names = vec!["screen".to_owned(), "none".to_owned()];
+    let rows = poses
+        .iter()
+        .map(|p| TrackRow {
+            timestamp_ns: p.timestamp_ns,
+            target: if p.has_pose() { "screen".into() } else { String::new() },
+            confidence: 0.8,
+            state: if p.has_pose() { "ok".into() } else { "no_pose".into() },
+            posterior: vec![0.8, 0.2],
+        })
+        .collect();
+    let track = TrackTable { names, rows };
+    let points = [[1.0f32, 0.0, 1.0], [1.0, 0.5, 1.0]];
+    let fov = attn_core::FovParams::default();
+    let path = dir.path().join("viz.mcap");
+    let input =
+        VizInput { points: &points, attention: &[1.0, 0.0], model: None, poses: &poses, fov: &fov, track: &track };
+    write_viz(&path, &input).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let (mut transforms, mut deletions, mut schema) = (0, Vec::new(), None);
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        match m.channel.topic.as_str() {
+            "/attn/transforms" => {
+                let t = FrameTransform::decode(&m.data[..]).unwrap();
+                assert_eq!((t.parent_frame_id.as_str(), t.child_frame_id.as_str()), ("world", "head"));
+                transforms += 1;
+            }
+            "/attn/fov" => {
+                let u = SceneUpdate::decode(&m.data[..]).unwrap();
+                if !u.deletions.is_empty() {
+                    deletions.push(m.log_time);
+                }
+            }
+            "/attn/posterior" => schema = m.channel.schema.as_ref().map(|s| s.data.to_vec()),
+            _ => {}
+        }
+    }
+    assert_eq!(transforms, 19, "one per frame with a pose");
+    assert_eq!(deletions, [poses[7].timestamp_ns], "the field of view goes on the frame without a pose");
+    let schema: serde_json::Value = serde_json::from_slice(&schema.unwrap()).unwrap();
+    let listed = schema["properties"]["posterior"]["properties"].as_object().unwrap();
+    assert!(listed.contains_key("screen") && listed.contains_key("none"), "{schema}");
+
+    let tf = dir.path().join("tf.mcap");
+    write_tf_chain(&tf, "world", "base", "head", &poses).unwrap();
+    let bytes = std::fs::read(&tf).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    for c in summary.channels.values() {
+        let qos = &c.metadata["offered_qos_profiles"];
+        let latched = c.topic == "/tf_static";
+        assert!(qos.contains(if latched { "durability: 1" } else { "durability: 2" }), "{}: {qos}", c.topic);
+    }
+}

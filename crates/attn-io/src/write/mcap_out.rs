@@ -48,8 +48,25 @@ impl McapOut {
         schema_data: &[u8],
         message_encoding: &str,
     ) -> Result<u16> {
+        self.channel_with_metadata(topic, schema, schema_encoding, schema_data, message_encoding, &BTreeMap::new())
+    }
+
+    /// [`channel`](Self::channel) with channel metadata (for example ROS 2's
+    /// `offered_qos_profiles`).
+    ///
+    /// # Errors
+    /// [`Error::Write`].
+    pub fn channel_with_metadata(
+        &mut self,
+        topic: &str,
+        schema: &str,
+        schema_encoding: &str,
+        schema_data: &[u8],
+        message_encoding: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<u16> {
         let s = self.writer.add_schema(schema, schema_encoding, schema_data).map_err(|e| Self::err(&self.path, e))?;
-        self.writer.add_channel(s, topic, message_encoding, &BTreeMap::new()).map_err(|e| Self::err(&self.path, e))
+        self.writer.add_channel(s, topic, message_encoding, metadata).map_err(|e| Self::err(&self.path, e))
     }
 
     /// Adds a channel for a Foxglove message type (protobuf, with its descriptor as schema).

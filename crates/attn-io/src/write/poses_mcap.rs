@@ -29,12 +29,13 @@ fn cdr<T: serde::Serialize>(path: &Path, m: &T) -> Result<Vec<u8>> {
 /// [`Error::Write`].
 pub fn write_pose_stamped(path: &Path, topic: &str, frame_id: &str, poses: &[HeadPose], latency_ns: u64) -> Result<()> {
     let mut out = McapOut::create(path, "ros2")?;
-    let ch = out.channel(
+    let ch = out.channel_with_metadata(
         topic,
         "geometry_msgs/msg/PoseStamped",
         "ros2msg",
         ros2::schema_text::POSE_STAMPED.as_bytes(),
         "cdr",
+        &qos(false),
     )?;
     for p in poses {
         let Some((t, q)) = source_pose(p, HeadAxes::Rep103) else { continue };
@@ -50,6 +51,20 @@ pub fn write_pose_stamped(path: &Path, topic: &str, frame_id: &str, poses: &[Hea
     out.finish()
 }
 
+/// The channel metadata rosbag2 writes: `offered_qos_profiles`, the publisher's QoS as YAML.
+/// `latched` (durability transient local, as tf2 publishes `/tf_static`) makes `ros2 bag play`
+/// republish it to late subscribers; otherwise volatile. Reliable, keep last.
+fn qos(latched: bool) -> std::collections::BTreeMap<String, String> {
+    let (depth, durability) = if latched { (1, 1) } else { (10, 2) };
+    let forever = "\n    sec: 2147483647\n    nsec: 4294967295";
+    let profile = format!(
+        "- history: 1\n  depth: {depth}\n  reliability: 1\n  durability: {durability}\n  deadline:{forever}\n  \
+         lifespan:{forever}\n  liveliness: 1\n  liveliness_lease_duration:{forever}\n  \
+         avoid_ros_namespace_conventions: false"
+    );
+    std::collections::BTreeMap::from([("offered_qos_profiles".to_owned(), profile)])
+}
+
 /// Writes the head poses as a TF chain `world → base → head`: `/tf_static` holds `base` fixed
 /// at the origin of `world`, and `/tf` the moving edge `base → head` (REP 103 axes).
 ///
@@ -58,8 +73,9 @@ pub fn write_pose_stamped(path: &Path, topic: &str, frame_id: &str, poses: &[Hea
 pub fn write_tf_chain(path: &Path, world: &str, base: &str, head: &str, poses: &[HeadPose]) -> Result<()> {
     let mut out = McapOut::create(path, "ros2")?;
     let schema = ros2::schema_text::TF_MESSAGE.as_bytes();
-    let tf_static = out.channel("/tf_static", "tf2_msgs/msg/TFMessage", "ros2msg", schema, "cdr")?;
-    let tf = out.channel("/tf", "tf2_msgs/msg/TFMessage", "ros2msg", schema, "cdr")?;
+    let tf_static =
+        out.channel_with_metadata("/tf_static", "tf2_msgs/msg/TFMessage", "ros2msg", schema, "cdr", &qos(true))?;
+    let tf = out.channel_with_metadata("/tf", "tf2_msgs/msg/TFMessage", "ros2msg", schema, "cdr", &qos(false))?;
     let edge = |parent: &str, child: &str, t: u64, p: [f64; 3], q: [f64; 4]| ros2::TransformStamped {
         header: ros2::Header { stamp: ros2::Time::from_nanos(t), frame_id: parent.to_owned() },
         child_frame_id: child.to_owned(),

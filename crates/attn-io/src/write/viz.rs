@@ -7,15 +7,17 @@
 //! | `/attn/attention_map` | `foxglove.PointCloud` | points with `attention` (f32) and RGBA |
 //! | `/attn/targets` | `foxglove.SceneUpdate` | one ellipsoid per GMM component, named |
 //! | `/attn/head` | `foxglove.PoseInFrame` | the head pose (REP 103 axes: x forward) |
-//! | `/attn/fov` | `foxglove.SceneUpdate` | the envelope's edges at the head pose |
-//! | `/attn/posterior` | JSON | `{timestamp_ns, target, confidence, state, posterior: {name: p}}` |
+//! | `/attn/transforms` | `foxglove.FrameTransform` | `world → head`, so that a 3D panel can follow the head |
+//! | `/attn/fov` | `foxglove.SceneUpdate` | the envelope's edges at the head pose; deleted on frames without a pose |
+//! | `/attn/posterior` | JSON (its schema lists every field and name, for plot panels) | `{timestamp_ns, target, confidence, state, posterior: {name: p}}` |
 
 use std::path::Path;
 
 use attn_core::{Envelope, FovParams, GaussianMixture, HeadAxes, HeadPose};
 use foxglove::messages::{
-    Color, KeyValuePair, LinePrimitive, PackedElementField, Point3, PointCloud, Pose, PoseInFrame, Quaternion,
-    SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3, line_primitive, packed_element_field,
+    Color, FrameTransform, KeyValuePair, LinePrimitive, PackedElementField, Point3, PointCloud, Pose, PoseInFrame,
+    Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
+    line_primitive, packed_element_field, scene_entity_deletion,
 };
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, UnitQuaternion};
 
@@ -100,6 +102,25 @@ fn fov_lines(fov: &FovParams, depth: f64) -> Vec<[f64; 3]> {
         lines.extend([*p, next, apex(*p), *p]);
     }
     lines
+}
+
+/// The JSON schema of `/attn/posterior`, listing its fields and the track's names, so that
+/// Foxglove's plot panel offers `posterior.<name>`.
+fn posterior_schema(track: &TrackTable) -> Vec<u8> {
+    let names: serde_json::Map<String, serde_json::Value> =
+        track.names.iter().map(|n| (n.clone(), serde_json::json!({"type": "number"}))).collect();
+    let schema = serde_json::json!({
+        "type": "object",
+        "title": "attn.Posterior",
+        "properties": {
+            "timestamp_ns": {"type": "integer"},
+            "target": {"type": "string", "description": "the tracked name; empty without evidence"},
+            "confidence": {"type": "number"},
+            "state": {"type": "string", "enum": ["ok", "no_pose", "empty_view"]},
+            "posterior": {"type": "object", "properties": names},
+        },
+    });
+    schema.to_string().into_bytes()
 }
 
 /// Writes `viz.mcap`.
@@ -197,14 +218,10 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
     }
     // the head, the field of view and the posterior
     let head_ch = out.foxglove_channel::<PoseInFrame>("/attn/head")?;
+    let tf_ch = out.foxglove_channel::<FrameTransform>("/attn/transforms")?;
     let fov_ch = out.foxglove_channel::<SceneUpdate>("/attn/fov")?;
-    let post_ch = out.channel(
-        "/attn/posterior",
-        "attn.Posterior",
-        "jsonschema",
-        br#"{"type":"object","title":"attn.Posterior"}"#,
-        "json",
-    )?;
+    let post_ch =
+        out.channel("/attn/posterior", "attn.Posterior", "jsonschema", &posterior_schema(input.track), "json")?;
     let lines = fov_lines(input.fov, 2.0);
     for (i, p) in input.poses.iter().enumerate() {
         let t = p.timestamp_ns;
@@ -219,6 +236,14 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
                 t,
                 &PoseInFrame { timestamp: Some(stamp(t)), frame_id: FRAME.into(), pose: Some(pose(pos, q_rep)) },
             )?;
+            let transform = FrameTransform {
+                timestamp: Some(stamp(t)),
+                parent_frame_id: FRAME.into(),
+                child_frame_id: "head".into(),
+                translation: Some(Vector3 { x: pos[0], y: pos[1], z: pos[2] }),
+                rotation: Some(Quaternion { x: q_rep.i, y: q_rep.j, z: q_rep.k, w: q_rep.w }),
+            };
+            out.write_foxglove(tf_ch, t, &transform)?;
             let points = lines.iter().map(|&q| Point3 { x: q[0], y: q[1], z: q[2] }).collect();
             let entity = SceneEntity {
                 timestamp: Some(stamp(t)),
@@ -237,6 +262,14 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
                 ..Default::default()
             };
             out.write_foxglove(fov_ch, t, &SceneUpdate { deletions: vec![], entities: vec![entity] })?;
+        } else {
+            // no pose: no field of view (rather than the last one left on screen)
+            let deletion = SceneEntityDeletion {
+                timestamp: Some(stamp(t.saturating_add(1))),
+                r#type: scene_entity_deletion::Type::MatchingId as i32,
+                id: "fov".into(),
+            };
+            out.write_foxglove(fov_ch, t, &SceneUpdate { deletions: vec![deletion], entities: vec![] })?;
         }
         if let Some(row) = input.track.rows.get(i) {
             let posterior: serde_json::Map<String, serde_json::Value> =
