@@ -124,8 +124,8 @@ pub fn inspect(path: &Path) -> Result<(Inspection, Report)> {
     let ext = crate::sniff::format_of(path)?;
     let mut report = Report::default();
     let inspection = match ext.as_str() {
-        "mcap" => {
-            let c = contents(path, &mut report)?;
+        "mcap" | "db3" => {
+            let c = if ext == "db3" { crate::mcap::db3::contents(path)? } else { contents(path, &mut report)? };
             let readable = readable_topics(&c.topics);
             let topics = c
                 .topics

@@ -14,14 +14,14 @@ const SQLITE_MAGIC: &[u8] = b"SQLite format 3\0";
 const ZSTD_MAGIC: &[u8] = &[0x28, 0xB5, 0x2F, 0xFD];
 const LZ4_MAGIC: &[u8] = &[0x04, 0x22, 0x4D, 0x18];
 
-/// The format of `path` as a lower-case extension: `mcap`, `ply` or `pcd` when the content
-/// says so, else the file's own extension (empty without one). A rosbag2 SQLite bag, which attn
-/// does not read yet, is an error saying how to convert it; a zstd or LZ4 compressed file one
-/// saying how to decompress it.
+/// The format of `path` as a lower-case extension: `mcap`, `db3` (a SQLite database: rosbag2's
+/// SQLite storage), `ply` or `pcd` when the content says so, else the file's own extension, or
+/// for a file without one its text header ([`text_format`]). A zstd or LZ4 compressed file is
+/// an error saying how to decompress it.
 ///
 /// # Errors
-/// [`Error::Read`] when the file cannot be opened; [`Error::Unsupported`] for SQLite and
-/// compressed files.
+/// [`Error::Read`] when the file cannot be opened; [`Error::Unsupported`] for compressed files
+/// and unrecognised ones without an extension.
 pub fn format_of(path: &Path) -> Result<String> {
     let mut head = Vec::with_capacity(16);
     std::fs::File::open(path).and_then(|f| f.take(16).read_to_end(&mut head)).map_err(|e| Error::read(path, e))?;
@@ -32,12 +32,8 @@ pub fn format_of(path: &Path) -> Result<String> {
     let by_content = if head.starts_with(MCAP_MAGIC) {
         Some("mcap")
     } else if head.starts_with(SQLITE_MAGIC) {
-        return Err(Error::Unsupported {
-            path: path.to_path_buf(),
-            reason: "a rosbag2 SQLite bag (.db3), which attn does not read yet; convert it to MCAP with \
-                     `ros2 bag convert` (storage_id: mcap)"
-                .to_owned(),
-        });
+        // rosbag2's SQLite storage
+        Some("db3")
     } else if head.starts_with(b"ply\n") || head.starts_with(b"ply\r\n") {
         Some("ply")
     } else if head.starts_with(b"# .PCD") {
@@ -83,12 +79,12 @@ fn text_format(path: &Path) -> Result<&'static str> {
 }
 
 /// The storage files of a rosbag2 bag folder (one with `metadata.yaml`, as `ros2 bag record`
-/// leaves it), in recording order: split files end in `_<n>` before the extension. MCAP storage
-/// only; SQLite storage is an error saying how to convert it.
+/// leaves it), in recording order: split files end in `_<n>` before the extension. MCAP and
+/// SQLite storage.
 ///
 /// # Errors
-/// [`Error::Unsupported`] for a folder without `metadata.yaml`, without storage files, or with
-/// SQLite storage; [`Error::Read`] when it cannot be listed.
+/// [`Error::Unsupported`] for a folder without `metadata.yaml` or without storage files;
+/// [`Error::Read`] when it cannot be listed.
 pub fn bag_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     if !dir.join("metadata.yaml").is_file() {
         return Err(Error::Unsupported {
@@ -102,15 +98,14 @@ pub fn bag_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
         if !path.is_file() || path.file_name().is_some_and(|n| n == "metadata.yaml") {
             continue;
         }
-        // SQLite storage is format_of's error
-        if format_of(&path)? == "mcap" {
+        if matches!(format_of(&path)?.as_str(), "mcap" | "db3") {
             files.push(path);
         }
     }
     if files.is_empty() {
         return Err(Error::Unsupported {
             path: dir.to_path_buf(),
-            reason: "a rosbag2 bag folder without MCAP storage files".to_owned(),
+            reason: "a rosbag2 bag folder without storage files (MCAP or SQLite)".to_owned(),
         });
     }
     // recording order: the split index `_<n>` before the extension, then the name
@@ -135,8 +130,7 @@ mod tests {
             p
         };
         assert_eq!(format_of(&write("log.bin", b"\x89MCAP0\r\n\x01rest")).unwrap(), "mcap");
-        let err = format_of(&write("bag_0", b"SQLite format 3\0....")).unwrap_err().to_string();
-        assert!(err.contains("rosbag2 SQLite bag") && err.contains("ros2 bag convert"), "{err}");
+        assert_eq!(format_of(&write("bag_0", b"SQLite format 3\0....")).unwrap(), "db3");
         assert_eq!(format_of(&write("scan.dat", b"ply\nformat ascii 1.0\n")).unwrap(), "ply");
         assert_eq!(format_of(&write("room.txt", b"# .PCD v0.7\n")).unwrap(), "pcd");
         assert_eq!(format_of(&write("poses.CSV", b"timestamp_ns,x\n")).unwrap(), "csv");

@@ -142,7 +142,8 @@ fn py_feat_openface_csv_loads_100_frames() {
 }
 
 /// The readers go by content: the nav2 MCAP under another name reads as the same poses, and a
-/// rosbag2 SQLite bag is named for what it is, with the way to convert it.
+/// rosbag2 SQLite bag (as a file, or its folder) is read as one: here it has no pose topic,
+/// and the error lists what it has.
 #[test]
 fn files_are_recognised_by_content_not_name() {
     let (Some(bag), Some(db3)) = (shared("mcap/nav2_turtlebot.mcap"), shared("rosbag2/sqlite3_talker/talker.db3"))
@@ -156,8 +157,17 @@ fn files_are_recognised_by_content_not_name() {
     let a = read_poses(&bag, &options).unwrap().remove(0);
     let b = read_poses(&renamed, &options).unwrap().remove(0);
     assert_eq!(a.poses, b.poses);
-    match read_poses(&db3, &PoseOptions::default()) {
-        Err(Error::Unsupported { reason, .. }) => assert!(reason.contains("ros2 bag convert"), "{reason}"),
-        other => panic!("{other:?}"),
+    for path in [db3.clone(), db3.parent().unwrap().to_path_buf()] {
+        match read_poses(&path, &PoseOptions::default()) {
+            Err(Error::NoPoseTopic { listing, .. }) => {
+                let text = listing.to_string();
+                assert!(text.contains("/rosout") && text.contains("std_msgs/msg/String"), "{text}");
+            }
+            other => panic!("{}: {other:?}", path.display()),
+        }
     }
+    let (inspection, _) = attn_io::inspect::inspect(&db3).unwrap();
+    let json = serde_json::to_value(&inspection).unwrap();
+    let topic = json["topics"].as_array().unwrap().iter().find(|t| t["topic"] == "/topic").unwrap().clone();
+    assert_eq!(topic["messages"], 10, "{json}");
 }

@@ -54,12 +54,64 @@ fn a_bag_folder_reads_as_its_split_files_together() {
     let log = read_poses(&bag, &PoseOptions::default()).unwrap().remove(0);
     assert!(log.source.contains("11 split files"), "{}", log.source);
     same_poses(&poses, &log.poses, 1e-5).unwrap();
-    // a folder that is not a bag, and a bag with SQLite storage, say what they are
+    // a folder that is not a bag, and a storage file that is no SQLite database, say what they are
     let err = read_poses(dir.path(), &PoseOptions::default()).unwrap_err().to_string();
     assert!(err.contains("no metadata.yaml"), "{err}");
     std::fs::write(bag.join("rosbag2_2026_12_16_0.db3"), b"SQLite format 3\0").unwrap();
     let err = read_poses(&bag, &PoseOptions::default()).unwrap_err().to_string();
-    assert!(err.contains("ros2 bag convert"), "{err}");
+    assert!(err.contains("not a readable rosbag2 SQLite bag"), "{err}");
+}
+
+/// A rosbag2 SQLite bag (rusqlite writing rosbag2's tables, with the CDR messages of a
+/// PoseStamped MCAP) reads as the same poses, as a `.db3` file, under another name, and as its
+/// bag folder.
+#[test]
+fn a_sqlite_bag_reads_as_the_mcap_it_was_made_from() {
+    let dir = tempfile::tempdir().unwrap();
+    let poses = without_gaps(&turning_head(40));
+    let mcap_file = dir.path().join("head.mcap");
+    write_pose_stamped(&mcap_file, "/head/pose", "world", &poses, 2_000_000).unwrap();
+    let bag = dir.path().join("bag");
+    std::fs::create_dir(&bag).unwrap();
+    let db3 = bag.join("bag_0.db3");
+    let db = rusqlite::Connection::open(&db3).unwrap();
+    db.execute_batch(
+        "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
+         CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+                             serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
+         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL,
+                               data BLOB NOT NULL);
+         CREATE INDEX timestamp_idx ON messages (timestamp ASC);
+         INSERT INTO schema VALUES (3, 'jazzy');
+         INSERT INTO topics VALUES (1, '/head/pose', 'geometry_msgs/msg/PoseStamped', 'cdr', '');
+         INSERT INTO topics VALUES (2, '/rosout', 'rcl_interfaces/msg/Log', 'cdr', '');",
+    )
+    .unwrap();
+    let bytes = std::fs::read(&mcap_file).unwrap();
+    for (i, m) in mcap::MessageStream::new(&bytes).unwrap().enumerate() {
+        let m = m.unwrap();
+        db.execute(
+            "INSERT INTO messages (id, topic_id, timestamp, data) VALUES (?1, 1, ?2, ?3)",
+            rusqlite::params![i as i64 + 1, m.log_time as i64, &m.data[..]],
+        )
+        .unwrap();
+    }
+    drop(db);
+    std::fs::write(bag.join("metadata.yaml"), "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n").unwrap();
+    let from_mcap = read_poses(&mcap_file, &PoseOptions::default()).unwrap().remove(0);
+    let renamed = dir.path().join("recording");
+    std::fs::copy(&db3, &renamed).unwrap();
+    for path in [&db3, &renamed, &bag] {
+        let log = read_poses(path, &PoseOptions::default()).unwrap().remove(0);
+        assert_eq!(log.poses, from_mcap.poses, "{}", path.display());
+        assert!(log.source.contains("/head/pose"), "{}", log.source);
+        // log time, from the messages table
+        let by_log = read_poses(path, &PoseOptions { time: attn_io::poses::TimeSource::Log, ..Default::default() })
+            .unwrap()
+            .remove(0);
+        assert_eq!(by_log.poses[0].timestamp_ns, poses[0].timestamp_ns + 2_000_000);
+    }
+    same_poses(&poses, &from_mcap.poses, 1e-5).unwrap();
 }
 
 #[test]

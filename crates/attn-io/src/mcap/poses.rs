@@ -5,8 +5,9 @@ use std::path::Path;
 use attn_core::HeadAxes;
 
 use crate::error::{Error, Listing, Result};
-use crate::mcap::container::{McapContents, contents, for_each_message};
+use crate::mcap::McapContents;
 use crate::mcap::messages::{Kind, decode_pose, decode_transforms};
+use crate::mcap::source::{Msg, Source};
 use crate::mcap::tf::{TfBuffer, TfInsertError};
 use crate::poses::{PoseLog, PoseOptions, RawFrame, TimeSource, to_head_poses};
 use crate::report::Report;
@@ -26,8 +27,22 @@ fn is_static_topic(topic: &str) -> bool {
 /// [`Error::NoPoseTopic`], [`Error::AmbiguousPoseTopic`], [`Error::Topic`] or [`Error::Frame`]
 /// with the file's listing, and the container's errors.
 pub fn read_mcap_poses(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
+    read_log_poses(Source::Mcap(path), options)
+}
+
+/// Reads head poses from a rosbag2 SQLite bag (`.db3`), as [`read_mcap_poses`] does from an
+/// MCAP file: its ROS 2 messages are the same CDR bytes.
+///
+/// # Errors
+/// As [`read_mcap_poses`]; [`Error::Parse`] for a file that is not a rosbag2 SQLite bag.
+pub fn read_db3_poses(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
+    read_log_poses(Source::Db3(path), options)
+}
+
+fn read_log_poses(source: Source<'_>, options: &PoseOptions) -> Result<PoseLog> {
+    let path = source.path();
     let mut report = Report::default();
-    let info: McapContents = contents(path, &mut report)?;
+    let info: McapContents = source.contents(&mut report)?;
     let readable = readable_topics(&info.topics);
     let listing = info.topics.clone();
     if let Some(frame) = &options.frame {
@@ -50,7 +65,7 @@ pub fn read_mcap_poses(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
         if tf_topics.is_empty() {
             return Err(Error::NoPoseTopic { path: path.to_path_buf(), listing });
         }
-        return read_tf_chain(path, options, frame, &tf_topics, report);
+        return read_tf_chain(source, options, frame, &tf_topics, report);
     }
     let (topic, kind) = match &options.topic {
         Some(t) => {
@@ -82,13 +97,13 @@ pub fn read_mcap_poses(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
     let mut frame_id = None;
     let mut index = 0u64;
     let mut decode_errors = Vec::new();
-    for_each_message(path, &mut report, |m| {
-        if m.channel.topic != topic {
+    source.for_each(&mut report, &mut |m: &Msg<'_>| {
+        if m.topic != topic {
             return;
         }
         let i = index;
         index += 1;
-        match decode_pose(kind, &m.data) {
+        match decode_pose(kind, m.data) {
             Ok((p, fid)) => {
                 if frame_id.is_none() {
                     frame_id = fid.filter(|f| !f.is_empty());
@@ -135,48 +150,46 @@ fn topic_kind(path: &Path, topic: &str, readable: &[(String, Kind)], listing: &L
 }
 
 fn read_tf_chain(
-    path: &Path,
+    source: Source<'_>,
     options: &PoseOptions,
     head: &str,
     topics: &[(String, Kind)],
     mut report: Report,
 ) -> Result<PoseLog> {
+    let path = source.path();
     let mut tf = TfBuffer::new();
     let mut problems = Vec::new();
     let mut counters = std::collections::HashMap::<String, u64>::new();
-    for_each_message(path, &mut report, |m| {
-        let Some((_, kind)) = topics.iter().find(|(t, _)| *t == m.channel.topic) else { return };
-        let i = counters.entry(m.channel.topic.clone()).or_default();
+    source.for_each(&mut report, &mut |m: &Msg<'_>| {
+        let Some((_, kind)) = topics.iter().find(|(t, _)| *t == m.topic) else { return };
+        let i = counters.entry(m.topic.to_owned()).or_default();
         let index = *i;
         *i += 1;
-        match decode_transforms(*kind, &m.data) {
+        match decode_transforms(*kind, m.data) {
             Ok(list) => {
                 for t in list {
                     let time = match options.time {
                         TimeSource::Header => t.stamp_ns,
                         TimeSource::Log => m.log_time,
                     };
-                    match tf.insert(&t.parent, &t.child, time, t.translation, t.xyzw, is_static_topic(&m.channel.topic))
-                    {
+                    match tf.insert(&t.parent, &t.child, time, t.translation, t.xyzw, is_static_topic(m.topic)) {
                         Ok(()) => {}
                         Err(TfInsertError::SecondParent { child, parent }) => problems.push((
                             "transforms giving a frame a second parent",
                             format!(
                                 "`{child}` under `{}` (already under `{parent}`) in message {index} of {}",
-                                t.parent, m.channel.topic
+                                t.parent, m.topic
                             ),
                         )),
                         Err(TfInsertError::Invalid) => problems.push((
                             "transforms with invalid numbers",
-                            format!("`{}` → `{}` in message {index} of {}", t.parent, t.child, m.channel.topic),
+                            format!("`{}` → `{}` in message {index} of {}", t.parent, t.child, m.topic),
                         )),
                     }
                 }
             }
-            Err(e) => problems.push((
-                "messages that do not decode as their schema",
-                format!("message {index} of {}: {e}", m.channel.topic),
-            )),
+            Err(e) => problems
+                .push(("messages that do not decode as their schema", format!("message {index} of {}: {e}", m.topic))),
         }
     })?;
     for (kind, example) in problems {

@@ -157,6 +157,7 @@ fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     let ext = crate::sniff::format_of(path)?;
     Ok(match ext.as_str() {
         "mcap" => vec![crate::mcap::read_mcap_poses(path, options)?],
+        "db3" => vec![crate::mcap::read_db3_poses(path, options)?],
         "csv" => {
             let header = first_line(path)?;
             if header.contains("pose_Tx") {
@@ -176,7 +177,7 @@ fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
         _ => {
             return Err(Error::Unsupported {
                 path: path.to_path_buf(),
-                reason: format!("unknown pose file extension `.{ext}` (expected .mcap, .csv, .jsonl)"),
+                reason: format!("unknown pose file extension `.{ext}` (expected .mcap, .db3, .csv, .jsonl)"),
             });
         }
     })
@@ -185,9 +186,13 @@ fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
 /// A rosbag2 bag folder: its split MCAP files read in recording order as one log.
 fn read_bag_folder(dir: &Path, options: &PoseOptions) -> Result<PoseLog> {
     let files = crate::sniff::bag_files(dir)?;
-    let mut log = crate::mcap::read_mcap_poses(&files[0], options)?;
+    let read = |file: &Path| match crate::sniff::format_of(file)?.as_str() {
+        "db3" => crate::mcap::read_db3_poses(file, options),
+        _ => crate::mcap::read_mcap_poses(file, options),
+    };
+    let mut log = read(&files[0])?;
     for file in &files[1..] {
-        let next = crate::mcap::read_mcap_poses(file, options)?;
+        let next = read(file)?;
         log.poses.extend(next.poses);
         log.report.merge(next.report);
     }
