@@ -48,6 +48,19 @@ pub struct PoseArgs {
     /// it on labels or logs stamped since the epoch. The outputs carry the shifted times.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = parse_offset)]
     pub time_offset: Option<i64>,
+    /// The line of sight: the head's forward axis, or the eyes' gaze from the head's position
+    /// (OpenFace: the mean of `gaze_0_*` and `gaze_1_*`). With the gaze, the head–eye model
+    /// has nothing to correct: consider `--calibrate-head-eye false`.
+    #[arg(long, value_enum, default_value_t = AxisArg::Head)]
+    pub axis: AxisArg,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum AxisArg {
+    /// The head's forward axis (every source).
+    Head,
+    /// The eyes' gaze (OpenFace CSV with gaze columns).
+    Gaze,
 }
 
 /// `--time-offset`: decimal seconds, read exactly to the nanosecond (`-12.5`, `1700000000.033333333`).
@@ -116,6 +129,10 @@ impl PoseArgs {
             min_confidence: self.min_confidence,
             time_offset_ns: self.time_offset.unwrap_or(0),
             face_id: self.face_id,
+            axis: match self.axis {
+                AxisArg::Head => attn_io::poses::SightAxis::Head,
+                AxisArg::Gaze => attn_io::poses::SightAxis::Gaze,
+            },
             ..PoseOptions::default()
         })
     }

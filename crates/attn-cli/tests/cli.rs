@@ -352,6 +352,10 @@ fn openface_and_tf_sessions_read_back() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let e = eval(&shifted_out, "labels_epoch.csv", &[]);
     assert_eq!(e["matched"], e["frames"], "{e}");
+    // the simulated CSV has no gaze columns: the gaze as the line of sight says which is missing
+    let o = run(&dir.path().join("of_gaze"), &["--axis", "gaze", "--no-gmm"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("`gaze_0_x` is missing"), "{}", text(&o.stderr));
     // an offset that moves frames before 0 is an error
     let o = run(&dir.path().join("of_negative"), &["--time-offset", "-5", "--no-gmm"]);
     assert_eq!(o.status.code(), Some(1));

@@ -141,6 +141,49 @@ fn py_feat_openface_csv_loads_100_frames() {
     assert!(log.with_pose() >= 95);
 }
 
+/// With the gaze as the line of sight, each frame looks along the mean of OpenFace's two eye
+/// gaze vectors (camera frame), from the head's position, and keeps the head's roll.
+#[test]
+fn openface_gaze_is_the_mean_of_the_two_eyes() {
+    let Some(path) = shared("openface/OpenFace_Test.csv") else { return };
+    let head = read_poses(&path, &PoseOptions::default()).unwrap().remove(0);
+    let gaze = read_poses(&path, &PoseOptions { axis: attn_io::poses::SightAxis::Gaze, ..Default::default() })
+        .unwrap()
+        .remove(0);
+    assert!(gaze.source.contains("gaze"), "{}", gaze.source);
+    // the file's gaze columns, row by row
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(&path).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |n: &str| headers.iter().position(|h| h == n).unwrap();
+    let g: Vec<[f64; 6]> = reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            ["gaze_0_x", "gaze_0_y", "gaze_0_z", "gaze_1_x", "gaze_1_y", "gaze_1_z"].map(|n| r[col(n)].parse().unwrap())
+        })
+        .collect();
+    let mut checked = 0;
+    for ((h, e), g) in head.poses.iter().zip(&gaze.poses).zip(&g) {
+        let (Some(h), Some(e)) = (h.world_from_head, e.world_from_head) else { continue };
+        let mean = nalgebra::Vector3::new(g[0] + g[3], g[1] + g[4], g[2] + g[5]).normalize();
+        let sight = (e.rotation * attn_core::math::Vec3::z()).cast::<f64>();
+        assert!((sight - mean).norm() < 1e-5, "{sight} vs {mean}");
+        assert_eq!(h.translation, e.translation, "the eye is the head's");
+        // the smallest turn keeps the roll: the head's x axis stays across the line of sight
+        let x_head = (h.rotation * attn_core::math::Vec3::x()).cast::<f64>();
+        let x_eye = (e.rotation * attn_core::math::Vec3::x()).cast::<f64>();
+        assert!(x_head.dot(&x_eye) > 0.9, "roll kept: {x_head} vs {x_eye}");
+        checked += 1;
+    }
+    assert!(checked >= 90, "{checked} frames compared");
+    // a log without gaze says so
+    let Some(mcap) = shared("mcap/nav2_turtlebot.mcap") else { return };
+    let err = read_poses(&mcap, &PoseOptions { axis: attn_io::poses::SightAxis::Gaze, ..Default::default() })
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("needs an OpenFace CSV with gaze"), "{err}");
+}
+
 /// The readers go by content: the nav2 MCAP under another name reads as the same poses, and a
 /// rosbag2 SQLite bag (as a file, or its folder) is read as one: here it has no pose topic,
 /// and the error lists what it has.

@@ -27,6 +27,7 @@ struct PoseKw {
     min_confidence: f64,
     face_id: Option<u32>,
     time_offset: f64,
+    axis: String,
 }
 
 impl PoseKw {
@@ -60,6 +61,11 @@ impl PoseKw {
             min_confidence: self.min_confidence,
             time_offset_ns: offset_ns as i64,
             face_id: self.face_id,
+            axis: match self.axis.as_str() {
+                "head" => attn_io::poses::SightAxis::Head,
+                "gaze" => attn_io::poses::SightAxis::Gaze,
+                other => return Err(PyValueError::new_err(format!("axis must be 'head' or 'gaze', got {other:?}"))),
+            },
             ..PoseOptions::default()
         })
     }
@@ -84,7 +90,7 @@ fn one_log<T>(mut logs: Vec<T>, face_ids: impl Fn(&T) -> Option<u32>) -> PyResul
 /// convention the file was read in), ``source`` and ``face_id``. ``time_offset`` (seconds) is
 /// added to every frame's time, as ``attn run --time-offset``.
 #[pyfunction]
-#[pyo3(signature = (path, *, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0))]
+#[pyo3(signature = (path, *, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, axis = "head"))]
 #[allow(clippy::too_many_arguments)]
 pub fn read_poses<'py>(
     py: Python<'py>,
@@ -98,9 +104,11 @@ pub fn read_poses<'py>(
     min_confidence: f64,
     face_id: Option<u32>,
     time_offset: f64,
+    axis: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let time = time.to_owned();
-    let kw = PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset };
+    let (time, axis) = (time.to_owned(), axis.to_owned());
+    let kw =
+        PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset, axis };
     let options = kw.options()?;
     let logs = py.detach(|| attn_io::poses::read_poses(&path, &options)).map_err(io_err)?;
     let log = one_log(logs, |l| l.face_id)?;
@@ -341,7 +349,7 @@ fn run_options(options: Option<&Bound<'_, PyDict>>) -> PyResult<RunOptions> {
 /// the same name (``--eye-lead`` is ``eye_lead=``) and the same default; see
 /// ``attn.default_options()``. ``paper=True`` is Veronese et al.'s configuration.
 #[pyfunction]
-#[pyo3(signature = (poses, scene, *, targets = None, model = None, no_gmm = false, out = None, format = "csv", viz = true, pictures = true, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, **options))]
+#[pyo3(signature = (poses, scene, *, targets = None, model = None, no_gmm = false, out = None, format = "csv", viz = true, pictures = true, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, axis = "head", **options))]
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     py: Python<'_>,
@@ -363,10 +371,12 @@ pub fn run(
     min_confidence: f64,
     face_id: Option<u32>,
     time_offset: f64,
+    axis: &str,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyRunResult> {
-    let time = time.to_owned();
-    let kw = PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset };
+    let (time, axis) = (time.to_owned(), axis.to_owned());
+    let kw =
+        PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset, axis };
     let start = match (model, no_gmm) {
         (Some(_), true) => return Err(PyValueError::new_err("model= and no_gmm=True exclude each other")),
         (Some(m), false) => StartFrom::Model(m),

@@ -53,6 +53,20 @@ pub struct PoseOptions {
     pub time_offset_ns: i64,
     /// OpenFace with several faces: keep only this `face_id` (default: every face).
     pub face_id: Option<u32>,
+    /// The line of sight: the head's axis, or the eyes' gaze where the source has it.
+    pub axis: SightAxis,
+}
+
+/// What a frame's line of sight is.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SightAxis {
+    /// The head's forward axis (every source).
+    #[default]
+    Head,
+    /// The eyes' gaze, from the head's position: OpenFace's `gaze_0_*` and `gaze_1_*` (the two
+    /// eyes' unit gaze vectors in the camera frame), averaged.
+    Gaze,
 }
 
 impl Default for PoseOptions {
@@ -68,6 +82,7 @@ impl Default for PoseOptions {
             min_confidence: 0.5,
             time_offset_ns: 0,
             face_id: None,
+            axis: SightAxis::Head,
         }
     }
 }
@@ -155,6 +170,15 @@ pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
 /// One pose file, by its format.
 fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     let ext = crate::sniff::format_of(path)?;
+    let is_openface = ext == "csv" && first_line(path)?.contains("pose_Tx");
+    if options.axis == SightAxis::Gaze && !is_openface {
+        return Err(Error::Unsupported {
+            path: path.to_path_buf(),
+            reason: "the gaze as the line of sight (axis gaze) needs an OpenFace CSV with gaze_0_* and gaze_1_* \
+                     columns; this file holds head poses only (use the head's axis)"
+                .to_owned(),
+        });
+    }
     Ok(match ext.as_str() {
         "mcap" => vec![crate::mcap::read_mcap_poses(path, options)?],
         "db3" => vec![crate::mcap::read_db3_poses(path, options)?],

@@ -4,6 +4,13 @@
 //! `pose_Tx, pose_Ty, pose_Tz` are millimetres in the camera frame (x right, y down, z away from
 //! the camera); `pose_Rx, pose_Ry, pose_Rz` are radians with `R = Rx·Ry·Rz`. Frames with
 //! `success = 0` or a `confidence` below the threshold are kept as "no pose".
+//!
+//! With [`SightAxis::Gaze`], the line of sight is the eyes' gaze instead of the head's axis:
+//! OpenFace's `gaze_0_x, gaze_0_y, gaze_0_z` (left eye) and `gaze_1_*` (right eye) are unit
+//! vectors in the camera frame (the same frame as `pose_T*`: a look into the camera has
+//! negative z); their mean, normalised, is the line of sight. The pose keeps the head's
+//! position and turns the head's orientation by the smallest rotation that brings its axis
+//! (−z of `R`) onto the gaze, so that roll is the head's.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -12,7 +19,7 @@ use attn_core::HeadAxes;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use crate::error::{Error, Place, Result};
-use crate::poses::{PoseLog, PoseOptions, RawFrame, to_head_poses};
+use crate::poses::{PoseLog, PoseOptions, RawFrame, SightAxis, to_head_poses};
 use crate::report::Report;
 
 /// The columns an OpenFace CSV must have.
@@ -33,6 +40,23 @@ pub(crate) fn read_openface(path: &Path, options: &PoseOptions) -> Result<Vec<Po
             col(name).ok_or_else(|| Error::parse(path, Place::Header, format!("missing OpenFace column `{name}`")))?;
     }
     let (success, confidence, face) = (col("success"), col("confidence"), col("face_id"));
+    const GAZE: [&str; 6] = ["gaze_0_x", "gaze_0_y", "gaze_0_z", "gaze_1_x", "gaze_1_y", "gaze_1_z"];
+    let gaze_columns = match options.axis {
+        SightAxis::Head => None,
+        SightAxis::Gaze => {
+            let mut idx = [0usize; 6];
+            for (slot, name) in idx.iter_mut().zip(GAZE) {
+                *slot = col(name).ok_or_else(|| {
+                    Error::parse(
+                        path,
+                        Place::Header,
+                        format!("axis gaze needs OpenFace's gaze columns; `{name}` is missing"),
+                    )
+                })?;
+            }
+            Some(idx)
+        }
+    };
     let camera = options.camera_pose.unwrap_or_else(Isometry3::identity);
     let mut by_face: BTreeMap<Option<u32>, Vec<RawFrame>> = BTreeMap::new();
     let mut report = Report::default();
@@ -67,16 +91,33 @@ pub(crate) fn read_openface(path: &Path, options: &PoseOptions) -> Result<Vec<Po
             continue;
         }
         let t_ns = (t * 1e9).round() as u64;
-        let pose = (ok_success && ok_confidence).then(|| {
+        // the eyes' mean gaze (camera frame), when asked for: None for a row without one
+        let gaze = gaze_columns.map(|idx| {
+            let g: std::result::Result<Vec<f64>, String> = idx.iter().zip(GAZE).map(|(&c, n)| cell(c, n)).collect();
+            g.ok().and_then(|g| Vector3::new(g[0] + g[3], g[1] + g[4], g[2] + g[5]).try_normalize(1e-9))
+        });
+        let pose = (ok_success && ok_confidence && gaze.is_none_or(|g| g.is_some())).then(|| {
             let tr = Vector3::new(values[1], values[2], values[3]) * 1e-3;
             let r = Rotation3::from_axis_angle(&Vector3::x_axis(), values[4])
                 * Rotation3::from_axis_angle(&Vector3::y_axis(), values[5])
                 * Rotation3::from_axis_angle(&Vector3::z_axis(), values[6]);
-            let cam_head = Isometry3::from_parts(Translation3::from(tr), UnitQuaternion::from_rotation_matrix(&r));
+            let mut rotation = UnitQuaternion::from_rotation_matrix(&r);
+            if let Some(Some(g)) = gaze {
+                // the head's axis in OpenFace's convention is −z of R
+                let axis = -(rotation * Vector3::z());
+                let turn = UnitQuaternion::rotation_between(&axis, &g).unwrap_or_else(|| {
+                    UnitQuaternion::from_axis_angle(&(rotation * Vector3::y_axis()), std::f64::consts::PI)
+                });
+                rotation = turn * rotation;
+            }
+            let cam_head = Isometry3::from_parts(Translation3::from(tr), rotation);
             let world = camera * cam_head;
             let q = world.rotation;
             (world.translation.vector.into(), [q.i, q.j, q.k, q.w])
         });
+        if matches!(gaze, Some(None)) && ok_success && ok_confidence {
+            report.note("frames without a usable gaze (kept as no pose)");
+        }
         if pose.is_none() {
             report.note("frames OpenFace marks as failed (success = 0 or low confidence)");
         }
@@ -92,8 +133,10 @@ pub(crate) fn read_openface(path: &Path, options: &PoseOptions) -> Result<Vec<Po
             PoseLog {
                 poses,
                 head_axes: axes,
-                source: match (face_id, several) {
-                    (Some(f), true) => format!("OpenFace CSV, face {f}"),
+                source: match (face_id, several, options.axis) {
+                    (Some(f), true, SightAxis::Gaze) => format!("OpenFace CSV, face {f}, gaze"),
+                    (Some(f), true, SightAxis::Head) => format!("OpenFace CSV, face {f}"),
+                    (_, _, SightAxis::Gaze) => "OpenFace CSV, gaze".to_owned(),
                     _ => "OpenFace CSV".to_owned(),
                 },
                 frame_id: Some("camera".to_owned()),

@@ -257,6 +257,7 @@ def read_poses(
     min_confidence: float = 0.5,
     face_id: Optional[int] = None,
     time_offset: float = 0.0,
+    axis: Literal["head", "gaze"] = "head",
 ) -> dict[str, Any]: ...
 def read_cloud(path: _Path) -> npt.NDArray[np.float32]: ...
 
@@ -308,6 +309,7 @@ def run(
     min_confidence: float = 0.5,
     face_id: Optional[int] = None,
     time_offset: float = 0.0,
+    axis: Literal["head", "gaze"] = "head",
     envelope: Literal["pyramid", "cone", "cylinder"] = "pyramid",
     aperture_deg: float = 60.0,
     aperture_v_deg: Optional[float] = None,
