@@ -16,7 +16,8 @@ use clap::{Args, ValueEnum};
 /// Where the head poses come from.
 #[derive(Debug, Clone, Args)]
 pub struct PoseArgs {
-    /// The head-pose log: .mcap (ROS 2 or Foxglove), OpenFace .csv, or a pose table .csv/.jsonl.
+    /// The head-pose log: .mcap (ROS 2 or Foxglove), a rosbag2 bag (folder or .db3), OpenFace
+    /// .csv, or a pose table .csv/.jsonl; `-` reads it from standard input (by its content).
     #[arg(long, value_name = "FILE")]
     pub poses: PathBuf,
     /// MCAP: the topic with the poses (default: the one pose-like topic in the file).

@@ -192,6 +192,22 @@ fn simulate_run_and_eval_end_to_end() {
     let o = attn(&["render", sim.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "a folder that is no run");
     assert!(text(&o.stderr).contains("attention_map.ply"), "{}", text(&o.stderr));
+    // `--poses -` reads standard input (here the MCAP itself): the same track
+    let piped = dir.path().join("piped");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_attn"))
+        .args(["run", "--poses", "-", "--scene", &p("scene.ply"), "--targets", &p("targets.json")])
+        .args(["--train-seconds", "40", "--no-viz", "--no-pictures", "--out", piped.to_str().unwrap()])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::io::Write::write_all(&mut child.stdin.take().unwrap(), &std::fs::read(sim.join("poses.mcap")).unwrap())
+        .unwrap();
+    assert!(child.wait().unwrap().success());
+    assert!(std::fs::read(piped.join("track.csv")).unwrap() == std::fs::read(out.join("track.csv")).unwrap());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(piped.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["poses"]["source"].as_str().unwrap().contains("/head/pose"), "{}", summary["poses"]);
     // the Rust API gives the same track, byte for byte (Python's test does the same)
     let library = dir.path().join("library");
     let request = attn_io::pipeline::RunRequest::new(sim.join("poses.mcap"), sim.join("scene.ply"))

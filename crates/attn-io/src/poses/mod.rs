@@ -152,6 +152,9 @@ pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut
 /// The reader's errors; [`Error::Unsupported`] for an unknown extension; [`Error::Empty`] when no
 /// frame could be read.
 pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
+    if path == Path::new("-") {
+        return read_stdin(options);
+    }
     let mut logs = if path.is_dir() { vec![read_bag_folder(path, options)?] } else { read_file(path, options)? };
     if logs.iter().all(|l| l.poses.is_empty()) {
         return Err(Error::Empty { path: path.to_path_buf(), what: "no frame could be read".into() });
@@ -165,6 +168,36 @@ pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
         }
     }
     shift_times(logs, options.time_offset_ns, path)
+}
+
+/// `-`: standard input, read whole into a temporary file and read by its content (an MCAP, a
+/// pose CSV, an OpenFace CSV or JSON lines).
+fn read_stdin(options: &PoseOptions) -> Result<Vec<PoseLog>> {
+    use std::io::Read;
+    let stdin = Path::new("standard input");
+    let mut bytes = Vec::new();
+    std::io::stdin().lock().read_to_end(&mut bytes).map_err(|e| Error::read(stdin, e))?;
+    if bytes.is_empty() {
+        return Err(Error::Empty { path: stdin.to_path_buf(), what: "nothing on standard input".into() });
+    }
+    let unique = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    let spool = std::env::temp_dir().join(format!("attn-stdin-{}-{unique}", std::process::id()));
+    std::fs::write(&spool, &bytes).map_err(|e| Error::write(&spool, e))?;
+    let logs = read_poses(&spool, options);
+    let _ = std::fs::remove_file(&spool);
+    let mut logs = logs.map_err(|e| match e {
+        Error::Unsupported { reason, .. } => Error::Unsupported { path: stdin.to_path_buf(), reason },
+        other => other,
+    })?;
+    let spooled = spool.display().to_string();
+    for log in &mut logs {
+        log.source = if log.source.contains(&spooled) {
+            log.source.replace(&spooled, "standard input")
+        } else {
+            format!("{} from standard input", log.source)
+        };
+    }
+    Ok(logs)
 }
 
 /// One pose file, by its format.
