@@ -149,9 +149,14 @@ pub struct DemoArgs {
 pub struct RunArgs {
     #[command(flatten)]
     pub poses: PoseArgs,
-    /// The scene: .ply, .pcd, .xyz, or an .mcap with a PointCloud2 / foxglove.PointCloud.
+    /// The scene: .ply, .pcd, .xyz, an .mcap with a PointCloud2 / foxglove.PointCloud, or a mesh
+    /// (.obj, .gltf, .glb, a PLY with faces), sampled by area at --points-per-m2.
     #[arg(long, value_name = "FILE")]
     pub scene: PathBuf,
+    /// A mesh scene is sampled uniformly by area at this density (reproducibly; 2,500 is about
+    /// 2 cm between points).
+    #[arg(long, value_name = "N", default_value_t = attn_io::cloud::mesh::DEFAULT_POINTS_PER_M2)]
+    pub points_per_m2: f64,
     /// Named targets (JSON): name the GMM's components and enable per-target bookkeeping.
     #[arg(long, value_name = "FILE")]
     pub targets: Option<PathBuf>,
@@ -191,9 +196,12 @@ pub struct RunArgs {
 pub struct MapCmdArgs {
     #[command(flatten)]
     pub poses: PoseArgs,
-    /// The scene.
+    /// The scene (a point cloud, or a mesh sampled at --points-per-m2).
     #[arg(long, value_name = "FILE")]
     pub scene: PathBuf,
+    /// A mesh scene is sampled uniformly by area at this density.
+    #[arg(long, value_name = "N", default_value_t = attn_io::cloud::mesh::DEFAULT_POINTS_PER_M2)]
+    pub points_per_m2: f64,
     /// The map to write (PLY with `attention`).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -225,9 +233,12 @@ pub struct FitArgs {
 pub struct TrackCmdArgs {
     #[command(flatten)]
     pub poses: PoseArgs,
-    /// The scene.
+    /// The scene (a point cloud, or a mesh sampled at --points-per-m2).
     #[arg(long, value_name = "FILE")]
     pub scene: PathBuf,
+    /// A mesh scene is sampled uniformly by area at this density.
+    #[arg(long, value_name = "N", default_value_t = attn_io::cloud::mesh::DEFAULT_POINTS_PER_M2)]
+    pub points_per_m2: f64,
     /// The model (from `attn fit` or `attn run`); without it, --targets are tracked directly.
     #[arg(long, value_name = "FILE", required_unless_present = "targets")]
     pub model: Option<PathBuf>,

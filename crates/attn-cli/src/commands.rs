@@ -63,8 +63,8 @@ pub mod load {
         Ok(attn_io::pipeline::read_pose_logs(&args.poses, &options, &mut crate::context::Progress::new(ctx, ""))?)
     }
 
-    /// Reads the scene and indexes it.
-    pub fn scene(ctx: &Ctx, path: &Path) -> Result<(Cloud, Arc<PointCloud>)> {
-        Ok(attn_io::pipeline::read_scene(path, &mut crate::context::Progress::new(ctx, ""))?)
+    /// Reads the scene (a mesh sampled at `points_per_m2`) and indexes it.
+    pub fn scene(ctx: &Ctx, path: &Path, points_per_m2: f64) -> Result<(Cloud, Arc<PointCloud>)> {
+        Ok(attn_io::pipeline::read_scene(path, points_per_m2, &mut crate::context::Progress::new(ctx, ""))?)
     }
 }

@@ -20,7 +20,7 @@ use std::sync::Arc;
 use attn_core::pipeline::{Pipeline, RunOptions};
 use attn_core::{FovParams, FrameStatus, GaussianMixture, HeadPose, PointCloud, ProtocolParams, ProtocolResult, Start};
 
-use crate::cloud::{Cloud, read_cloud};
+use crate::cloud::Cloud;
 use crate::error::{Error, Place, Result};
 use crate::poses::{PoseLog, PoseOptions, read_poses};
 use crate::report::Report;
@@ -48,8 +48,10 @@ pub struct RunRequest {
     pub poses: PathBuf,
     /// How to read it.
     pub pose_options: PoseOptions,
-    /// The scene's point cloud.
+    /// The scene's point cloud (or mesh).
     pub scene: PathBuf,
+    /// A mesh scene is sampled at this many points per square metre.
+    pub points_per_m2: f64,
     /// Named targets (targets.json).
     pub targets: Option<PathBuf>,
     /// Fit, start from a model, or track the targets.
@@ -65,6 +67,7 @@ impl RunRequest {
             poses: poses.into(),
             pose_options: PoseOptions::default(),
             scene: scene.into(),
+            points_per_m2: crate::cloud::mesh::DEFAULT_POINTS_PER_M2,
             targets: None,
             start: StartFrom::Train,
             options: RunOptions::default(),
@@ -161,7 +164,7 @@ impl FaceRun {
 /// range, [`Error::Core`] when the protocol cannot run on these inputs, or a write error.
 pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn Observer) -> Result<Vec<FaceRun>> {
     let logs = read_pose_logs(&request.poses, &request.pose_options, observer)?;
-    let (cloud, index) = read_scene(&request.scene, observer)?;
+    let (cloud, index) = read_scene(&request.scene, request.points_per_m2, observer)?;
     let targets = match &request.targets {
         Some(p) => crate::targets::read_targets(p)?.targets,
         None => Vec::new(),
@@ -238,12 +241,12 @@ pub fn read_pose_logs(path: &Path, options: &PoseOptions, observer: &mut dyn Obs
     Ok(logs)
 }
 
-/// Reads the scene and indexes it.
+/// Reads the scene (a mesh sampled at `points_per_m2`) and indexes it.
 ///
 /// # Errors
 /// The cloud readers' errors; [`Error::Core`] for a cloud with no finite point.
-pub fn read_scene(path: &Path, observer: &mut dyn Observer) -> Result<(Cloud, Arc<PointCloud>)> {
-    let cloud = read_cloud(path)?;
+pub fn read_scene(path: &Path, points_per_m2: f64, observer: &mut dyn Observer) -> Result<(Cloud, Arc<PointCloud>)> {
+    let cloud = crate::cloud::read_cloud_with(path, points_per_m2)?;
     let index = PointCloud::new(&cloud.points).map_err(|source| Error::Core { path: path.to_path_buf(), source })?;
     observer.note(&format!(
         "scene: {} points ({} finite) from {} [{}]",

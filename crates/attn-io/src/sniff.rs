@@ -38,6 +38,9 @@ pub fn format_of(path: &Path) -> Result<String> {
         Some("ply")
     } else if head.starts_with(b"# .PCD") {
         Some("pcd")
+    } else if head.starts_with(b"glTF") {
+        // binary glTF's magic (glTF 2.0, "GLB File Format Specification")
+        Some("glb")
     } else if head.starts_with(ZSTD_MAGIC) {
         return Err(compressed("zstd"));
     } else if head.starts_with(LZ4_MAGIC) {

@@ -289,3 +289,111 @@ fn viz_follows_the_head_and_drops_the_field_of_view_without_a_pose() {
         assert!(qos.contains(if latched { "durability: 1" } else { "durability: 2" }), "{}: {qos}", c.topic);
     }
 }
+
+/// Meshes as scenes: the same 2 × 1 m rectangle (z = 0.5) as OBJ, as a PLY with faces (written
+/// by ply-rs-bw), as glTF with its .bin and as GLB, each sampled uniformly by area: about
+/// area × density points, all on the rectangle, the same every time.
+#[test]
+fn meshes_are_sampled_by_area() {
+    use ply_rs_bw::ply::{
+        Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType, ScalarType,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let corners = [[0.0f32, 0.0, 0.5], [2.0, 0.0, 0.5], [2.0, 1.0, 0.5], [0.0, 1.0, 0.5]];
+    // OBJ: one quad (tobj triangulates it)
+    let obj = dir.path().join("room.obj");
+    let mut text: String = corners.iter().map(|c| format!("v {} {} {}\n", c[0], c[1], c[2])).collect();
+    text.push_str("f 1 2 3 4\n");
+    std::fs::write(&obj, text).unwrap();
+    // PLY: four vertices and one quad face
+    let ply_path = dir.path().join("room.ply");
+    let mut ply = Ply::<DefaultElement>::new();
+    ply.header.encoding = Encoding::Ascii;
+    let mut vertex = ElementDef::new("vertex".to_owned());
+    for n in ["x", "y", "z"] {
+        vertex.properties.add(PropertyDef::new(n.to_owned(), PropertyType::Scalar(ScalarType::Float)));
+    }
+    vertex.count = 4;
+    let mut face = ElementDef::new("face".to_owned());
+    face.properties.add(PropertyDef::new(
+        "vertex_indices".to_owned(),
+        PropertyType::List(ScalarType::UChar, ScalarType::Int),
+    ));
+    face.count = 1;
+    ply.header.elements.add(vertex);
+    ply.header.elements.add(face);
+    let vertices = corners
+        .iter()
+        .map(|c| {
+            let mut e = DefaultElement::new();
+            for (n, v) in ["x", "y", "z"].iter().zip(c) {
+                e.insert((*n).to_owned(), Property::Float(*v));
+            }
+            e
+        })
+        .collect();
+    let mut f = DefaultElement::new();
+    f.insert("vertex_indices".to_owned(), Property::ListInt(vec![0, 1, 2, 3]));
+    ply.payload.insert("vertex".to_owned(), vertices);
+    ply.payload.insert("face".to_owned(), vec![f]);
+    let mut out = std::fs::File::create(&ply_path).unwrap();
+    ply_rs_bw::writer::Writer::new().write_ply(&mut out, &mut ply).unwrap();
+    // glTF: positions (4 × vec3 f32) then indices (6 × u16) in one buffer
+    let mut bin = Vec::new();
+    for c in &corners {
+        for v in c {
+            bin.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    for i in [0u16, 1, 2, 0, 2, 3] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let json = |uri: Option<&str>| {
+        let buffer = match uri {
+            Some(u) => format!(r#"{{"byteLength": {}, "uri": "{u}"}}"#, bin.len()),
+            None => format!(r#"{{"byteLength": {}}}"#, bin.len()),
+        };
+        format!(
+            r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+            "nodes": [{{"mesh": 0}}], "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+            "buffers": [{buffer}],
+            "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 12}}],
+            "accessors": [
+              {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0.5], "max": [2, 1, 0.5]}},
+              {{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}}]}}"#
+        )
+    };
+    let gltf = dir.path().join("room.gltf");
+    std::fs::write(dir.path().join("room.bin"), &bin).unwrap();
+    std::fs::write(&gltf, json(Some("room.bin"))).unwrap();
+    // GLB: header, the JSON chunk (padded with spaces), the BIN chunk
+    let glb = dir.path().join("room.glb");
+    let mut j = json(None).into_bytes();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    let total = 12 + 8 + j.len() + 8 + bin.len();
+    let mut g = Vec::new();
+    g.extend_from_slice(b"glTF");
+    g.extend_from_slice(&2u32.to_le_bytes());
+    g.extend_from_slice(&(total as u32).to_le_bytes());
+    g.extend_from_slice(&(j.len() as u32).to_le_bytes());
+    g.extend_from_slice(b"JSON");
+    g.extend_from_slice(&j);
+    g.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    g.extend_from_slice(b"BIN\0");
+    g.extend_from_slice(&bin);
+    std::fs::write(&glb, g).unwrap();
+    for path in [&obj, &ply_path, &gltf, &glb] {
+        let a = attn_io::cloud::read_cloud_with(path, 5000.0).unwrap();
+        let n = a.points.len() as f64;
+        assert!((n - 10_000.0).abs() < 5.0 * 100.0, "{}: {n} points for 2 m² at 5,000 per m²", path.display());
+        assert!(a.points.iter().all(|p| (0.0..=2.0).contains(&p[0]) && (0.0..=1.0).contains(&p[1]) && p[2] == 0.5));
+        // uniform: the left half holds half
+        let left = a.points.iter().filter(|p| p[0] < 1.0).count() as f64 / n;
+        assert!((left - 0.5).abs() < 0.03, "{}: {left}", path.display());
+        assert!(a.format.contains("mesh"), "{}", a.format);
+        assert_eq!(a.points, attn_io::cloud::read_cloud_with(path, 5000.0).unwrap().points, "reproducible");
+        assert!(read_cloud(path).unwrap().points.len() < a.points.len(), "the default density is 2,500 per m²");
+    }
+}

@@ -147,10 +147,12 @@ pub fn read_poses<'py>(
 }
 
 /// Reads a point cloud (.ply, .pcd, .xyz, or an .mcap with a PointCloud2 / foxglove.PointCloud)
-/// as an (N, 3) float32 array of x, y, z.
+/// as an (N, 3) float32 array of x, y, z; a mesh (.obj, .gltf, .glb, a PLY with faces) is
+/// sampled uniformly by area at ``points_per_m2``, reproducibly.
 #[pyfunction]
-pub fn read_cloud<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let cloud = py.detach(|| attn_io::cloud::read_cloud(&path)).map_err(io_err)?;
+#[pyo3(signature = (path, *, points_per_m2 = 2500.0))]
+pub fn read_cloud<'py>(py: Python<'py>, path: PathBuf, points_per_m2: f64) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let cloud = py.detach(|| attn_io::cloud::read_cloud_with(&path, points_per_m2)).map_err(io_err)?;
     let n = cloud.points.len();
     let flat: Vec<f32> = cloud.points.into_iter().flatten().collect();
     PyArray1::from_vec(py, flat).reshape([n, 3])
@@ -349,7 +351,7 @@ fn run_options(options: Option<&Bound<'_, PyDict>>) -> PyResult<RunOptions> {
 /// the same name (``--eye-lead`` is ``eye_lead=``) and the same default; see
 /// ``attn.default_options()``. ``paper=True`` is Veronese et al.'s configuration.
 #[pyfunction]
-#[pyo3(signature = (poses, scene, *, targets = None, model = None, no_gmm = false, out = None, format = "csv", viz = true, pictures = true, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, axis = "head", **options))]
+#[pyo3(signature = (poses, scene, *, targets = None, model = None, no_gmm = false, out = None, format = "csv", viz = true, pictures = true, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, axis = "head", points_per_m2 = 2500.0, **options))]
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     py: Python<'_>,
@@ -372,6 +374,7 @@ pub fn run(
     face_id: Option<u32>,
     time_offset: f64,
     axis: &str,
+    points_per_m2: f64,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyRunResult> {
     let (time, axis) = (time.to_owned(), axis.to_owned());
@@ -391,8 +394,15 @@ pub fn run(
         "jsonl" => TrackFormat::Jsonl,
         other => return Err(PyValueError::new_err(format!("format must be 'csv' or 'jsonl', got {other:?}"))),
     };
-    let request =
-        RunRequest { poses, pose_options: kw.options()?, scene, targets, start, options: run_options(options)? };
+    let request = RunRequest {
+        poses,
+        pose_options: kw.options()?,
+        scene,
+        points_per_m2,
+        targets,
+        start,
+        options: run_options(options)?,
+    };
     let outputs = out.map(|dir| Outputs { dir, format, viz, pictures });
     let runs = py
         .detach(|| crate::threads::run(|| attn_io::pipeline::run(&request, outputs.as_ref(), &mut ())))

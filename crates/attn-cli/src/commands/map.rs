@@ -14,7 +14,7 @@ pub fn run(ctx: &Ctx, args: MapCmdArgs) -> Result<Outcome> {
     if logs.len() > 1 {
         bail!("{} holds {} faces: choose one with --face-id", args.poses.poses.display(), logs.len());
     }
-    let (cloud, index) = load::scene(ctx, &args.scene)?;
+    let (cloud, index) = load::scene(ctx, &args.scene, args.points_per_m2)?;
     let fov = args.fov.params()?.check()?;
     let params = MapParams { accumulation: args.map.accumulation(), occlusion: args.fov.occlusion(), parallel: true };
     let mut map = AttentionMap::new(index.clone(), fov, params).context("building the attention map")?;

@@ -34,6 +34,7 @@ pub fn request(args: &RunArgs) -> Result<RunRequest> {
         poses: args.poses.poses.clone(),
         pose_options: args.poses.options()?,
         scene: args.scene.clone(),
+        points_per_m2: args.points_per_m2,
         targets: args.targets.clone(),
         start: match (&args.model, args.no_gmm) {
             (Some(m), _) => StartFrom::Model(m.clone()),

@@ -20,6 +20,7 @@ pub fn run(ctx: &Ctx, args: TrackCmdArgs) -> Result<Outcome> {
         poses: args.poses.poses.clone(),
         pose_options: args.poses.options()?,
         scene: args.scene.clone(),
+        points_per_m2: args.points_per_m2,
         targets: args.targets.clone(),
         start: args.model.clone().map_or(StartFrom::NamedTargets, StartFrom::Model),
         options,

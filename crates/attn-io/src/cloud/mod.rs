@@ -1,7 +1,9 @@
 //! Point clouds of the scene: PLY (ascii and binary), PCD (ascii, binary, binary_compressed),
-//! XYZ text, and the first `sensor_msgs/msg/PointCloud2` or `foxglove.PointCloud` of an MCAP.
+//! XYZ text, and the first `sensor_msgs/msg/PointCloud2` or `foxglove.PointCloud` of an MCAP;
+//! and meshes (OBJ, glTF / GLB, PLY with faces), sampled by area ([`mesh`]).
 
 mod mcap_cloud;
+pub mod mesh;
 mod pcd;
 mod ply;
 mod xyz;
@@ -49,23 +51,37 @@ impl Cloud {
     }
 }
 
-/// Reads a point cloud, choosing the format by extension (`.ply`, `.pcd`, `.xyz`/`.txt`,
-/// `.mcap`).
+/// Reads a point cloud, choosing the format by content then extension (`.ply`, `.pcd`,
+/// `.xyz`/`.txt`, `.mcap`, meshes `.obj`, `.gltf`, `.glb` and PLY with faces, sampled at
+/// [`mesh::DEFAULT_POINTS_PER_M2`]).
 ///
 /// # Errors
 /// The format reader's errors; [`Error::Unsupported`] for other extensions; [`Error::Empty`] for
 /// a cloud without a single finite point.
 pub fn read_cloud(path: &Path) -> Result<Cloud> {
+    read_cloud_with(path, mesh::DEFAULT_POINTS_PER_M2)
+}
+
+/// [`read_cloud`], sampling a mesh (OBJ, glTF / GLB, PLY with faces) at `points_per_m2`.
+///
+/// # Errors
+/// As [`read_cloud`]; [`Error::Unsupported`] for a density ≤ 0 or one that would give more than
+/// 50 million points.
+pub fn read_cloud_with(path: &Path, points_per_m2: f64) -> Result<Cloud> {
     let ext = crate::sniff::format_of(path)?;
     let cloud = match ext.as_str() {
-        "ply" => ply::read_ply(path)?,
+        "ply" => ply::read_ply(path, points_per_m2)?,
         "pcd" => pcd::read_pcd(path)?,
         "xyz" | "txt" | "pts" => xyz::read_xyz(path)?,
         "mcap" => mcap_cloud::read_mcap_cloud(path)?,
+        "obj" => mesh::sample(path, &mesh::obj_triangles(path)?, points_per_m2, "obj")?,
+        "gltf" | "glb" => mesh::sample(path, &mesh::gltf_triangles(path)?, points_per_m2, &ext)?,
         _ => {
             return Err(Error::Unsupported {
                 path: path.to_path_buf(),
-                reason: format!("unknown point cloud extension `.{ext}` (expected .ply, .pcd, .xyz, .mcap)"),
+                reason: format!(
+                    "unknown point cloud extension `.{ext}` (expected .ply, .pcd, .xyz, .mcap, or a mesh: .obj, .gltf, .glb)"
+                ),
             });
         }
     };

@@ -102,7 +102,9 @@ impl PropertyAccess for Vertex {
     }
 }
 
-pub(crate) fn read_ply(path: &Path) -> Result<Cloud> {
+/// A PLY: its vertices, or, when it has a `face` element, its surface sampled at
+/// `points_per_m2` ([`super::mesh`]).
+pub(crate) fn read_ply(path: &Path, points_per_m2: f64) -> Result<Cloud> {
     let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
     let mut reader = Reader::new(BufReader::new(file));
     let vertex_parser = Parser::<Vertex>::new();
@@ -126,17 +128,39 @@ pub(crate) fn read_ply(path: &Path) -> Result<Cloud> {
         || ["r", "g", "b"].iter().all(|c| fields.iter().any(|f| f == c));
     let other = Parser::<DefaultElement>::new();
     let mut vertices = Vec::new();
+    let has_faces = header.elements.contains_key("face");
+    let mut faces: Vec<Vec<usize>> = Vec::new();
     for (name, element) in &header.elements {
         if name == "vertex" {
             vertices = vertex_parser.read_payload_for_element(&mut reader, element, &header).map_err(|e| {
                 Error::parse(path, Place::Line(e.line().unwrap_or(0) as u64), format!("vertex data: {e}"))
             })?;
-            break;
+            if !has_faces {
+                break;
+            }
+            continue;
         }
-        // an element before the vertices: read past it
-        other
+        // another element (before the vertices: read past it), or the faces
+        let payload = other
             .read_payload_for_element(&mut reader, element, &header)
             .map_err(|e| Error::parse(path, Place::Header, format!("element `{name}`: {e}")))?;
+        if name == "face" {
+            faces = payload.iter().filter_map(face_indices).collect();
+        }
+    }
+    if has_faces && !faces.is_empty() {
+        // a mesh: its surface, not its vertices
+        let p = |i: usize| vertices.get(i).map(|v: &Vertex| v.p.map(f64::from));
+        let mut triangles = Vec::new();
+        for f in &faces {
+            // a polygon as a fan of triangles
+            for k in 1..f.len().saturating_sub(1) {
+                if let (Some(a), Some(b), Some(c)) = (p(f[0]), p(f[k]), p(f[k + 1])) {
+                    triangles.push([a, b, c]);
+                }
+            }
+        }
+        return super::mesh::sample(path, &triangles, points_per_m2, &format!("ply {encoding}"));
     }
     Ok(Cloud {
         points: vertices.iter().map(|v| v.p).collect(),
@@ -146,6 +170,21 @@ pub(crate) fn read_ply(path: &Path) -> Result<Cloud> {
         format: format!("ply {encoding}"),
         report: Report::default(),
     })
+}
+
+/// A face's vertex indices (`vertex_indices` or `vertex_index`, any integer list type).
+fn face_indices(face: &DefaultElement) -> Option<Vec<usize>> {
+    let list = face.get("vertex_indices").or_else(|| face.get("vertex_index"))?;
+    let to = |v: Vec<i64>| v.into_iter().map(|i| usize::try_from(i).ok()).collect::<Option<Vec<usize>>>();
+    match list {
+        Property::ListInt(v) => to(v.iter().map(|&i| i64::from(i)).collect()),
+        Property::ListUInt(v) => to(v.iter().map(|&i| i64::from(i)).collect()),
+        Property::ListUChar(v) => to(v.iter().map(|&i| i64::from(i)).collect()),
+        Property::ListChar(v) => to(v.iter().map(|&i| i64::from(i)).collect()),
+        Property::ListShort(v) => to(v.iter().map(|&i| i64::from(i)).collect()),
+        Property::ListUShort(v) => to(v.iter().map(|&i| i64::from(i)).collect()),
+        _ => None,
+    }
 }
 
 fn write(path: &Path, vertices: Vec<Vertex>, with_color: bool, with_attention: bool) -> Result<()> {

@@ -259,7 +259,7 @@ def read_poses(
     time_offset: float = 0.0,
     axis: Literal["head", "gaze"] = "head",
 ) -> dict[str, Any]: ...
-def read_cloud(path: _Path) -> npt.NDArray[np.float32]: ...
+def read_cloud(path: _Path, *, points_per_m2: float = 2500.0) -> npt.NDArray[np.float32]: ...
 
 @final
 class RunResult:
@@ -310,6 +310,7 @@ def run(
     face_id: Optional[int] = None,
     time_offset: float = 0.0,
     axis: Literal["head", "gaze"] = "head",
+    points_per_m2: float = 2500.0,
     envelope: Literal["pyramid", "cone", "cylinder"] = "pyramid",
     aperture_deg: float = 60.0,
     aperture_v_deg: Optional[float] = None,
