@@ -315,10 +315,8 @@ fn meshes_are_sampled_by_area() {
     }
     vertex.count = 4;
     let mut face = ElementDef::new("face".to_owned());
-    face.properties.add(PropertyDef::new(
-        "vertex_indices".to_owned(),
-        PropertyType::List(ScalarType::UChar, ScalarType::Int),
-    ));
+    face.properties
+        .add(PropertyDef::new("vertex_indices".to_owned(), PropertyType::List(ScalarType::UChar, ScalarType::Int)));
     face.count = 1;
     ply.header.elements.add(vertex);
     ply.header.elements.add(face);

@@ -168,12 +168,13 @@ mod tests {
     #[test]
     fn sampling_is_uniform_by_area_and_reproducible() {
         // a 2 × 1 m rectangle at z = 0 as two triangles, and a 1 × 1 m square at z = 1 split
-        // unevenly (one thin triangle, one large): points by area, whatever the triangulation
+        // unevenly (a thin sliver and two large): points by area, whatever the triangulation
         let triangles = vec![
             [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0]],
             [[0.0, 0.0, 0.0], [2.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
             [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 0.05, 1.0]],
-            [[0.0, 0.0, 1.0], [1.0, 0.05, 1.0], [0.0, 1.0, 1.0]],
+            [[0.0, 0.0, 1.0], [1.0, 0.05, 1.0], [1.0, 1.0, 1.0]],
+            [[0.0, 0.0, 1.0], [1.0, 1.0, 1.0], [0.0, 1.0, 1.0]],
         ];
         let a = sample(Path::new("t"), &triangles, 10_000.0, "test").unwrap();
         let b = sample(Path::new("t"), &triangles, 10_000.0, "test").unwrap();
