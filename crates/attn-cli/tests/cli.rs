@@ -498,3 +498,43 @@ fn eval_refuses_labels_on_another_clock_and_warns_when_few_match() {
     let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(e["matched"].as_u64(), Some(4));
 }
+
+/// The poses' frame is carried into summary.json, and targets in another frame are said loudly.
+#[test]
+fn targets_in_another_frame_than_the_poses_are_a_warning_naming_both() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = dir.path().join("sim");
+    let o =
+        attn(&["simulate", "--preset", "office", "--seed", "2", "--minutes", "1.2", "--out", sim.to_str().unwrap()]);
+    assert!(o.status.success());
+    let targets = std::fs::read_to_string(sim.join("targets.json")).unwrap();
+    std::fs::write(sim.join("map_targets.json"), targets.replace("\"world\"", "\"map\"")).unwrap();
+    let run = |targets: &str, out: &str| {
+        let out = dir.path().join(out);
+        let (poses, scene, targets) = (sim.join("poses.mcap"), sim.join("scene.ply"), sim.join(targets));
+        let o = attn(&[
+            "run",
+            "--poses",
+            poses.to_str().unwrap(),
+            "--scene",
+            scene.to_str().unwrap(),
+            "--targets",
+            targets.to_str().unwrap(),
+            "--no-gmm",
+            "--no-viz",
+            "--no-pictures",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        (text(&o.stderr), summary)
+    };
+    let (stderr, summary) = run("targets.json", "same");
+    assert_eq!(summary["poses"]["frame_id"], "world");
+    assert!(!stderr.contains("but the targets in"), "{stderr}");
+    let (stderr, summary) = run("map_targets.json", "other");
+    assert!(stderr.contains("frame `world` but the targets in `map`"), "{stderr}");
+    assert!(summary["data_loss"]["notes"].to_string().contains("targets in `map`"), "{}", summary["data_loss"]);
+}

@@ -165,9 +165,12 @@ impl FaceRun {
 pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn Observer) -> Result<Vec<FaceRun>> {
     let logs = read_pose_logs(&request.poses, &request.pose_options, observer)?;
     let (cloud, index) = read_scene(&request.scene, request.points_per_m2, observer)?;
-    let targets = match &request.targets {
-        Some(p) => crate::targets::read_targets(p)?.targets,
-        None => Vec::new(),
+    let (targets, targets_frame) = match &request.targets {
+        Some(p) => {
+            let t = crate::targets::read_targets(p)?;
+            (t.targets, Some(t.frame_id).filter(|f| !f.is_empty()))
+        }
+        None => (Vec::new(), None),
     };
     let Pipeline { fov: fov_params, mut protocol } =
         request.options.build(index.bounds()).map_err(|source| Error::Options { source })?;
@@ -192,6 +195,18 @@ pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn O
         .map_err(|source| Error::Core { path: request.poses.clone(), source })?;
         let mut report = log.report.clone();
         report.merge(cloud.report.clone());
+        // the targets and the poses should be in one frame; a name that differs is often the
+        // same frame under two names (`map`, `world`), so it is said loudly, not refused
+        if let (Some(poses), Some(scene)) = (&log.frame_id, &targets_frame)
+            && poses != scene
+        {
+            let text = format!(
+                "the poses are in frame `{poses}` but the targets in `{scene}`: if these differ, give the poses in the \
+                 targets' frame (a TF chain with --world-frame, or --camera-pose for OpenFace)"
+            );
+            observer.note(&format!("warning: {text}"));
+            report.note(&text);
+        }
         let written = match outputs {
             Some(o) => {
                 let dir = match (several, log.face_id) {
@@ -397,6 +412,7 @@ pub fn summary(inputs: &Inputs<'_>, r: &ProtocolResult) -> RunSummary {
             file: inputs.poses_file.to_path_buf(),
             source: inputs.log.source.clone(),
             head_axes: inputs.log.head_axes.to_string(),
+            frame_id: inputs.log.frame_id.clone(),
         },
         frames: FrameCounts {
             total: r.frames.len() as u64,

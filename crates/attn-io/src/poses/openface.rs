@@ -139,7 +139,8 @@ pub(crate) fn read_openface(path: &Path, options: &PoseOptions) -> Result<Vec<Po
                     (_, _, SightAxis::Gaze) => "OpenFace CSV, gaze".to_owned(),
                     _ => "OpenFace CSV".to_owned(),
                 },
-                frame_id: Some("camera".to_owned()),
+                // with the camera's pose the frames are in its world (whatever its name is)
+                frame_id: options.camera_pose.is_none().then(|| "camera".to_owned()),
                 face_id,
                 report: rep,
             }

@@ -46,6 +46,10 @@ pub struct PosesSummary {
     pub source: String,
     /// The axes convention of the source's head frame.
     pub head_axes: String,
+    /// The frame the poses are in, when the log says (a message's `frame_id`, a TF chain's
+    /// world frame, `camera` for OpenFace without `--camera-pose`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_id: Option<String>,
 }
 
 /// The scene.
