@@ -27,7 +27,10 @@ pub fn format_of(path: &Path) -> Result<String> {
     std::fs::File::open(path).and_then(|f| f.take(16).read_to_end(&mut head)).map_err(|e| Error::read(path, e))?;
     let compressed = |tool: &str| Error::Unsupported {
         path: path.to_path_buf(),
-        reason: format!("a {tool}-compressed file; decompress it first (`{tool} -d FILE`), then read the result"),
+        reason: format!(
+            "a {tool}-compressed file that is not a compressed MCAP; decompress it first (`{tool} -d FILE`), then read \
+             the result"
+        ),
     };
     let by_content = if head.starts_with(MCAP_MAGIC) {
         Some("mcap")
@@ -42,9 +45,18 @@ pub fn format_of(path: &Path) -> Result<String> {
         // binary glTF's magic (glTF 2.0, "GLB File Format Specification")
         Some("glb")
     } else if head.starts_with(ZSTD_MAGIC) {
-        return Err(compressed("zstd"));
+        // a whole file compressed (log.mcap.zst): an MCAP inside is read, anything else is an error
+        return if decompressed_head(path, "zstd")?.starts_with(MCAP_MAGIC) {
+            Ok("mcap.zst".to_owned())
+        } else {
+            Err(compressed("zstd"))
+        };
     } else if head.starts_with(LZ4_MAGIC) {
-        return Err(compressed("lz4"));
+        return if decompressed_head(path, "lz4")?.starts_with(MCAP_MAGIC) {
+            Ok("mcap.lz4".to_owned())
+        } else {
+            Err(compressed("lz4"))
+        };
     } else {
         None
     };
@@ -54,6 +66,41 @@ pub fn format_of(path: &Path) -> Result<String> {
         (None, Some(e)) => e,
         (None, None) => text_format(path)?.to_owned(),
     })
+}
+
+/// The first bytes of a zstd- or LZ4-compressed file, decompressed.
+fn decompressed_head(path: &Path, tool: &str) -> Result<Vec<u8>> {
+    let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let mut head = Vec::with_capacity(16);
+    let read = match tool {
+        "zstd" => zstd::stream::read::Decoder::new(file).and_then(|d| d.take(16).read_to_end(&mut head)),
+        _ => lz4::Decoder::new(file).and_then(|d| d.take(16).read_to_end(&mut head)),
+    };
+    // a corrupt stream is not an MCAP: the caller says what the file is
+    let _ = read;
+    Ok(head)
+}
+
+/// Decompresses a whole zstd- or LZ4-compressed MCAP (`format_of`'s `mcap.zst` / `mcap.lz4`)
+/// into a temporary file, which the caller reads and removes.
+///
+/// # Errors
+/// [`Error::Read`] for a corrupt stream, [`Error::Write`] when the temporary file cannot be
+/// written.
+pub fn decompress_to_temp(path: &Path, format: &str) -> Result<std::path::PathBuf> {
+    let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let unique = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    let out = std::env::temp_dir().join(format!("attn-{}-{unique}.mcap", std::process::id()));
+    let mut sink = std::fs::File::create(&out).map_err(|e| Error::write(&out, e))?;
+    let copied = match format {
+        "mcap.zst" => zstd::stream::read::Decoder::new(file).and_then(|mut d| std::io::copy(&mut d, &mut sink)),
+        _ => lz4::Decoder::new(file).and_then(|mut d| std::io::copy(&mut d, &mut sink)),
+    };
+    if let Err(e) = copied {
+        let _ = std::fs::remove_file(&out);
+        return Err(Error::read(path, e));
+    }
+    Ok(out)
 }
 
 /// A file without an extension whose content is no binary format: a CSV by its header (an

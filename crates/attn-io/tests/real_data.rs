@@ -214,3 +214,31 @@ fn files_are_recognised_by_content_not_name() {
     let topic = json["topics"].as_array().unwrap().iter().find(|t| t["topic"] == "/topic").unwrap().clone();
     assert_eq!(topic["messages"], 10, "{json}");
 }
+
+/// rosbag2's own test bags, as folders: the same messages in SQLite and in MCAP storage read as
+/// the same topics (none of them poses, which the error says with the listing).
+#[test]
+fn rosbag2_test_bags_read_in_both_storages() {
+    let (Some(sqlite), Some(mcap)) = (shared("rosbag2/sqlite3_cdr_test"), shared("rosbag2/mcap_cdr_test")) else {
+        return;
+    };
+    let listing = |dir: &std::path::Path| match read_poses(dir, &PoseOptions::default()) {
+        Err(Error::NoPoseTopic { listing, .. }) => listing.to_string(),
+        other => panic!("{}: {other:?}", dir.display()),
+    };
+    let (a, b) = (listing(&sqlite), listing(&mcap));
+    for topic in ["/test_topic", "/array_topic", "test_msgs/msg/BasicTypes", "test_msgs/msg/Arrays"] {
+        assert!(a.contains(topic) && b.contains(topic), "{topic}: {a} | {b}");
+    }
+    let counts = |dir: &std::path::Path| {
+        let (inspection, _) = attn_io::inspect::inspect(dir).unwrap();
+        let json = serde_json::to_value(&inspection).unwrap();
+        json["topics"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| (t["topic"].to_string(), t["messages"].clone()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(counts(&sqlite), counts(&mcap));
+}

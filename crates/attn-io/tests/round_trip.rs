@@ -395,3 +395,27 @@ fn meshes_are_sampled_by_area() {
         assert!(read_cloud(path).unwrap().points.len() < a.points.len(), "the default density is 2,500 per m²");
     }
 }
+
+/// A whole MCAP compressed with zstd or LZ4 (`log.mcap.zst`, `log.mcap.lz4`) reads as the MCAP.
+#[test]
+fn compressed_mcap_files_read_as_the_mcap() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let poses = without_gaps(&turning_head(30));
+    let plain = dir.path().join("head.mcap");
+    write_pose_stamped(&plain, "/head", "world", &poses, 0).unwrap();
+    let bytes = std::fs::read(&plain).unwrap();
+    let zst = dir.path().join("head.mcap.zst");
+    std::fs::write(&zst, zstd::encode_all(&bytes[..], 3).unwrap()).unwrap();
+    let lz = dir.path().join("head.mcap.lz4");
+    let mut enc = lz4::EncoderBuilder::new().build(std::fs::File::create(&lz).unwrap()).unwrap();
+    enc.write_all(&bytes).unwrap();
+    let (_, done) = enc.finish();
+    done.unwrap();
+    let expected = read_poses(&plain, &PoseOptions::default()).unwrap().remove(0);
+    for path in [&zst, &lz] {
+        let log = read_poses(path, &PoseOptions::default()).unwrap().remove(0);
+        assert_eq!(log.poses, expected.poses, "{}", path.display());
+        assert!(log.source.contains("compressed"), "{}", log.source);
+    }
+}

@@ -214,6 +214,15 @@ fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     }
     Ok(match ext.as_str() {
         "mcap" => vec![crate::mcap::read_mcap_poses(path, options)?],
+        "mcap.zst" | "mcap.lz4" => {
+            // decompressed whole into a temporary file, read, removed
+            let plain = crate::sniff::decompress_to_temp(path, &ext)?;
+            let log = crate::mcap::read_mcap_poses(&plain, options);
+            let _ = std::fs::remove_file(&plain);
+            let mut log = log?;
+            log.source = format!("{} ({}-compressed)", log.source, &ext[5..]);
+            vec![log]
+        }
         "db3" => vec![crate::mcap::read_db3_poses(path, options)?],
         "csv" => {
             let header = first_line(path)?;
