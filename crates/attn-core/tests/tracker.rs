@@ -266,6 +266,13 @@ fn refitting_finds_a_target_first_attended_after_training() {
             && calls.last() == Some(&(training + poses.len(), training + poses.len()))
     );
     assert!(!refitted.refits.is_empty());
+    // the map as it grew: 11 snapshots in time order, each holding at least the attention of
+    // the one before, and the whole log's map at least the last
+    let total = |m: &[f32]| m.iter().map(|&v| f64::from(v)).sum::<f64>();
+    let s = &refitted.map_snapshots;
+    assert_eq!(s.len(), 11);
+    assert!(s.windows(2).all(|w| w[0].0 < w[1].0 && total(&w[0].1) <= total(&w[1].1)));
+    assert!(total(&s[10].1) <= total(&refitted.full_map) && total(&s[0].1) > 0.0);
     // The blocks' first visit (14–18 s) is tracked from the first refit after it began (16 s);
     // their second visit (20–24 s) entirely.
     let blocks = result_names_index(&refitted.names, "blocks");

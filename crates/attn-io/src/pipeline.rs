@@ -367,6 +367,7 @@ pub fn write_outputs(dir: &Path, inputs: &Inputs<'_>, r: &ProtocolResult, output
                 poses,
                 fov: inputs.fov,
                 track: &track,
+                snapshots: &r.map_snapshots,
             },
         )?;
         written.push(p);

@@ -250,11 +250,19 @@ fn viz_follows_the_head_and_drops_the_field_of_view_without_a_pose() {
     let points = [[1.0f32, 0.0, 1.0], [1.0, 0.5, 1.0]];
     let fov = attn_core::FovParams::default();
     let path = dir.path().join("viz.mcap");
-    let input =
-        VizInput { points: &points, attention: &[1.0, 0.0], model: None, poses: &poses, fov: &fov, track: &track };
+    let snapshots = vec![(poses[5].timestamp_ns, vec![0.5, 0.0])];
+    let input = VizInput {
+        points: &points,
+        attention: &[1.0, 0.0],
+        model: None,
+        poses: &poses,
+        fov: &fov,
+        track: &track,
+        snapshots: &snapshots,
+    };
     write_viz(&path, &input).unwrap();
     let bytes = std::fs::read(&path).unwrap();
-    let (mut transforms, mut deletions, mut schema) = (0, Vec::new(), None);
+    let (mut transforms, mut deletions, mut schema, mut maps) = (0, Vec::new(), None, Vec::new());
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         match m.channel.topic.as_str() {
@@ -270,10 +278,17 @@ fn viz_follows_the_head_and_drops_the_field_of_view_without_a_pose() {
                 }
             }
             "/attn/posterior" => schema = m.channel.schema.as_ref().map(|s| s.data.to_vec()),
+            "/attn/attention_map" => {
+                let cloud = foxglove::messages::PointCloud::decode(&m.data[..]).unwrap();
+                // the first point's attention, after x, y, z
+                maps.push((m.log_time, f32::from_le_bytes(cloud.data[12..16].try_into().unwrap())));
+            }
             _ => {}
         }
     }
     assert_eq!(transforms, 19, "one per frame with a pose");
+    let end = poses.last().unwrap().timestamp_ns;
+    assert_eq!(maps, [(poses[5].timestamp_ns, 0.5), (end, 1.0)], "the map as it grows, then the whole log's");
     assert_eq!(deletions, [poses[7].timestamp_ns], "the field of view goes on the frame without a pose");
     let schema: serde_json::Value = serde_json::from_slice(&schema.unwrap()).unwrap();
     let listed = schema["properties"]["posterior"]["properties"].as_object().unwrap();

@@ -73,6 +73,18 @@ pub struct ProtocolParams {
     /// [`settle_poses`](crate::settle_poses) looks this far ahead for the end of a turn, seconds.
     #[serde(default = "default_settle_max")]
     pub settle_max_s: f64,
+    /// Keep the cumulative map at this many evenly spaced times of the log besides the end (for
+    /// a picture of the map as it grows); none for a cloud of more than
+    /// [`MAX_SNAPSHOT_POINTS`] points, to bound the memory.
+    #[serde(default = "default_snapshots")]
+    pub map_snapshots: usize,
+}
+
+/// Above this many points, no map snapshots are kept ([`ProtocolParams::map_snapshots`]).
+pub const MAX_SNAPSHOT_POINTS: usize = 2_000_000;
+
+fn default_snapshots() -> usize {
+    11
 }
 
 fn default_settle_max() -> f64 {
@@ -95,6 +107,7 @@ impl ProtocolParams {
             eye_lead_s: 0.0,
             settle_speed_deg_s: 0.0,
             settle_max_s: default_settle_max(),
+            map_snapshots: default_snapshots(),
         }
     }
 }
@@ -129,6 +142,9 @@ pub struct ProtocolResult {
     pub training_map: Vec<f32>,
     /// The cumulative map over the whole log (input order).
     pub full_map: Vec<f32>,
+    /// The cumulative map at evenly spaced times before the end (`(time ns, map)`, input order).
+    #[serde(default)]
+    pub map_snapshots: Vec<(u64, Vec<f32>)>,
     /// Gradient slices of the whole-log map.
     pub slices: Vec<Slice>,
     /// Refits after the first fit.
@@ -192,9 +208,17 @@ pub fn run_protocol_with_progress(
         0
     };
     let work = training + total;
+    // snapshots of the cumulative map at evenly spaced times, taken as the map reaches them
+    let last = poses.last().map_or(first, |p| p.timestamp_ns);
+    let snapshots = if cloud.len() <= MAX_SNAPSHOT_POINTS { params.map_snapshots } else { 0 };
+    let snapshot_at = |k: usize| first + ((last - first) as f64 * k as f64 / (snapshots + 1) as f64) as u64;
+    let mut map_snapshots: Vec<(u64, Vec<f32>)> = Vec::with_capacity(snapshots);
     if matches!(params.start, Start::Train) {
         for pose in &poses[..training] {
             map.update(pose)?;
+            if map_snapshots.len() < snapshots && pose.timestamp_ns >= snapshot_at(map_snapshots.len() + 1) {
+                map_snapshots.push((pose.timestamp_ns, map.values()));
+            }
             trained += 1;
             if trained.is_multiple_of(256) {
                 progress(trained, work);
@@ -255,6 +279,9 @@ pub fn run_protocol_with_progress(
     for (i, pose) in poses.iter().enumerate() {
         if i >= trained || !matches!(params.start, Start::Train) {
             map.update(pose)?;
+            if map_snapshots.len() < snapshots && pose.timestamp_ns >= snapshot_at(map_snapshots.len() + 1) {
+                map_snapshots.push((pose.timestamp_ns, map.values()));
+            }
         }
         if pose.timestamp_ns >= next_calibration {
             next_calibration = pose.timestamp_ns.saturating_add(pose.timestamp_ns - first);
@@ -300,6 +327,7 @@ pub fn run_protocol_with_progress(
         ledger,
         training_map,
         full_map,
+        map_snapshots,
         slices,
         refits,
         head_eye: calibrate.then_some(head_eye),

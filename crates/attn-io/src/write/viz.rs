@@ -4,7 +4,7 @@
 //!
 //! | topic | schema | what |
 //! |---|---|---|
-//! | `/attn/attention_map` | `foxglove.PointCloud` | points with `attention` (f32) and RGBA |
+//! | `/attn/attention_map` | `foxglove.PointCloud` | points with `attention` (f32) and RGBA (viridis): the map as it grows (at evenly spaced times, one colour scale), then the whole log's at the last frame |
 //! | `/attn/targets` | `foxglove.SceneUpdate` | one ellipsoid per GMM component, named |
 //! | `/attn/head` | `foxglove.PoseInFrame` | the head pose (REP 103 axes: x forward) |
 //! | `/attn/transforms` | `foxglove.FrameTransform` | `world → head`, so that a 3D panel can follow the head |
@@ -53,6 +53,8 @@ pub struct VizInput<'a> {
     pub fov: &'a FovParams,
     /// The track (one row per pose).
     pub track: &'a TrackTable,
+    /// The map as it grew: `(time ns, attention)` at times before the end.
+    pub snapshots: &'a [(u64, Vec<f32>)],
 }
 
 /// An ellipsoid at `k` standard deviations: centre, orientation, full axis lengths.
@@ -123,18 +125,11 @@ fn posterior_schema(track: &TrackTable) -> Vec<u8> {
     schema.to_string().into_bytes()
 }
 
-/// Writes `viz.mcap`.
-///
-/// # Errors
-/// [`crate::Error::Write`].
-pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
-    let mut out = McapOut::create(path, "")?;
-    let first = input.poses.first().map_or(0, |p| p.timestamp_ns);
-    // the attention map
-    let map_ch = out.foxglove_channel::<PointCloud>("/attn/attention_map")?;
-    let max = input.attention.iter().copied().fold(0.0f32, f32::max);
-    let mut data = Vec::with_capacity(input.points.len() * 20);
-    for (p, &a) in input.points.iter().zip(input.attention) {
+/// The map as a `foxglove.PointCloud` at time `t`: x, y, z, attention and its viridis colour
+/// scaled by `max`.
+fn map_cloud(points: &[[f32; 3]], attention: &[f32], max: f32, t: u64) -> PointCloud {
+    let mut data = Vec::with_capacity(points.len() * 20);
+    for (p, &a) in points.iter().zip(attention) {
         if !p.iter().all(|c| c.is_finite()) {
             continue;
         }
@@ -142,8 +137,8 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
             data.extend_from_slice(&c.to_le_bytes());
         }
         data.extend_from_slice(&a.to_le_bytes());
-        let t = if max > 0.0 { (a / max).clamp(0.0, 1.0) } else { 0.0 };
-        let [r, g, b] = crate::render::viridis(t);
+        let v = if max > 0.0 { (a / max).clamp(0.0, 1.0) } else { 0.0 };
+        let [r, g, b] = crate::render::viridis(v);
         data.extend_from_slice(&[r, g, b, 255]);
     }
     let field = |name: &str, offset, t: packed_element_field::NumericType| PackedElementField {
@@ -152,8 +147,8 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
         r#type: t as i32,
     };
     use packed_element_field::NumericType as N;
-    let cloud = PointCloud {
-        timestamp: Some(stamp(first)),
+    PointCloud {
+        timestamp: Some(stamp(t)),
         frame_id: FRAME.into(),
         pose: Some(pose([0.0; 3], UnitQuaternion::identity())),
         point_stride: 20,
@@ -168,8 +163,24 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
             field("alpha", 19, N::Uint8),
         ],
         data: data.into(),
-    };
-    out.write_foxglove(map_ch, first, &cloud)?;
+    }
+}
+
+/// Writes `viz.mcap`.
+///
+/// # Errors
+/// [`crate::Error::Write`].
+pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
+    let mut out = McapOut::create(path, "")?;
+    let first = input.poses.first().map_or(0, |p| p.timestamp_ns);
+    // the attention map: as it grows (the snapshots, on one colour scale: the final map's), and
+    // the whole log's at the last frame
+    let map_ch = out.foxglove_channel::<PointCloud>("/attn/attention_map")?;
+    let max = input.attention.iter().copied().fold(0.0f32, f32::max);
+    let last = input.poses.last().map_or(first, |p| p.timestamp_ns);
+    for (t, attention) in input.snapshots.iter().map(|(t, a)| (*t, a.as_slice())).chain([(last, input.attention)]) {
+        out.write_foxglove(map_ch, t, &map_cloud(input.points, attention, max, t))?;
+    }
     // the targets
     if let Some(model) = input.model {
         let ch = out.foxglove_channel::<SceneUpdate>("/attn/targets")?;
