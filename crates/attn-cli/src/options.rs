@@ -54,6 +54,11 @@ pub struct PoseArgs {
     /// has nothing to correct: consider `--calibrate-head-eye false`.
     #[arg(long, value_enum, default_value_t = AxisArg::Head)]
     pub axis: AxisArg,
+    /// A Pupil Labs gaze export (gaze_positions.csv) whose gaze, in the head-worn scene
+    /// camera's frame, is each frame's line of sight from the head poses' position (on the
+    /// poses' clock, after --time-offset; frames without a sample within 50 ms have no pose).
+    #[arg(long, value_name = "FILE")]
+    pub gaze: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
@@ -134,6 +139,7 @@ impl PoseArgs {
                 AxisArg::Head => attn_io::poses::SightAxis::Head,
                 AxisArg::Gaze => attn_io::poses::SightAxis::Gaze,
             },
+            gaze_file: self.gaze.clone(),
             ..PoseOptions::default()
         })
     }

@@ -434,3 +434,54 @@ fn compressed_mcap_files_read_as_the_mcap() {
         assert!(log.source.contains("compressed"), "{}", log.source);
     }
 }
+
+/// A Pupil Labs gaze export turns each frame's line of sight onto the gaze (in the head-worn
+/// camera's frame) from the head's position: `gaze_point_3d` where it is given, the eyes'
+/// normals where not; a frame without a confident sample within 50 ms has no pose.
+#[test]
+fn pupil_gaze_is_the_line_of_sight_from_the_head() {
+    let dir = tempfile::tempdir().unwrap();
+    // the head at 1.2 m, upright, facing +x in the world; optical axes (z forward, x right, y
+    // down): the columns of R are right = −y, down = −z, forward = +x
+    #[rustfmt::skip]
+    let r = nalgebra::Matrix3::new(
+        0.0, 0.0, 1.0,
+        -1.0, 0.0, 0.0,
+        0.0, -1.0, 0.0,
+    );
+    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r));
+    let (qx, qy, qz, qw) = (q.i, q.j, q.k, q.w);
+    let poses = dir.path().join("head.csv");
+    let mut text = String::from("timestamp_ns,x,y,z,qx,qy,qz,qw\n");
+    for k in 0..4u64 {
+        text.push_str(&format!("{},0,0,1.2,{qx},{qy},{qz},{qw}\n", 1_000_000_000 + k * 100_000_000));
+    }
+    std::fs::write(&poses, text).unwrap();
+    let gaze = dir.path().join("gaze_positions.csv");
+    std::fs::write(
+        &gaze,
+        "gaze_timestamp,world_index,confidence,norm_pos_x,norm_pos_y,gaze_point_3d_x,gaze_point_3d_y,gaze_point_3d_z,\
+         gaze_normal0_x,gaze_normal0_y,gaze_normal0_z,gaze_normal1_x,gaze_normal1_y,gaze_normal1_z\n\
+         1.001,0,0.95,0.5,0.5,300,0,1000,,,,,,\n\
+         1.1,1,0.9,0.5,0.5,,,,0,0.2,1,0,0.2,1\n\
+         1.2,2,0.3,0.5,0.5,0,0,1000,,,,,,\n\
+         1.31,3,0.9,0.5,0.5,0,0,1000,,,,,,\n",
+    )
+    .unwrap();
+    let options = PoseOptions { gaze_file: Some(gaze.clone()), ..Default::default() };
+    let log = read_poses(&poses, &options).unwrap().remove(0);
+    let sight = |k: usize| log.poses[k].line_of_sight().map(|v| v.cast::<f64>());
+    // frame 0: 300 mm right of a point 1 m ahead: right of +x is −y in the world
+    let expected = nalgebra::Vector3::new(1.0, -0.3, 0.0).normalize();
+    assert!((sight(0).unwrap() - expected).norm() < 1e-5, "{:?}", sight(0));
+    // frame 1: the normals, 0.2 down (camera y down): down in the world
+    let expected = nalgebra::Vector3::new(1.0, 0.0, -0.2).normalize();
+    assert!((sight(1).unwrap() - expected).norm() < 1e-5, "{:?}", sight(1));
+    // frame 2: the only near sample has confidence 0.3; frame 3: its sample is 10 ms away
+    assert!(sight(2).is_none() && sight(3).is_some());
+    assert_eq!(log.poses[0].eye(), read_poses(&poses, &PoseOptions::default()).unwrap()[0].poses[0].eye());
+    // a gaze export on another clock says so
+    let late = PoseOptions { time_offset_ns: 3_600_000_000_000, ..options };
+    let err = read_poses(&poses, &late).unwrap_err().to_string();
+    assert!(err.contains("no frame has a gaze sample"), "{err}");
+}

@@ -28,6 +28,7 @@ struct PoseKw {
     face_id: Option<u32>,
     time_offset: f64,
     axis: String,
+    gaze: Option<PathBuf>,
 }
 
 impl PoseKw {
@@ -66,6 +67,7 @@ impl PoseKw {
                 "gaze" => attn_io::poses::SightAxis::Gaze,
                 other => return Err(PyValueError::new_err(format!("axis must be 'head' or 'gaze', got {other:?}"))),
             },
+            gaze_file: self.gaze.clone(),
             ..PoseOptions::default()
         })
     }
@@ -90,7 +92,7 @@ fn one_log<T>(mut logs: Vec<T>, face_ids: impl Fn(&T) -> Option<u32>) -> PyResul
 /// convention the file was read in), ``source`` and ``face_id``. ``time_offset`` (seconds) is
 /// added to every frame's time, as ``attn run --time-offset``.
 #[pyfunction]
-#[pyo3(signature = (path, *, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, axis = "head"))]
+#[pyo3(signature = (path, *, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, axis = "head", gaze = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn read_poses<'py>(
     py: Python<'py>,
@@ -105,10 +107,22 @@ pub fn read_poses<'py>(
     face_id: Option<u32>,
     time_offset: f64,
     axis: &str,
+    gaze: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (time, axis) = (time.to_owned(), axis.to_owned());
-    let kw =
-        PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset, axis };
+    let kw = PoseKw {
+        topic,
+        frame,
+        world_frame,
+        time,
+        head_axes,
+        camera_pose,
+        min_confidence,
+        face_id,
+        time_offset,
+        axis,
+        gaze,
+    };
     let options = kw.options()?;
     let logs = py.detach(|| attn_io::poses::read_poses(&path, &options)).map_err(io_err)?;
     let log = one_log(logs, |l| l.face_id)?;
@@ -351,7 +365,7 @@ fn run_options(options: Option<&Bound<'_, PyDict>>) -> PyResult<RunOptions> {
 /// the same name (``--eye-lead`` is ``eye_lead=``) and the same default; see
 /// ``attn.default_options()``. ``paper=True`` is Veronese et al.'s configuration.
 #[pyfunction]
-#[pyo3(signature = (poses, scene, *, targets = None, model = None, no_gmm = false, out = None, format = "csv", viz = true, pictures = true, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, axis = "head", points_per_m2 = 2500.0, **options))]
+#[pyo3(signature = (poses, scene, *, targets = None, model = None, no_gmm = false, out = None, format = "csv", viz = true, pictures = true, topic = None, frame = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, face_id = None, time_offset = 0.0, axis = "head", gaze = None, points_per_m2 = 2500.0, **options))]
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     py: Python<'_>,
@@ -374,12 +388,24 @@ pub fn run(
     face_id: Option<u32>,
     time_offset: f64,
     axis: &str,
+    gaze: Option<PathBuf>,
     points_per_m2: f64,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyRunResult> {
     let (time, axis) = (time.to_owned(), axis.to_owned());
-    let kw =
-        PoseKw { topic, frame, world_frame, time, head_axes, camera_pose, min_confidence, face_id, time_offset, axis };
+    let kw = PoseKw {
+        topic,
+        frame,
+        world_frame,
+        time,
+        head_axes,
+        camera_pose,
+        min_confidence,
+        face_id,
+        time_offset,
+        axis,
+        gaze,
+    };
     let start = match (model, no_gmm) {
         (Some(_), true) => return Err(PyValueError::new_err("model= and no_gmm=True exclude each other")),
         (Some(m), false) => StartFrom::Model(m),

@@ -7,6 +7,7 @@
 
 mod openface;
 mod pose_table;
+pub mod pupil;
 
 use std::path::Path;
 
@@ -55,6 +56,9 @@ pub struct PoseOptions {
     pub face_id: Option<u32>,
     /// The line of sight: the head's axis, or the eyes' gaze where the source has it.
     pub axis: SightAxis,
+    /// A Pupil Labs gaze export (`gaze_positions.csv`): its gaze, in the head-worn scene
+    /// camera's frame, becomes each frame's line of sight ([`pupil`]).
+    pub gaze_file: Option<std::path::PathBuf>,
 }
 
 /// What a frame's line of sight is.
@@ -83,6 +87,7 @@ impl Default for PoseOptions {
             time_offset_ns: 0,
             face_id: None,
             axis: SightAxis::Head,
+            gaze_file: None,
         }
     }
 }
@@ -167,7 +172,11 @@ pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
             return Err(Error::Empty { path: path.to_path_buf(), what: format!("no face {id} (the log has {has})") });
         }
     }
-    shift_times(logs, options.time_offset_ns, path)
+    let logs = shift_times(logs, options.time_offset_ns, path)?;
+    match &options.gaze_file {
+        Some(gaze) => pupil::apply_gaze(logs, gaze),
+        None => Ok(logs),
+    }
 }
 
 /// `-`: standard input, read whole into a temporary file and read by its content (an MCAP, a
@@ -204,11 +213,12 @@ fn read_stdin(options: &PoseOptions) -> Result<Vec<PoseLog>> {
 fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     let ext = crate::sniff::format_of(path)?;
     let is_openface = ext == "csv" && first_line(path)?.contains("pose_Tx");
-    if options.axis == SightAxis::Gaze && !is_openface {
+    if options.axis == SightAxis::Gaze && !is_openface && options.gaze_file.is_none() {
         return Err(Error::Unsupported {
             path: path.to_path_buf(),
             reason: "the gaze as the line of sight (axis gaze) needs an OpenFace CSV with gaze_0_* and gaze_1_* \
-                     columns; this file holds head poses only (use the head's axis)"
+                     columns, or a Pupil Labs gaze export beside the head poses (--gaze); this file holds head poses \
+                     only"
                 .to_owned(),
         });
     }

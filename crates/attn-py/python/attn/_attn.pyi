@@ -258,6 +258,7 @@ def read_poses(
     face_id: Optional[int] = None,
     time_offset: float = 0.0,
     axis: Literal["head", "gaze"] = "head",
+    gaze: Optional[_Path] = None,
 ) -> dict[str, Any]: ...
 def read_cloud(path: _Path, *, points_per_m2: float = 2500.0) -> npt.NDArray[np.float32]: ...
 
@@ -310,6 +311,7 @@ def run(
     face_id: Optional[int] = None,
     time_offset: float = 0.0,
     axis: Literal["head", "gaze"] = "head",
+    gaze: Optional[_Path] = None,
     points_per_m2: float = 2500.0,
     envelope: Literal["pyramid", "cone", "cylinder"] = "pyramid",
     aperture_deg: float = 60.0,
