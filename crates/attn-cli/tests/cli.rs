@@ -537,4 +537,45 @@ fn targets_in_another_frame_than_the_poses_are_a_warning_naming_both() {
     let (stderr, summary) = run("map_targets.json", "other");
     assert!(stderr.contains("frame `world` but the targets in `map`"), "{stderr}");
     assert!(summary["data_loss"]["notes"].to_string().contains("targets in `map`"), "{}", summary["data_loss"]);
+    // a TF chain whose tree holds the targets' frame is read in it (world → base → head here)
+    let tf = dir.path().join("tf");
+    let o = attn(&[
+        "simulate",
+        "--preset",
+        "office",
+        "--seed",
+        "2",
+        "--minutes",
+        "1.2",
+        "--tf",
+        "--out",
+        tf.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let base = std::fs::read_to_string(tf.join("targets.json")).unwrap().replace("\"world\"", "\"base\"");
+    std::fs::write(tf.join("base_targets.json"), base).unwrap();
+    let out = dir.path().join("tf_out");
+    let (poses, scene, targets) = (tf.join("poses.mcap"), tf.join("scene.ply"), tf.join("base_targets.json"));
+    let o = attn(&[
+        "run",
+        "--poses",
+        poses.to_str().unwrap(),
+        "--frame",
+        "head",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--targets",
+        targets.to_str().unwrap(),
+        "--no-gmm",
+        "--no-viz",
+        "--no-pictures",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("the TF chain base → head"), "{}", text(&o.stderr));
+    assert!(!text(&o.stderr).contains("but the targets in"), "{}", text(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["poses"]["frame_id"], "base");
 }

@@ -163,8 +163,6 @@ impl FaceRun {
 /// A file that cannot be read (the readers' errors), [`Error::Options`] for an option out of
 /// range, [`Error::Core`] when the protocol cannot run on these inputs, or a write error.
 pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn Observer) -> Result<Vec<FaceRun>> {
-    let logs = read_pose_logs(&request.poses, &request.pose_options, observer)?;
-    let (cloud, index) = read_scene(&request.scene, request.points_per_m2, observer)?;
     let (targets, targets_frame) = match &request.targets {
         Some(p) => {
             let t = crate::targets::read_targets(p)?;
@@ -172,6 +170,20 @@ pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn O
         }
         None => (Vec::new(), None),
     };
+    let mut logs = read_pose_logs(&request.poses, &request.pose_options, observer)?;
+    // a TF chain read to its root while the targets name another frame of the tree: the poses
+    // are read again in the targets' frame (the TF tree links the two)
+    if let (Some(scene), Some(head), None) =
+        (&targets_frame, &request.pose_options.frame, &request.pose_options.world_frame)
+        && logs.iter().any(|l| l.frame_id.as_ref().is_some_and(|f| f != scene))
+    {
+        let options = PoseOptions { world_frame: Some(scene.clone()), ..request.pose_options.clone() };
+        if let Ok(again) = read_poses(&request.poses, &options) {
+            observer.note(&format!("poses: the TF chain {scene} → {head}, the targets' frame"));
+            logs = again;
+        }
+    }
+    let (cloud, index) = read_scene(&request.scene, request.points_per_m2, observer)?;
     let Pipeline { fov: fov_params, mut protocol } =
         request.options.build(index.bounds()).map_err(|source| Error::Options { source })?;
     protocol.start = match &request.start {
