@@ -341,6 +341,8 @@ mod tests {
         assert_eq!(p.protocol.gmm.components, Components::Bic { min: 2, max: 12 });
         assert_eq!((p.protocol.eye_lead_s, p.protocol.settle_speed_deg_s), (0.1, 60.0));
         assert_eq!(p.fov.kernel, Kernel::Gaussian { tau: 3.0 });
+        // the building block's default is the same tracker
+        assert_eq!(TrackerParams::default(), p.protocol.tracker);
     }
 
     #[test]

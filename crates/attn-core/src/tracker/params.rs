@@ -174,8 +174,10 @@ impl TrackerParams {
     }
 }
 
+/// attn's evaluated tracker, the one `attn run` uses ([`RunOptions::default`](crate::RunOptions)):
+/// sight evidence and the HMM; [`TrackerParams::paper`] is Veronese et al.'s.
 impl Default for TrackerParams {
     fn default() -> Self {
-        TrackerParams::paper()
+        crate::pipeline::RunOptions::default().tracker()
     }
 }
