@@ -163,6 +163,7 @@ impl FaceRun {
 /// A file that cannot be read (the readers' errors), [`Error::Options`] for an option out of
 /// range, [`Error::Core`] when the protocol cannot run on these inputs, or a write error.
 pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn Observer) -> Result<Vec<FaceRun>> {
+    let clock = std::time::Instant::now();
     let (targets, targets_frame) = match &request.targets {
         Some(p) => {
             let t = crate::targets::read_targets(p)?;
@@ -184,6 +185,7 @@ pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn O
         }
     }
     let (cloud, index) = read_scene(&request.scene, request.points_per_m2, observer)?;
+    let read_s = clock.elapsed().as_secs_f64();
     let Pipeline { fov: fov_params, mut protocol } =
         request.options.build(index.bounds()).map_err(|source| Error::Options { source })?;
     protocol.start = match &request.start {
@@ -226,6 +228,7 @@ pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn O
                     _ => o.dir.clone(),
                 };
                 let inputs = Inputs {
+                    read_s,
                     poses_file: &request.poses,
                     log,
                     scene_file: &request.scene,
@@ -235,7 +238,15 @@ pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn O
                     config: config.clone(),
                     report: &report,
                 };
-                write_outputs(&dir, &inputs, &result, o)?
+                let clock = std::time::Instant::now();
+                let written = write_outputs(&dir, &inputs, &result, o)?;
+                // `attn run -v` shows it (summary.json has all but the writing)
+                log::info!(
+                    "times: reading {read_s:.2} s, {}, writing {:.2} s",
+                    phases(&result.times),
+                    clock.elapsed().as_secs_f64()
+                );
+                written
             }
             None => Vec::new(),
         };
@@ -314,9 +325,20 @@ pub fn track_table(r: &ProtocolResult) -> TrackTable {
     TrackTable { names: r.names.clone(), rows }
 }
 
+/// The protocol's phases in words, for a note.
+fn phases(t: &attn_core::protocol::PhaseTimes) -> String {
+    format!(
+        "eye lead {:.2} s, training map {:.2} s, fit {:.2} s, head–eye calibration {:.2} s, tracking {:.2} s, refits \
+         {:.2} s, tables {:.2} s",
+        t.lead_s, t.training_map_s, t.fit_s, t.calibration_s, t.tracking_s, t.refits_s, t.finish_s
+    )
+}
+
 /// What a run read, for the summary and the viz.
 #[derive(Debug)]
 pub struct Inputs<'a> {
+    /// Seconds spent reading the inputs.
+    pub read_s: f64,
     /// The pose file as given.
     pub poses_file: &'a Path,
     /// The log read from it.
@@ -458,6 +480,7 @@ pub fn summary(inputs: &Inputs<'_>, r: &ProtocolResult) -> RunSummary {
         refits: r.refits.clone(),
         head_eye: r.head_eye,
         view: mean_view(&inputs.log.poses),
+        times: crate::write::Times { read_s: inputs.read_s, protocol: r.times },
         config: inputs.config.clone(),
         data_loss: DataLoss::from(inputs.report),
     }

@@ -112,6 +112,25 @@ impl ProtocolParams {
     }
 }
 
+/// Where a run's time went, seconds of wall time per phase.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct PhaseTimes {
+    /// The eye lead and head-turn rule over the poses.
+    pub lead_s: f64,
+    /// Mapping the training window.
+    pub training_map_s: f64,
+    /// Fitting the mixture on it and naming the components.
+    pub fit_s: f64,
+    /// Fitting the head–eye model (every time).
+    pub calibration_s: f64,
+    /// Tracking every frame (mapping it too, after the training window).
+    pub tracking_s: f64,
+    /// The refits.
+    pub refits_s: f64,
+    /// Gradient slices and the output tables.
+    pub finish_s: f64,
+}
+
 /// One refit.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RefitRecord {
@@ -152,6 +171,9 @@ pub struct ProtocolResult {
     /// [`Evidence::Sight`](crate::Evidence::Sight) with calibration: the head–eye model of the
     /// last fit.
     pub head_eye: Option<crate::tracker::HeadEyeModel>,
+    /// Where the time went.
+    #[serde(default)]
+    pub times: PhaseTimes,
 }
 
 /// Runs the protocol over time-ordered frames.
@@ -187,6 +209,9 @@ pub fn run_protocol_with_progress(
     if let Refit::Every { seconds } = params.refit {
         crate::error::check_positive("refit.seconds", seconds)?;
     }
+    let mut times = PhaseTimes::default();
+    let clock = std::time::Instant::now();
+    let since = |t: &mut f64, start: std::time::Instant| *t += start.elapsed().as_secs_f64();
     let led;
     let poses = if params.eye_lead_s == 0.0 && params.settle_speed_deg_s == 0.0 {
         poses
@@ -194,6 +219,7 @@ pub fn run_protocol_with_progress(
         led = crate::settle_poses(poses, params.eye_lead_s, params.settle_speed_deg_s, params.settle_max_s)?;
         &led[..]
     };
+    since(&mut times.lead_s, clock);
     let first = poses.first().ok_or(Error::LengthMismatch { what: "poses", expected: 1, found: 0 })?.timestamp_ns;
     let train_end = first.saturating_add((params.train_seconds * 1e9) as u64);
     let map_params = MapParams { accumulation: Accumulation::Cumulative, ..params.map };
@@ -213,6 +239,7 @@ pub fn run_protocol_with_progress(
     let snapshots = if cloud.len() <= MAX_SNAPSHOT_POINTS { params.map_snapshots } else { 0 };
     let snapshot_at = |k: usize| first + ((last - first) as f64 * k as f64 / (snapshots + 1) as f64) as u64;
     let mut map_snapshots: Vec<(u64, Vec<f32>)> = Vec::with_capacity(snapshots);
+    let clock = std::time::Instant::now();
     if matches!(params.start, Start::Train) {
         for pose in &poses[..training] {
             map.update(pose)?;
@@ -225,6 +252,8 @@ pub fn run_protocol_with_progress(
             }
         }
     }
+    since(&mut times.training_map_s, clock);
+    let clock = std::time::Instant::now();
     let training_leaf = map.values_leaf_order();
     let training_map = map.values();
     let points: Vec<[f32; 3]> = cloud.points().map(|p| p.to_array()).collect();
@@ -257,7 +286,10 @@ pub fn run_protocol_with_progress(
         && !targets.is_empty();
     let fit_head_eye = |frames: &[HeadPose]| crate::tracker::HeadEyeModel::calibrate(frames, targets);
     let train_frames = poses.iter().take_while(|p| p.timestamp_ns < train_end).count().max(1);
+    since(&mut times.fit_s, clock);
+    let clock = std::time::Instant::now();
     let mut head_eye = if calibrate { fit_head_eye(&poses[..train_frames]) } else { Default::default() };
+    since(&mut times.calibration_s, clock);
     let mut tracker = new_tracker(model.as_ref())?;
     tracker.set_head_eye(head_eye);
 
@@ -276,6 +308,7 @@ pub fn run_protocol_with_progress(
         (Refit::Every { seconds }, Some(_)) => refit_start.saturating_add((seconds * 1e9) as u64),
         _ => u64::MAX,
     };
+    let (loop_clock, calibration_before) = (std::time::Instant::now(), times.calibration_s);
     for (i, pose) in poses.iter().enumerate() {
         if i >= trained || !matches!(params.start, Start::Train) {
             map.update(pose)?;
@@ -285,12 +318,15 @@ pub fn run_protocol_with_progress(
         }
         if pose.timestamp_ns >= next_calibration {
             next_calibration = pose.timestamp_ns.saturating_add(pose.timestamp_ns - first);
+            let clock = std::time::Instant::now();
             head_eye = fit_head_eye(&poses[..i]);
+            since(&mut times.calibration_s, clock);
             tracker.set_head_eye(head_eye);
         }
         if pose.timestamp_ns >= next_refit
             && let Refit::Every { seconds } = params.refit
         {
+            let clock = std::time::Instant::now();
             next_refit = pose.timestamp_ns.saturating_add((seconds * 1e9) as u64);
             let values = map.values_leaf_order();
             if let Some(current) = &model
@@ -305,6 +341,7 @@ pub fn run_protocol_with_progress(
                 refits.push(RefitRecord { timestamp_ns: pose.timestamp_ns, k: refitted.k() });
                 model = Some(refitted);
             }
+            since(&mut times.refits_s, clock);
         }
         let frame = tracker.update(pose)?;
         if i.is_multiple_of(256) {
@@ -312,6 +349,9 @@ pub fn run_protocol_with_progress(
         }
         shaped.record(&tracker, frame);
     }
+    times.tracking_s =
+        (loop_clock.elapsed().as_secs_f64() - times.refits_s - (times.calibration_s - calibration_before)).max(0.0);
+    let clock = std::time::Instant::now();
     let Shaped { names, frames, target_names, posteriors, ledger } = shaped.finish(poses);
     let full_leaf = map.values_leaf_order();
     let slices = gradient_slices(&cloud, &full_leaf, &SLICE_LEVELS)?;
@@ -331,5 +371,6 @@ pub fn run_protocol_with_progress(
         slices,
         refits,
         head_eye: calibrate.then_some(head_eye),
+        times: PhaseTimes { finish_s: clock.elapsed().as_secs_f64(), ..times },
     })
 }

@@ -14,7 +14,7 @@ pub use mcap_out::McapOut;
 pub use openface::write_openface_csv;
 pub use poses_mcap::{write_pose_in_frame, write_pose_stamped, write_tf_chain};
 pub use summary::{
-    DataLoss, FrameCounts, ModelSummary, PosesSummary, ProtocolConfig, RunConfig, RunSummary, SceneSummary,
+    DataLoss, FrameCounts, ModelSummary, PosesSummary, ProtocolConfig, RunConfig, RunSummary, SceneSummary, Times,
     Transitions, write_json,
 };
 pub use track::{TrackRow, TrackTable, read_track, score_track, write_track_csv, write_track_jsonl, write_visits_csv};

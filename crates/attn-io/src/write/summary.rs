@@ -93,6 +93,15 @@ pub struct ProtocolConfig {
     pub start: String,
 }
 
+/// Where a run's time went, seconds of wall time.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Times {
+    /// Reading the poses, the scene (and indexing it) and the targets.
+    pub read_s: f64,
+    /// The protocol, by phase.
+    pub protocol: attn_core::protocol::PhaseTimes,
+}
+
 /// The configuration of a run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunConfig {
@@ -187,6 +196,9 @@ pub struct RunSummary {
     /// The mean head pose (position and line of sight), from which map_view.png looks.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub view: Option<crate::render::Viewpoint>,
+    /// Where the time went: reading the inputs, then the protocol's phases (seconds).
+    #[serde(default)]
+    pub times: Times,
     /// The configuration used.
     pub config: RunConfig,
     /// What was skipped.
