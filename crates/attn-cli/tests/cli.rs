@@ -178,6 +178,13 @@ fn simulate_run_and_eval_end_to_end() {
     for f in ["track.csv", "visits.csv", "model.json", "summary.json", "attention_map.ply", "viz.mcap"] {
         assert!(out.join(f).exists(), "{f}");
     }
+    // the outputs were written whole into a staging folder and renamed into place: none is left
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".attn-writing"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
     // attn render draws the pictures again from the folder, with the truth on the timeline,
     // the same map pictures as attn run drew
     let pictures = ["map_top.png", "map_view.png", "timeline.png", "dwell.png"];

@@ -357,11 +357,32 @@ pub struct Inputs<'a> {
     pub report: &'a Report,
 }
 
-/// Writes every output into `dir`; returns the files written.
+/// Writes every output into `dir`; returns the files written. Each file is written whole
+/// into a staging folder inside `dir` first and then renamed into place, so that a run stopped
+/// mid-write leaves the previous outputs or the new ones, never a half-written file.
 ///
 /// # Errors
 /// [`Error::Write`].
 pub fn write_outputs(dir: &Path, inputs: &Inputs<'_>, r: &ProtocolResult, outputs: &Outputs) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
+    let staging = dir.join(format!(".attn-writing-{}", std::process::id()));
+    std::fs::create_dir_all(&staging).map_err(|e| Error::write(&staging, e))?;
+    let staged = write_outputs_into(&staging, inputs, r, outputs);
+    let result = staged.and_then(|files| {
+        files
+            .iter()
+            .map(|f| {
+                let target = dir.join(f.file_name().unwrap_or_default());
+                std::fs::rename(f, &target).map_err(|e| Error::write(&target, e))?;
+                Ok(target)
+            })
+            .collect::<Result<Vec<PathBuf>>>()
+    });
+    let _ = std::fs::remove_dir_all(&staging);
+    result
+}
+
+fn write_outputs_into(dir: &Path, inputs: &Inputs<'_>, r: &ProtocolResult, outputs: &Outputs) -> Result<Vec<PathBuf>> {
     let (format, viz) = (outputs.format, outputs.viz);
     std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
     let mut written = Vec::new();

@@ -17,23 +17,23 @@ use crate::model::PyGaussianMixture;
 
 /// The pose-reading keyword arguments shared by `read_poses` and `run`.
 #[derive(Debug)]
-struct PoseKw {
+struct PoseKw<'a> {
     topic: Option<String>,
     frame: Option<String>,
     world_frame: Option<String>,
-    time: String,
+    time: &'a str,
     head_axes: Option<String>,
     camera_pose: Option<String>,
     min_confidence: f64,
     face_id: Option<u32>,
     time_offset: f64,
-    axis: String,
+    axis: &'a str,
     gaze: Option<PathBuf>,
 }
 
-impl PoseKw {
+impl PoseKw<'_> {
     fn options(&self) -> PyResult<PoseOptions> {
-        let time = match self.time.as_str() {
+        let time = match self.time {
             "header" => TimeSource::Header,
             "log" => TimeSource::Log,
             other => return Err(PyValueError::new_err(format!("time must be 'header' or 'log', got {other:?}"))),
@@ -62,7 +62,7 @@ impl PoseKw {
             min_confidence: self.min_confidence,
             time_offset_ns: offset_ns as i64,
             face_id: self.face_id,
-            axis: match self.axis.as_str() {
+            axis: match self.axis {
                 "head" => attn_io::poses::SightAxis::Head,
                 "gaze" => attn_io::poses::SightAxis::Gaze,
                 other => return Err(PyValueError::new_err(format!("axis must be 'head' or 'gaze', got {other:?}"))),
@@ -109,7 +109,6 @@ pub fn read_poses<'py>(
     axis: &str,
     gaze: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (time, axis) = (time.to_owned(), axis.to_owned());
     let kw = PoseKw {
         topic,
         frame,
@@ -392,7 +391,6 @@ pub fn run(
     points_per_m2: f64,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyRunResult> {
-    let (time, axis) = (time.to_owned(), axis.to_owned());
     let kw = PoseKw {
         topic,
         frame,
