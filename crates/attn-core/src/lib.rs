@@ -40,6 +40,7 @@ pub mod eval;
 pub mod fov;
 pub mod gmm;
 pub mod math;
+pub mod meeting;
 pub mod pipeline;
 pub mod protocol;
 pub mod targets;

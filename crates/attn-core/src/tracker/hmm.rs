@@ -42,6 +42,18 @@ impl HmmFilter {
         &self.alpha
     }
 
+    /// Sets the states that cannot hold now (`allowed[i]` false: a target that is absent) to 0
+    /// and renormalises; with no state allowed, leaves α as it is.
+    pub(crate) fn restrict(&mut self, allowed: &[bool]) -> &[f64] {
+        let total: f64 = self.alpha.iter().zip(allowed).filter(|(_, ok)| **ok).map(|(a, _)| a).sum();
+        if total > 0.0 {
+            for (a, &ok) in self.alpha.iter_mut().zip(allowed) {
+                *a = if ok { *a / total } else { 0.0 };
+            }
+        }
+        &self.alpha
+    }
+
     pub(crate) fn alpha(&self) -> &[f64] {
         &self.alpha
     }

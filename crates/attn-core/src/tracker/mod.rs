@@ -2,7 +2,7 @@
 //! STAM-style bookkeeping of what was seen, when and for how long.
 
 mod algorithm;
-mod hmm;
+pub(crate) mod hmm;
 mod ledger;
 mod params;
 mod sight;
@@ -11,3 +11,4 @@ pub use algorithm::{MAX_TRACKED_TARGETS, TrackFrame, Tracker};
 pub use ledger::{AttentionLedger, LedgerSummary, TargetState, TargetSummary, Visit};
 pub use params::{Evidence, HmmParams, TrackerParams};
 pub use sight::HeadEyeModel;
+pub(crate) use sight::estimate_up;

@@ -314,7 +314,7 @@ impl HeadEyeModel {
 /// horizontal whatever its yaw and pitch, so up is the direction most perpendicular to the
 /// right axes (the scatter matrix's least eigenvector), on the side of the heads' up axes. A
 /// world axis within 15° is taken as up (most worlds have one; heads tilt a little).
-fn estimate_up(frames: &[(Vector3<f64>, Vector3<f64>, Vector3<f64>)]) -> Vector3<f64> {
+pub(crate) fn estimate_up(frames: &[(Vector3<f64>, Vector3<f64>, Vector3<f64>)]) -> Vector3<f64> {
     let scatter = frames.iter().fold(Matrix3::zeros(), |acc, (_, head, up)| {
         let right = up.cross(head);
         acc + right * right.transpose()

@@ -1,0 +1,108 @@
+//! The common timeline: every person's pose at the same instants.
+
+use crate::fov::HeadPose;
+use crate::math::Iso3;
+use crate::meeting::{MeetingError, Person};
+
+/// Every person's pose at the times of one regular timeline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timeline {
+    /// The frame times, ns: from the first pose of anyone to the last, every `period_ns`.
+    pub times: Vec<u64>,
+    /// The timeline's period, ns.
+    pub period_ns: u64,
+    /// `poses[person][frame]`: the pose at that time, or `None` (no sample near enough, or the
+    /// tracker gave none).
+    pub poses: Vec<Vec<Option<Iso3>>>,
+}
+
+/// A pose is interpolated between two samples at most this many times the person's median
+/// interval apart (the gap tolerance of [`AttentionLedger`](crate::AttentionLedger)); a longer
+/// interval is time without a pose.
+const GAP_FACTOR: f64 = 1.5;
+
+/// The most frames a timeline holds (a week at 100 Hz).
+pub const MAX_FRAMES: u64 = 60_480_000;
+
+/// The median of the intervals between a person's consecutive samples, ns (`None` with fewer
+/// than two samples).
+fn median_interval(poses: &[HeadPose]) -> Option<u64> {
+    let mut dt: Vec<u64> = poses.windows(2).map(|w| w[1].timestamp_ns - w[0].timestamp_ns).filter(|&d| d > 0).collect();
+    if dt.is_empty() {
+        return None;
+    }
+    let mid = dt.len() / 2;
+    Some(*dt.select_nth_unstable(mid).1)
+}
+
+/// Puts every person on one timeline: the period is `period_s` or the median of the people's
+/// median intervals; at each time a person's pose is the sample at that time, or interpolated
+/// (positions linearly, orientations by slerp) between the samples either side when both have
+/// a pose and lie within 1.5 of the person's median intervals of each other.
+///
+/// `people`'s poses must be in time order ([`Person::new`] sorts them).
+///
+/// # Errors
+/// [`MeetingError::NoPose`] when nobody has a pose; [`MeetingError::TooLong`] when the
+/// timeline would hold more than [`MAX_FRAMES`] frames (stamps in the wrong unit, or far
+/// apart).
+pub fn align(people: &[Person], period_s: Option<f64>) -> Result<Timeline, MeetingError> {
+    let with_pose = |p: &Person| p.poses.iter().filter(|q| q.has_pose()).map(|q| q.timestamp_ns).collect::<Vec<_>>();
+    let stamps: Vec<Vec<u64>> = people.iter().map(with_pose).collect();
+    let first = stamps.iter().filter_map(|s| s.first()).min().copied().ok_or(MeetingError::NoPose)?;
+    let last = stamps.iter().filter_map(|s| s.last()).max().copied().ok_or(MeetingError::NoPose)?;
+    let intervals: Vec<Option<u64>> = people.iter().map(|p| median_interval(&p.poses)).collect();
+    let period_ns = match period_s {
+        Some(s) => (s * 1e9).round().max(1.0) as u64,
+        None => {
+            let mut known: Vec<u64> = intervals.iter().flatten().copied().collect();
+            if known.is_empty() {
+                100_000_000
+            } else {
+                let mid = known.len() / 2;
+                *known.select_nth_unstable(mid).1
+            }
+        }
+    };
+    let frames = (last - first) / period_ns + 1;
+    if frames > MAX_FRAMES {
+        return Err(MeetingError::TooLong { span_s: (last - first) as f64 * 1e-9, period_s: period_ns as f64 * 1e-9 });
+    }
+    let frames = frames as usize;
+    let times: Vec<u64> = (0..frames as u64).map(|k| first + k * period_ns).collect();
+    let poses = people
+        .iter()
+        .zip(&intervals)
+        .map(|(person, interval)| {
+            let gap = (interval.unwrap_or(period_ns) as f64 * GAP_FACTOR) as u64;
+            times.iter().map(|&t| pose_at(&person.poses, t, gap, period_ns)).collect()
+        })
+        .collect();
+    Ok(Timeline { times, period_ns, poses })
+}
+
+/// A person's pose at `t`: the sample at `t`, the interpolation of the samples either side
+/// within `gap`, or the nearest sample within half a timeline period when `t` lies beyond
+/// either end of a run of samples.
+fn pose_at(poses: &[HeadPose], t: u64, gap: u64, period_ns: u64) -> Option<Iso3> {
+    let i = poses.partition_point(|p| p.timestamp_ns <= t);
+    let before = i.checked_sub(1).map(|k| &poses[k]);
+    let after = poses.get(i);
+    if let Some(b) = before
+        && b.timestamp_ns == t
+    {
+        return b.world_from_head;
+    }
+    match (before, after) {
+        (Some(b), Some(a)) if a.timestamp_ns - b.timestamp_ns <= gap => {
+            let (pb, pa) = (b.world_from_head?, a.world_from_head?);
+            let s = (t - b.timestamp_ns) as f32 / (a.timestamp_ns - b.timestamp_ns) as f32;
+            Some(pb.lerp_slerp(&pa, s))
+        }
+        _ => {
+            // at the edge of a run: the nearest sample, if close
+            let near = [before, after].into_iter().flatten().min_by_key(|p| p.timestamp_ns.abs_diff(t))?;
+            (near.timestamp_ns.abs_diff(t) <= period_ns / 2).then_some(near.world_from_head).flatten()
+        }
+    }
+}

@@ -1,0 +1,516 @@
+//! Per person: the head model's fit and the per-frame posterior.
+
+use crate::math::wrap_pi;
+use crate::meeting::{MeetingMethod, MeetingParams, Seen};
+use crate::tracker::hmm::HmmFilter;
+
+/// The smallest head-pan scatter a fit may take, degrees.
+const MIN_SD_DEG: f64 = 1.0;
+/// The largest.
+const MAX_SD_DEG: f64 = 45.0;
+/// The head's share of a gaze shift is fitted within [`MIN_GAIN`, 1].
+const MIN_GAIN: f64 = 0.3;
+/// `none` is uniform over the person's range of pans widened by this on each side, and at
+/// least [`MIN_NONE_RANGE_DEG`] wide.
+const NONE_MARGIN_DEG: f64 = 10.0;
+const MIN_NONE_RANGE_DEG: f64 = 40.0;
+/// EM iterations (at most) and the starting gains of [`MeetingMethod::Model`].
+const EM_ITERATIONS: usize = 60;
+const START_GAINS: [f64; 4] = [0.4, 0.6, 0.8, 1.0];
+/// [`MeetingMethod::Gmm`]: a target present in fewer of the person's frames than this share
+/// gets no component.
+const MIN_PRESENCE: f64 = 0.05;
+
+/// One component of the paper's GMM, matched to a target.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GmmComponent {
+    /// Its mean pan, degrees about the person's mean pan.
+    pub pan_deg: f64,
+    /// Its pan standard deviation, degrees.
+    pub pan_sd_deg: f64,
+    /// Its mean tilt, degrees (with tilt).
+    pub tilt_deg: f64,
+    /// Its tilt standard deviation, degrees (with tilt).
+    pub tilt_sd_deg: f64,
+    /// Its weight.
+    pub weight: f64,
+}
+
+/// A person's fitted head model (in summary.json).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PersonFit {
+    /// The method.
+    pub method: MeetingMethod,
+    /// Frames with a pose.
+    pub frames: usize,
+    /// The person's mean head pan, degrees, about the world's up (angles below are about it).
+    pub mean_pan_deg: f64,
+    /// The head's share of a gaze shift in pan, `g` of `pan = c + g · a` ([`MeetingMethod::Model`]
+    /// and [`MeetingMethod::Cone`]).
+    pub gain: f64,
+    /// `c`, degrees: the head's pan when looking at a target straight ahead of the mean.
+    pub offset_deg: f64,
+    /// The head's pan scatter about the predicted pan, degrees.
+    pub sd_deg: f64,
+    /// The tilt model's share, offset and scatter (with tilt).
+    pub tilt_gain: f64,
+    /// See `tilt_gain`.
+    pub tilt_offset_deg: f64,
+    /// See `tilt_gain`.
+    pub tilt_sd_deg: f64,
+    /// Prior of each target (as [`MeetingResult::names`](crate::meeting::MeetingResult::names);
+    /// 0 for the person themself), then of `none`.
+    pub priors: Vec<f64>,
+    /// [`MeetingMethod::Gmm`]: the component matched to each name (`None`: no component).
+    pub components: Vec<Option<GmmComponent>>,
+    /// The mean log-likelihood per frame of the fit, nats.
+    pub log_likelihood: f64,
+}
+
+/// A frame's data in the person's own angles: the head's pan (about the mean pan) and tilt,
+/// and each target's (`None`: absent or the person).
+struct Frame<'a> {
+    pan: f64,
+    tilt: f64,
+    seen: &'a Seen,
+}
+
+/// The part of the fit the posterior needs, as radians.
+#[derive(Debug, Clone, Copy)]
+struct Linear {
+    gain: f64,
+    offset: f64,
+    sd: f64,
+    tilt_gain: f64,
+    tilt_offset: f64,
+    tilt_sd: f64,
+}
+
+const LN_SQRT_2PI: f64 = 0.918_938_533_204_672_7;
+
+fn ln_normal(x: f64, mean: f64, sd: f64) -> f64 {
+    let z = (x - mean) / sd;
+    -0.5 * z * z - sd.ln() - LN_SQRT_2PI
+}
+
+/// The circular mean of the pans, radians.
+fn circular_mean(pans: impl Iterator<Item = f64>) -> f64 {
+    let (s, c) = pans.fold((0.0, 0.0), |(s, c), a| (s + a.sin(), c + a.cos()));
+    s.atan2(c)
+}
+
+/// Everything the fit and the posterior share.
+struct Data<'a> {
+    frames: Vec<(usize, Frame<'a>)>,
+    mean_pan: f64,
+    names: usize,
+    /// ln of the `none` density (uniform over pan, and tilt with tilt).
+    ln_none: f64,
+    tilt: bool,
+}
+
+impl<'a> Data<'a> {
+    fn new(head: &[Option<(f64, f64)>], seen: &'a [Seen], names: usize, tilt: bool) -> Self {
+        let mean_pan = circular_mean(head.iter().flatten().map(|h| h.0));
+        let frames: Vec<(usize, Frame<'a>)> = head
+            .iter()
+            .enumerate()
+            .filter_map(|(f, h)| h.map(|(pan, tilt)| (f, Frame { pan: wrap_pi(pan - mean_pan), tilt, seen: &seen[f] })))
+            .collect();
+        let range = |v: &mut dyn Iterator<Item = f64>| {
+            let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+            ((hi - lo) + 2.0 * NONE_MARGIN_DEG.to_radians()).max(MIN_NONE_RANGE_DEG.to_radians())
+        };
+        let mut ln_none = -range(&mut frames.iter().map(|f| f.1.pan)).ln();
+        if tilt {
+            ln_none -= range(&mut frames.iter().map(|f| f.1.tilt)).ln();
+        }
+        Data { frames, mean_pan, names, ln_none, tilt }
+    }
+
+    /// A target's azimuth about the mean pan, and its elevation, as this person sees it.
+    fn target(&self, frame: &Frame<'_>, j: usize) -> Option<(f64, f64)> {
+        frame.seen.get(j).copied().flatten().map(|(a, e)| (wrap_pi(a - self.mean_pan), e))
+    }
+
+    /// ln p(head | focus j) under the linear model.
+    fn ln_linear(&self, m: &Linear, frame: &Frame<'_>, a: f64, e: f64) -> f64 {
+        let mut l = ln_normal(frame.pan, m.offset + m.gain * a, m.sd);
+        if self.tilt {
+            l += ln_normal(frame.tilt, m.tilt_offset + m.tilt_gain * e, m.tilt_sd);
+        }
+        l
+    }
+}
+
+/// Fits the person's head model by `params.method`.
+pub(crate) fn fit_person(
+    head: &[Option<(f64, f64)>],
+    seen: &[Seen],
+    names: usize,
+    params: &MeetingParams,
+) -> PersonFit {
+    let data = Data::new(head, seen, names, params.tilt);
+    let mut fit = PersonFit {
+        method: params.method,
+        frames: data.frames.len(),
+        mean_pan_deg: data.mean_pan.to_degrees(),
+        gain: 1.0,
+        offset_deg: 0.0,
+        sd_deg: MAX_SD_DEG,
+        tilt_gain: 1.0,
+        tilt_offset_deg: 0.0,
+        tilt_sd_deg: MAX_SD_DEG,
+        priors: vec![0.0; names + 1],
+        components: vec![None; names],
+        log_likelihood: f64::NAN,
+    };
+    if data.frames.is_empty() {
+        return fit;
+    }
+    match params.method {
+        MeetingMethod::Model | MeetingMethod::Cone => fit_linear(&data, &mut fit),
+        MeetingMethod::Gmm => fit_gmm(&data, &mut fit),
+    }
+    fit
+}
+
+fn linear_of(fit: &PersonFit) -> Linear {
+    Linear {
+        gain: fit.gain,
+        offset: fit.offset_deg.to_radians(),
+        sd: fit.sd_deg.to_radians(),
+        tilt_gain: fit.tilt_gain,
+        tilt_offset: fit.tilt_offset_deg.to_radians(),
+        tilt_sd: fit.tilt_sd_deg.to_radians(),
+    }
+}
+
+/// Weighted least squares of `y = offset + gain · x` over (w, x, y), the gain clamped to
+/// `[lo, 1]`; returns (gain, offset, sd) with the sd clamped.
+fn weighted_line(sums: &[f64; 6], lo: f64, old: (f64, f64)) -> (f64, f64, f64) {
+    let [sw, sx, sxx, sy, sxy, syy] = *sums;
+    if sw <= 1e-12 {
+        return (old.0, old.1, MAX_SD_DEG.to_radians());
+    }
+    let det = sw * sxx - sx * sx;
+    let gain = if det > 1e-12 { ((sw * sxy - sx * sy) / det).clamp(lo, 1.0) } else { old.0 };
+    let offset = (sy - gain * sx) / sw;
+    // Σ w (y − o − g x)², expanded
+    let sse = syy - 2.0 * offset * sy - 2.0 * gain * sxy
+        + offset * offset * sw
+        + 2.0 * offset * gain * sx
+        + gain * gain * sxx;
+    let sd = (sse.max(0.0) / sw).sqrt().clamp(MIN_SD_DEG.to_radians(), MAX_SD_DEG.to_radians());
+    (gain, offset, sd)
+}
+
+/// [`MeetingMethod::Model`]: EM over the priors, the line `pan = c + g · a` (and the tilt's)
+/// and the scatter, from several starting gains; the best likelihood wins.
+fn fit_linear(data: &Data<'_>, fit: &mut PersonFit) {
+    let n = data.names;
+    // the mean azimuth of the targets in front, for the starting offsets
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (_, f) in &data.frames {
+        for j in 0..n {
+            if let Some((a, _)) = data.target(f, j)
+                && a.abs() < std::f64::consts::FRAC_PI_2
+            {
+                sum += a;
+                count += 1;
+            }
+        }
+    }
+    let mean_a = if count > 0 { sum / count as f64 } else { 0.0 };
+    let mut best: Option<(f64, Linear, Vec<f64>)> = None;
+    let mut w = vec![0.0; n + 1];
+    for g0 in START_GAINS {
+        let mut m = Linear {
+            gain: g0,
+            offset: -g0 * mean_a,
+            sd: 8f64.to_radians(),
+            tilt_gain: 0.5,
+            tilt_offset: 0.0,
+            tilt_sd: 15f64.to_radians(),
+        };
+        let mut priors = vec![0.9 / n as f64; n + 1];
+        priors[n] = 0.1;
+        let mut ll = f64::NEG_INFINITY;
+        for _ in 0..EM_ITERATIONS {
+            let (mut pan, mut tilt) = ([0.0f64; 6], [0.0f64; 6]);
+            let mut mass = vec![0.0; n + 1];
+            let mut total = 0.0;
+            for (_, f) in &data.frames {
+                let lse = responsibilities(data, &m, &priors, f, &mut w);
+                total += lse;
+                for j in 0..=n {
+                    mass[j] += w[j];
+                }
+                for (j, &wj) in w.iter().enumerate().take(n) {
+                    if wj <= 0.0 {
+                        continue;
+                    }
+                    let Some((a, e)) = data.target(f, j) else { continue };
+                    for (s, x, y) in [(&mut pan, a, f.pan), (&mut tilt, e, f.tilt)] {
+                        s[0] += wj;
+                        s[1] += wj * x;
+                        s[2] += wj * x * x;
+                        s[3] += wj * y;
+                        s[4] += wj * x * y;
+                        s[5] += wj * y * y;
+                    }
+                }
+            }
+            (m.gain, m.offset, m.sd) = weighted_line(&pan, MIN_GAIN, (m.gain, m.offset));
+            if data.tilt {
+                (m.tilt_gain, m.tilt_offset, m.tilt_sd) = weighted_line(&tilt, 0.0, (m.tilt_gain, m.tilt_offset));
+            }
+            let frames = data.frames.len() as f64;
+            for (p, q) in priors.iter_mut().zip(&mass) {
+                *p = (q / frames).max(1e-6);
+            }
+            let done = (total - ll).abs() < 1e-7 * frames;
+            ll = total;
+            if done {
+                break;
+            }
+        }
+        if best.as_ref().is_none_or(|b| ll > b.0) {
+            best = Some((ll, m, priors));
+        }
+    }
+    let Some((ll, m, priors)) = best else { return };
+    fit.gain = m.gain;
+    fit.offset_deg = m.offset.to_degrees();
+    fit.sd_deg = m.sd.to_degrees();
+    fit.tilt_gain = m.tilt_gain;
+    fit.tilt_offset_deg = m.tilt_offset.to_degrees();
+    fit.tilt_sd_deg = m.tilt_sd.to_degrees();
+    let total: f64 = priors.iter().sum();
+    fit.priors = priors.iter().map(|p| p / total).collect();
+    fit.log_likelihood = ll / data.frames.len() as f64;
+}
+
+/// The responsibilities of the targets present and `none` for one frame under the linear
+/// model (into `w`, 0 for absent targets); returns the frame's log-likelihood.
+fn responsibilities(data: &Data<'_>, m: &Linear, priors: &[f64], f: &Frame<'_>, w: &mut [f64]) -> f64 {
+    let n = data.names;
+    let mut best = f64::NEG_INFINITY;
+    for j in 0..n {
+        w[j] = match data.target(f, j) {
+            Some((a, e)) => priors[j].ln() + data.ln_linear(m, f, a, e),
+            None => f64::NEG_INFINITY,
+        };
+        best = best.max(w[j]);
+    }
+    w[n] = priors[n].ln() + data.ln_none;
+    best = best.max(w[n]);
+    let mut sum = 0.0;
+    for v in w.iter_mut() {
+        *v = (*v - best).exp();
+        sum += *v;
+    }
+    w.iter_mut().for_each(|v| *v /= sum);
+    best + sum.ln()
+}
+
+/// [`MeetingMethod::Gmm`]: the paper's free mixture over pan (and tilt), k-means initialised,
+/// its components matched to the targets in the order of their pans.
+fn fit_gmm(data: &Data<'_>, fit: &mut PersonFit) {
+    let n = data.names;
+    let frames = data.frames.len();
+    // the targets this person sees often enough, by their mean azimuth
+    let mut present = vec![(0usize, 0.0f64); n];
+    for (_, f) in &data.frames {
+        for (j, p) in present.iter_mut().enumerate() {
+            if let Some((a, _)) = data.target(f, j) {
+                p.0 += 1;
+                p.1 += a;
+            }
+        }
+    }
+    let mut targets: Vec<(usize, f64)> = present
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.0 as f64 >= MIN_PRESENCE * frames as f64 && p.0 > 0)
+        .map(|(j, p)| (j, p.1 / p.0 as f64))
+        .collect();
+    targets.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let k = targets.len().min(frames / 2);
+    if k == 0 {
+        return;
+    }
+    let targets = &targets[..k];
+    let x: Vec<[f64; 2]> = data.frames.iter().map(|(_, f)| [f.pan, f.tilt]).collect();
+    let dims = if data.tilt { 2 } else { 1 };
+    let mut comps = kmeans_init(&x, k);
+    let floor = (0.5f64.to_radians()).powi(2);
+    let mut resp = vec![0.0; frames * k];
+    let mut ll = f64::NEG_INFINITY;
+    for _ in 0..200 {
+        // E
+        let mut total = 0.0;
+        for (i, xi) in x.iter().enumerate() {
+            let r = &mut resp[i * k..(i + 1) * k];
+            let mut best = f64::NEG_INFINITY;
+            for (c, comp) in comps.iter().enumerate() {
+                r[c] = comp.weight.ln()
+                    + (0..dims).map(|d| ln_normal(xi[d], comp.mean[d], comp.var[d].sqrt())).sum::<f64>();
+                best = best.max(r[c]);
+            }
+            let s: f64 = r.iter().map(|v| (v - best).exp()).sum();
+            r.iter_mut().for_each(|v| *v = (*v - best).exp() / s);
+            total += best + s.ln();
+        }
+        // M
+        for (c, comp) in comps.iter_mut().enumerate() {
+            let nk: f64 = (0..frames).map(|i| resp[i * k + c]).sum::<f64>().max(1e-10);
+            for d in 0..2 {
+                let mean = (0..frames).map(|i| resp[i * k + c] * x[i][d]).sum::<f64>() / nk;
+                let var = (0..frames).map(|i| resp[i * k + c] * (x[i][d] - mean).powi(2)).sum::<f64>() / nk;
+                comp.mean[d] = mean;
+                comp.var[d] = var.max(floor);
+            }
+            comp.weight = nk / frames as f64;
+        }
+        let done = (total - ll).abs() < 1e-7 * frames as f64;
+        ll = total;
+        if done {
+            break;
+        }
+    }
+    comps.sort_by(|a, b| a.mean[0].total_cmp(&b.mean[0]));
+    for (comp, &(j, _)) in comps.iter().zip(targets) {
+        fit.components[j] = Some(GmmComponent {
+            pan_deg: comp.mean[0].to_degrees(),
+            pan_sd_deg: comp.var[0].sqrt().to_degrees(),
+            tilt_deg: comp.mean[1].to_degrees(),
+            tilt_sd_deg: comp.var[1].sqrt().to_degrees(),
+            weight: comp.weight,
+        });
+        fit.priors[j] = comp.weight;
+    }
+    fit.log_likelihood = ll / frames as f64;
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Comp {
+    mean: [f64; 2],
+    var: [f64; 2],
+    weight: f64,
+}
+
+/// k-means (Lloyd) on pan from the quantiles, then each cluster's mean, variance and share.
+fn kmeans_init(x: &[[f64; 2]], k: usize) -> Vec<Comp> {
+    let mut pans: Vec<f64> = x.iter().map(|p| p[0]).collect();
+    pans.sort_by(f64::total_cmp);
+    let mut centres: Vec<f64> = (0..k).map(|c| pans[((2 * c + 1) * pans.len()) / (2 * k)]).collect();
+    let mut label = vec![0usize; x.len()];
+    for _ in 0..50 {
+        for (l, p) in label.iter_mut().zip(x) {
+            *l = (0..k).min_by(|&a, &b| (p[0] - centres[a]).abs().total_cmp(&(p[0] - centres[b]).abs())).unwrap_or(0);
+        }
+        let mut changed = false;
+        for (c, centre) in centres.iter_mut().enumerate() {
+            let members: Vec<f64> = x.iter().zip(&label).filter(|(_, l)| **l == c).map(|(p, _)| p[0]).collect();
+            if !members.is_empty() {
+                let m = members.iter().sum::<f64>() / members.len() as f64;
+                changed |= (m - *centre).abs() > 1e-12;
+                *centre = m;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let floor = (0.5f64.to_radians()).powi(2);
+    (0..k)
+        .map(|c| {
+            let members: Vec<&[f64; 2]> = x.iter().zip(&label).filter(|(_, l)| **l == c).map(|(p, _)| p).collect();
+            let m = members.len().max(1) as f64;
+            let mean = [0, 1].map(|d| members.iter().map(|p| p[d]).sum::<f64>() / m);
+            let var = [0, 1].map(|d| (members.iter().map(|p| (p[d] - mean[d]).powi(2)).sum::<f64>() / m).max(floor));
+            let mean = if members.is_empty() { [centres[c], 0.0] } else { mean };
+            Comp { mean, var, weight: (members.len().max(1)) as f64 / x.len() as f64 }
+        })
+        .collect()
+}
+
+/// Fills `out` (frames × (names + 1), zeroed) with each frame's posterior over the names and
+/// `none`, smoothed by the HMM when asked.
+pub(crate) fn posteriors(
+    fit: &PersonFit,
+    head: &[Option<(f64, f64)>],
+    seen: &[Seen],
+    params: &MeetingParams,
+    times: &[u64],
+    out: &mut [f64],
+) {
+    let n = fit.priors.len() - 1;
+    let columns = n + 1;
+    let data = Data::new(head, seen, n, params.tilt);
+    let m = linear_of(fit);
+    let mut hmm = params.hmm.map(|h| HmmFilter::new(h, columns));
+    let mut allowed = vec![false; columns];
+    let mut evidence = vec![0.0; columns];
+    for (f, frame) in &data.frames {
+        let row = &mut out[f * columns..(f + 1) * columns];
+        match params.method {
+            MeetingMethod::Model => {
+                responsibilities(&data, &m, &fit.priors, frame, row);
+            }
+            MeetingMethod::Cone => {
+                // the target whose predicted head pan is nearest, within the cone
+                let mut best = (n, params.cone_deg.to_radians());
+                for j in 0..n {
+                    if let Some((a, _)) = data.target(frame, j) {
+                        let gap = (frame.pan - (m.offset + m.gain * a)).abs();
+                        if gap <= best.1 {
+                            best = (j, gap);
+                        }
+                    }
+                }
+                row[best.0] = 1.0;
+            }
+            MeetingMethod::Gmm => {
+                let mut best = f64::NEG_INFINITY;
+                for j in 0..n {
+                    row[j] = match (&fit.components[j], data.target(frame, j)) {
+                        (Some(c), Some(_)) => {
+                            let mut l =
+                                c.weight.ln() + ln_normal(frame.pan, c.pan_deg.to_radians(), c.pan_sd_deg.to_radians());
+                            if params.tilt {
+                                l += ln_normal(frame.tilt, c.tilt_deg.to_radians(), c.tilt_sd_deg.to_radians());
+                            }
+                            l
+                        }
+                        _ => f64::NEG_INFINITY,
+                    };
+                    best = best.max(row[j]);
+                }
+                row[n] = f64::NEG_INFINITY;
+                if best.is_finite() {
+                    let s: f64 = row.iter().map(|v| (v - best).exp()).sum();
+                    row.iter_mut().for_each(|v| *v = (*v - best).exp() / s);
+                } else {
+                    // no component for any target present: nobody
+                    row.iter_mut().for_each(|v| *v = 0.0);
+                    row[n] = 1.0;
+                }
+            }
+        }
+        if let Some(h) = &mut hmm {
+            for j in 0..columns {
+                allowed[j] = if j == n {
+                    params.method != MeetingMethod::Gmm || row[n] > 0.0
+                } else {
+                    data.target(frame, j).is_some()
+                };
+                evidence[j] = if row[j] > 0.0 { row[j].ln() } else { f64::NEG_INFINITY };
+            }
+            h.predict(times[*f]);
+            h.update(&evidence);
+            row.copy_from_slice(h.restrict(&allowed));
+        }
+    }
+}

@@ -1,0 +1,248 @@
+use nalgebra::Vector3;
+
+use super::*;
+use crate::look_at;
+use crate::math::Iso3;
+
+const MS: u64 = 1_000_000;
+
+/// A head at `eye` turned `gain` of the way in pan from `rest_deg` (about +z, from +x
+/// counter-clockwise) towards `target`, level.
+fn head_towards(eye: Vector3<f32>, rest_deg: f64, target: Vector3<f32>, gain: f64) -> Iso3 {
+    let to = (target - eye).cast::<f64>();
+    let az = to.y.atan2(to.x);
+    let pan = rest_deg.to_radians() + gain * crate::math::wrap_pi(az - rest_deg.to_radians());
+    let d = Vector3::new(pan.cos(), pan.sin(), 0.0).cast::<f32>();
+    look_at(eye, eye + d, Vector3::z()).expect("a level direction")
+}
+
+fn at_deg(r: f32, deg: f32) -> Vector3<f32> {
+    let a = deg.to_radians();
+    Vector3::new(r * a.cos(), r * a.sin(), 1.2)
+}
+
+/// Ann at the origin facing +x; Bob at +30° and Cat at −30°, 2 m away, both looking at Ann.
+/// Ann looks at Bob for the first half and Cat for the second, her head turning 60 % of the
+/// way, with ±2° of alternating scatter.
+fn three_people() -> Vec<Person> {
+    let (ann, bob, cat) = (Vector3::new(0.0f32, 0.0, 1.2), at_deg(2.0, 30.0), at_deg(2.0, -30.0));
+    let n = 200u64;
+    let frames = |f: &dyn Fn(u64) -> Iso3| (0..n).map(|k| HeadPose::new(k * 50 * MS, f(k))).collect::<Vec<_>>();
+    let ann_poses = frames(&|k| {
+        let target = if k < n / 2 { bob } else { cat };
+        let scatter = if k % 2 == 0 { 2.0f64 } else { -2.0 }.to_radians() as f32;
+        let head = head_towards(ann, 0.0, target, 0.6);
+        Iso3::from_parts(
+            head.translation,
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), scatter) * head.rotation,
+        )
+    });
+    vec![
+        Person::new("ann", ann_poses),
+        Person::new("bob", frames(&|_| head_towards(bob, 210.0, ann, 1.0))),
+        Person::new("cat", frames(&|_| head_towards(cat, 150.0, ann, 1.0))),
+    ]
+}
+
+fn params(method: MeetingMethod) -> MeetingParams {
+    MeetingParams { method, hmm: None, ..MeetingParams::default() }
+}
+
+#[test]
+fn the_undershoot_model_recovers_the_heads_share_and_the_targets() {
+    let result = track_meeting(&three_people(), &[], &params(MeetingMethod::Model)).unwrap();
+    assert_eq!(result.names, ["ann", "bob", "cat"]);
+    let ann = &result.people[0];
+    // by hand: Ann's head pans are 18 ± 2° and −18 ± 2° about a mean of 0; the targets' azimuths
+    // ±30°: least squares gives pan = 0 + 0.6 · a exactly, with a scatter of 2°
+    assert!((ann.fit.gain - 0.6).abs() < 1e-3, "gain {}", ann.fit.gain);
+    assert!(ann.fit.offset_deg.abs() < 0.05, "offset {}", ann.fit.offset_deg);
+    assert!((ann.fit.sd_deg - 2.0).abs() < 0.05, "sd {}", ann.fit.sd_deg);
+    for (k, f) in ann.frames.iter().enumerate() {
+        assert_eq!(f.target, Some(if k < 100 { 1 } else { 2 }), "frame {k}");
+    }
+    // eq. 5 by hand at a frame on Bob's side (pan 20°): Bob against Cat is
+    // exp(−½((20 − 18)/2)²) / exp(−½((20 + 18)/2)²) with equal priors, and `none` is far below
+    let row = &ann.posterior[..result.columns()];
+    let ratio = row[1] / row[2];
+    let expected = (-0.5f64 * 1.0 + 0.5 * 19.0 * 19.0).exp();
+    assert!((ratio.ln() - expected.ln()).abs() < 0.05 * expected.ln(), "{ratio} against {expected}");
+    assert_eq!(row[0], 0.0, "nobody looks at themself");
+    // Bob and Cat look at Ann throughout
+    assert!(result.people[1].frames.iter().all(|f| f.target == Some(0)));
+    assert!(result.people[2].frames.iter().all(|f| f.target == Some(0)));
+}
+
+#[test]
+fn the_papers_gmm_finds_the_two_clusters_and_matches_them_by_order() {
+    let result = track_meeting(&three_people(), &[], &params(MeetingMethod::Gmm)).unwrap();
+    let fit = &result.people[0].fit;
+    // by hand: two clusters, 18 ± 2° (Bob, at +30°) and −18 ± 2° (Cat, at −30°)
+    let bob = fit.components[1].expect("a component for Bob");
+    let cat = fit.components[2].expect("a component for Cat");
+    assert!((bob.pan_deg - 18.0).abs() < 0.01 && (bob.pan_sd_deg - 2.0).abs() < 0.01, "{bob:?}");
+    assert!((cat.pan_deg + 18.0).abs() < 0.01 && (cat.pan_sd_deg - 2.0).abs() < 0.01, "{cat:?}");
+    assert!((bob.weight - 0.5).abs() < 1e-6);
+    assert!(fit.components[0].is_none());
+    let ann = &result.people[0];
+    assert!(ann.frames.iter().enumerate().all(|(k, f)| f.target == Some(if k < 100 { 1 } else { 2 })));
+}
+
+#[test]
+fn the_cone_takes_the_nearest_predicted_pan_and_nobody_outside_it() {
+    let mut people = three_people();
+    // Ann looks 60° away from both for the last 20 frames
+    for p in people[0].poses.iter_mut().skip(180) {
+        p.world_from_head = Some(head_towards(Vector3::new(0.0, 0.0, 1.2), 0.0, at_deg(1.0, 120.0), 0.6));
+    }
+    let result = track_meeting(&people, &[], &params(MeetingMethod::Cone)).unwrap();
+    let ann = &result.people[0];
+    assert_eq!(ann.frames[10].target, Some(1));
+    assert_eq!(ann.frames[150].target, Some(2));
+    assert!(ann.frames[180..].iter().all(|f| f.target.is_none()), "outside the cone is nobody");
+}
+
+#[test]
+fn mutual_gaze_episodes_and_the_looking_at_matrix_are_counted_by_hand() {
+    let result = track_meeting(&three_people(), &[], &params(MeetingMethod::Model)).unwrap();
+    let g = &result.group;
+    // Ann and Bob look at each other during Ann's first 100 frames (0–5 s at 20 Hz); Ann and
+    // Cat during the last 100 (5–10 s)
+    assert_eq!(g.mutual_gaze.len(), 2, "{:?}", g.mutual_gaze);
+    let (ab, ac) = (&g.mutual_gaze[0], &g.mutual_gaze[1]);
+    assert_eq!((ab.a.as_str(), ab.b.as_str()), ("ann", "bob"));
+    assert!(ab.start_s.abs() < 1e-9 && (ab.end_s - 5.0).abs() < 1e-9 && (ab.duration_s - 5.0).abs() < 1e-9);
+    assert_eq!((ac.a.as_str(), ac.b.as_str()), ("ann", "cat"));
+    assert!((ac.start_s - 5.0).abs() < 1e-9 && (ac.end_s - 10.0).abs() < 1e-9);
+    assert!((g.looking_at[0][1] - 0.5).abs() < 1e-9 && (g.looking_at[0][2] - 0.5).abs() < 1e-9);
+    assert!((g.looking_at[1][0] - 1.0).abs() < 1e-9);
+    // Ann receives Bob's 10 s and Cat's 10 s
+    assert_eq!(g.most_attention.as_deref(), Some("ann"));
+    assert!((g.received[0].seconds - 20.0).abs() < 1e-6);
+    // the ledger: Ann's dwell on Bob and on Cat, one visit each
+    let ledger = &result.people[0].ledger;
+    assert_eq!(ledger.targets.iter().map(|t| t.name.as_str()).collect::<Vec<_>>(), ["bob", "cat"]);
+    assert!(ledger.targets.iter().all(|t| t.visits == 1 && (t.dwell_s - 5.0).abs() < 1e-6));
+}
+
+#[test]
+fn a_person_walking_round_the_table_is_followed() {
+    // Dan walks a half circle of radius 1.5 m round Ann in 10 s (−60° to +60°); Ann follows
+    // him with her head turning 70 % of the way; Eve, still, at 180°, looks at Ann
+    let ann = Vector3::new(0.0f32, 0.0, 1.2);
+    let eve = at_deg(1.5, 180.0);
+    let n = 250u64;
+    let dan_at = |k: u64| at_deg(1.5, -60.0 + 120.0 * k as f32 / n as f32);
+    let people = vec![
+        Person::new(
+            "ann",
+            (0..n).map(|k| HeadPose::new(k * 40 * MS, head_towards(ann, 0.0, dan_at(k), 0.7))).collect(),
+        ),
+        Person::new(
+            "dan",
+            (0..n).map(|k| HeadPose::new(k * 40 * MS, head_towards(dan_at(k), 0.0, ann, 1.0))).collect(),
+        ),
+        Person::new("eve", (0..n).map(|k| HeadPose::new(k * 40 * MS, head_towards(eve, 0.0, ann, 1.0))).collect()),
+    ];
+    let result = track_meeting(&people, &[], &params(MeetingMethod::Model)).unwrap();
+    let ann = &result.people[0];
+    let on_dan = ann.frames.iter().filter(|f| f.target == Some(1)).count();
+    assert!(on_dan as f64 >= 0.95 * n as f64, "{on_dan} of {n} frames on Dan");
+    assert!((ann.fit.gain - 0.7).abs() < 0.02, "gain {}", ann.fit.gain);
+}
+
+#[test]
+fn a_person_who_leaves_for_ten_seconds_is_no_pose_and_nobodys_focus_meanwhile() {
+    let mut people = three_people();
+    // Bob's samples from 2 s to 12 s are missing: stretch the log to 20 s at 20 Hz first
+    let ann = Vector3::new(0.0f32, 0.0, 1.2);
+    let bob = at_deg(2.0, 30.0);
+    people[0] =
+        Person::new("ann", (0..400).map(|k| HeadPose::new(k * 50 * MS, head_towards(ann, 0.0, bob, 0.6))).collect());
+    people[1] = Person::new(
+        "bob",
+        (0..400u64)
+            .filter(|k| !(40..240).contains(k))
+            .map(|k| HeadPose::new(k * 50 * MS, head_towards(bob, 210.0, ann, 1.0)))
+            .collect(),
+    );
+    let cat = at_deg(2.0, -30.0);
+    people[2] =
+        Person::new("cat", (0..400).map(|k| HeadPose::new(k * 50 * MS, head_towards(cat, 150.0, ann, 1.0))).collect());
+    let result = track_meeting(&people, &[], &MeetingParams::default()).unwrap();
+    let bob = &result.people[1];
+    let absent = bob.frames.iter().filter(|f| f.status == FrameStatus::NoPose).count();
+    // frames 40–239 (2.0–11.95 s): the samples either side, 1.95 s and 12.0 s, are further
+    // apart than the gap limit and more than half a period from any of them
+    assert_eq!(absent, 200);
+    let ann = &result.people[0];
+    for (k, f) in ann.frames.iter().enumerate() {
+        if bob.frames[k].status == FrameStatus::NoPose {
+            assert_ne!(f.target, Some(1), "frame {k}: Bob is absent");
+            assert_eq!(ann.posterior[k * result.columns() + 1], 0.0);
+        }
+    }
+    assert!(bob.ledger.no_pose_s > 9.9 && bob.ledger.no_pose_s < 10.1, "{}", bob.ledger.no_pose_s);
+}
+
+#[test]
+fn clocks_are_aligned_by_interpolation_within_the_gap_limit() {
+    // Ann at 20 Hz, Bob at 20 Hz shifted by 25 ms and moving at 1 m/s along y
+    let ann =
+        Person::new("ann", (0..20).map(|k| HeadPose::new(k * 50 * MS, Iso3::translation(0.0, 0.0, 1.2))).collect());
+    let bob = Person::new(
+        "bob",
+        (0..20)
+            .map(|k| {
+                HeadPose::new(k * 50 * MS + 25 * MS, Iso3::translation(2.0, (k as f32 * 50.0 + 25.0) / 1000.0, 1.2))
+            })
+            .collect(),
+    );
+    let t = align(&[ann, bob], None).unwrap();
+    assert_eq!(t.period_ns, 50 * MS);
+    assert_eq!(t.times[0], 0);
+    // at 100 ms Bob is interpolated between 75 and 125 ms: y = 0.1 m
+    let y = t.poses[1][2].unwrap().translation.vector.y;
+    assert!((y - 0.1).abs() < 1e-6, "{y}");
+    // at 0 ms Bob's first sample (25 ms) is within half a period: held
+    assert!(t.poses[1][0].is_some());
+}
+
+#[test]
+fn too_few_people_and_duplicate_names_are_clear_errors() {
+    let people = three_people();
+    let one = &people[..1];
+    let e = track_meeting(one, &[], &MeetingParams::default()).unwrap_err();
+    assert_eq!(e, MeetingError::TooFew { people: 1, targets: 0 });
+    assert!(e.to_string().contains("two or more people"), "{e}");
+    // one person and a static target is a meeting with a robot
+    let robot = NamedTarget {
+        name: "robot".into(),
+        shape: crate::TargetShape::Sphere { center: [2.0, 0.0, 1.2], radius: 0.2 },
+        action: None,
+    };
+    assert!(track_meeting(one, std::slice::from_ref(&robot), &MeetingParams::default()).is_ok());
+    let twins = vec![people[0].clone(), Person { name: "ann".into(), ..people[1].clone() }];
+    assert_eq!(
+        track_meeting(&twins, &[], &MeetingParams::default()).unwrap_err(),
+        MeetingError::DuplicateName("ann".into())
+    );
+    let bad = MeetingParams { cone_deg: 0.0, ..MeetingParams::default() };
+    assert!(matches!(track_meeting(&people, &[], &bad), Err(MeetingError::Invalid(_))));
+}
+
+#[test]
+fn a_static_target_is_a_focus_beside_the_people() {
+    // Ann looks at the robot (at −30°) in the second half instead of Cat; Cat is not there
+    let mut people = three_people();
+    people.truncate(2);
+    let robot = NamedTarget {
+        name: "robot".into(),
+        shape: crate::TargetShape::Sphere { center: [1.732, -1.0, 1.2], radius: 0.2 },
+        action: None,
+    };
+    let result = track_meeting(&people, &[robot], &params(MeetingMethod::Model)).unwrap();
+    assert_eq!(result.names, ["ann", "bob", "robot"]);
+    let ann = &result.people[0];
+    assert!(ann.frames[100..].iter().all(|f| f.target == Some(2)));
+}
