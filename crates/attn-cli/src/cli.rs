@@ -120,6 +120,19 @@ pub enum Command {
         after_help = "Example:\n  attn simulate --preset office --seed 1 --out sim/\n  attn run --poses sim/poses.mcap --scene sim/scene.ply --targets sim/targets.json --out sim/out\n  attn eval --track sim/out/track.csv --labels sim/labels.csv"
     )]
     Simulate(SimulateArgs),
+    /// Who looks at whom in a meeting, from several people's head poses (no scene needed).
+    ///
+    /// Each person is a target for the others, at their moving head position; --targets adds
+    /// static ones (a robot, a screen). People come from a pose table with a `person` column,
+    /// an OpenFace CSV with several faces, the pose topics of an MCAP (every one, or --topic /
+    /// --person), or TF frames (--frame). Per person the head's pan is modelled as a share of
+    /// the turn to each target (people turn their heads only part of the way), fitted without
+    /// labels. Writes track.csv, visits.csv, summary.json (looking-at matrix, mutual gaze,
+    /// attention received), looking_at.png, timeline.png and viz.mcap into --out.
+    #[command(
+        after_help = "Examples:\n  attn meeting --poses meeting.csv --out results/            # timestamp_ns,person,x,y,z,qx,qy,qz,qw\n  attn meeting --poses bag.mcap --person ana=/ana/head_pose --person ben=/ben/head_pose --targets robot.json --out results/\n  attn meeting --poses bag.mcap --frame ana_head --frame ben_head --out results/\n  attn simulate --preset meeting --out sim/ && attn meeting --poses sim/poses.csv --targets sim/targets.json --out sim/out && attn eval --track sim/out/track.csv --labels sim/labels.csv"
+    )]
+    Meeting(MeetingArgs),
     /// Score a track against ground-truth labels (accuracy, Cohen's κ, failure rates).
     ///
     /// A label is matched to the track row within half the labels' median frame interval. When
@@ -130,6 +143,109 @@ pub enum Command {
         after_help = "Example:\n  attn eval --track out/track.csv --labels sim/labels.csv --skip-seconds 60 --json"
     )]
     Eval(EvalArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct MeetingArgs {
+    /// The head poses of everyone: a pose table .csv/.jsonl with a `person` column, an OpenFace
+    /// .csv with several faces, an .mcap or rosbag2 bag (one pose topic per person, or TF
+    /// frames with --frame); `-` reads standard input.
+    #[arg(long, value_name = "FILE")]
+    pub poses: PathBuf,
+    /// Static targets (targets.json: a robot, a screen, a whiteboard), named as there.
+    #[arg(long, value_name = "FILE")]
+    pub targets: Option<PathBuf>,
+    /// Where to write the outputs.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// MCAP: a pose topic, one person, named after the topic (`/ana/head_pose` is `ana`);
+    /// repeat for each person [default: every pose topic of the file].
+    #[arg(long, value_name = "TOPIC")]
+    pub topic: Vec<String>,
+    /// MCAP: a person and their pose topic, `NAME=TOPIC`; repeat for each person.
+    #[arg(long, value_name = "NAME=TOPIC", value_parser = parse_named)]
+    pub person: Vec<(String, String)>,
+    /// MCAP: a TF frame that is a person's head, `FRAME` or `NAME=FRAME`; repeat for each person.
+    #[arg(long, value_name = "[NAME=]FRAME", conflicts_with_all = ["topic", "person"])]
+    pub frame: Vec<String>,
+    /// MCAP with --frame: the world frame (default: the root of each head frame's tree).
+    #[arg(long, value_name = "FRAME")]
+    pub world_frame: Option<String>,
+    /// MCAP: stamp frames with the message header (the measurement) or the log time.
+    #[arg(long, value_enum, default_value_t = crate::options::TimeArg::Header)]
+    pub time: crate::options::TimeArg,
+    /// The axes of the source's head frame [default: rep103 for MCAP, openface for OpenFace, optical for pose tables].
+    #[arg(long, value_enum)]
+    pub head_axes: Option<crate::options::AxesArg>,
+    /// OpenFace: the camera's pose in the world, `x,y,z,qx,qy,qz,qw`, or a JSON file.
+    #[arg(long, value_name = "POSE")]
+    pub camera_pose: Option<String>,
+    /// OpenFace: frames with a lower confidence are "no pose".
+    #[arg(long, default_value_t = 0.5, value_name = "C")]
+    pub min_confidence: f64,
+    /// Add this many seconds (may be negative) to every frame's time.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = crate::options::parse_offset)]
+    pub time_offset: Option<i64>,
+    /// How each person's focus is found: `model` (the head's pan as a fitted share of the turn
+    /// to each target, which moves with the people; `none` for looks elsewhere), `gmm` (the
+    /// paper's: a GMM over pan, one component per target, matched by order) or `cone` (the
+    /// target nearest the predicted pan within --cone-deg).
+    #[arg(long, value_enum, default_value_t = MeetingMethodArg::Model)]
+    pub method: MeetingMethodArg,
+    /// Use the head's tilt beside its pan.
+    #[arg(long)]
+    pub tilt: bool,
+    /// Smooth each person's focus with the sticky HMM.
+    #[arg(long, value_name = "BOOL", default_value_t = true, action = clap::ArgAction::Set)]
+    pub hmm: bool,
+    /// The HMM's dwell time constant, seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = attn_core::meeting::MeetingParams::DEFAULT_DWELL_S, value_parser = positive)]
+    pub dwell: f64,
+    /// --method cone: the cone's half-angle about the predicted head pan, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = attn_core::meeting::MeetingParams::DEFAULT_CONE_DEG, value_parser = positive)]
+    pub cone_deg: f64,
+    /// The period of the common timeline, seconds [default: the median interval of the logs].
+    #[arg(long, value_name = "SECONDS", value_parser = positive)]
+    pub period: Option<f64>,
+    /// Do not write viz.mcap.
+    #[arg(long)]
+    pub no_viz: bool,
+    /// Do not draw looking_at.png and timeline.png.
+    #[arg(long)]
+    pub no_pictures: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum MeetingMethodArg {
+    Model,
+    Gmm,
+    Cone,
+}
+
+impl From<MeetingMethodArg> for attn_core::meeting::MeetingMethod {
+    fn from(m: MeetingMethodArg) -> Self {
+        match m {
+            MeetingMethodArg::Model => attn_core::meeting::MeetingMethod::Model,
+            MeetingMethodArg::Gmm => attn_core::meeting::MeetingMethod::Gmm,
+            MeetingMethodArg::Cone => attn_core::meeting::MeetingMethod::Cone,
+        }
+    }
+}
+
+/// `NAME=VALUE`.
+fn parse_named(text: &str) -> std::result::Result<(String, String), String> {
+    match text.split_once('=') {
+        Some((name, value)) if !name.is_empty() && !value.is_empty() => Ok((name.to_owned(), value.to_owned())),
+        _ => Err(format!("`{text}`: expected NAME=TOPIC, such as ana=/ana/head_pose")),
+    }
+}
+
+/// A finite number > 0.
+fn positive(text: &str) -> std::result::Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{text}`: expected a number greater than 0")),
+    }
 }
 
 #[derive(Debug, clap::Args)]
@@ -280,8 +396,9 @@ pub struct InspectArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct SimulateArgs {
-    /// The scenario: office (seated at a desk), search (walking a room with bottles) or family
-    /// (each seed draws its scene and person from ranges; conditions.json records the draw).
+    /// The scenario: office (seated at a desk), search (walking a room with bottles), family
+    /// (each seed draws its scene and person from ranges; conditions.json records the draw) or
+    /// meeting (3–5 people round a table, for `attn meeting`).
     #[arg(long, value_enum, default_value_t = PresetArg::Office)]
     pub preset: PresetArg,
     /// The seed: varies the layout, the visit order and the durations.
@@ -312,6 +429,9 @@ pub enum PresetArg {
     Office,
     Search,
     Family,
+    /// Several people round a table (meeting mode): poses.csv with a `person` column, poses.mcap
+    /// with a topic per person, targets.json of the static target, labels.csv with `person`.
+    Meeting,
 }
 
 impl From<PresetArg> for attn_sim::Preset {
@@ -320,6 +440,8 @@ impl From<PresetArg> for attn_sim::Preset {
             PresetArg::Office => attn_sim::Preset::Office,
             PresetArg::Search => attn_sim::Preset::Search,
             PresetArg::Family => attn_sim::Preset::Family,
+            // written by its own path (simulate::write_meeting)
+            PresetArg::Meeting => attn_sim::Preset::Family,
         }
     }
 }

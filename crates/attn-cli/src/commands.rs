@@ -5,6 +5,7 @@ pub mod eval;
 mod fit;
 mod inspect;
 mod map;
+mod meeting;
 mod render;
 pub mod run;
 pub mod simulate;
@@ -40,6 +41,7 @@ pub fn dispatch(ctx: &Ctx, command: Command) -> Result<Outcome> {
         Command::Inspect(a) => inspect::run(ctx, a),
         Command::Render(a) => render::run(ctx, a),
         Command::Simulate(a) => simulate::run(ctx, a),
+        Command::Meeting(a) => meeting::run(ctx, a),
         Command::Eval(a) => eval::run(ctx, a),
     }
 }

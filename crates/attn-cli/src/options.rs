@@ -70,7 +70,7 @@ pub enum AxisArg {
 }
 
 /// `--time-offset`: decimal seconds, read exactly to the nanosecond (`-12.5`, `1700000000.033333333`).
-fn parse_offset(text: &str) -> std::result::Result<i64, String> {
+pub(crate) fn parse_offset(text: &str) -> std::result::Result<i64, String> {
     let bad = || format!("`{text}`: expected decimal seconds, such as 1700000000.5 or -2.25, at most 9 decimals");
     let (negative, digits) = match text.strip_prefix('-') {
         Some(rest) => (true, rest),

@@ -249,6 +249,31 @@ mod tests {
         assert!((e.tracker_failure_pct - 12.5).abs() < 1e-9, "{}", e.tracker_failure_pct); // 1 of 8
         assert!((e.framework_failure_pct - 30.0).abs() < 1e-9); // frames 3, 5 and 7 (no row → none)
     }
+
+    #[test]
+    fn a_meetings_confusions_are_pooled_over_its_people() {
+        let label = |t: u64, target: &str| Label { timestamp_ns: t * 100, target: target.into(), pose_valid: true };
+        let row = |t: u64, target: &str| Predicted { timestamp_ns: t * 100, target: target.into() };
+        // ann: truth bob bob, tracked bob none; bob: truth ann ann, tracked ann ann
+        let labels = vec![
+            ("ann".to_owned(), vec![label(0, "bob"), label(1, "bob")]),
+            ("bob".to_owned(), vec![label(0, "ann"), label(1, "ann")]),
+        ];
+        let predicted = vec![
+            ("ann".to_owned(), vec![row(0, "bob"), row(1, "none")]),
+            ("bob".to_owned(), vec![row(0, "ann"), row(1, "ann")]),
+        ];
+        let e = score_meeting(&labels, &predicted, 0.0);
+        assert_eq!((e.frames, e.matched), (4, 4));
+        assert!((e.accuracy_valid - 0.75).abs() < 1e-12);
+        // pooled by hand: rows truth (bob, ann, none), columns tracked:
+        // bob: 1 0 1; ann: 0 2 0; none: 0 0 0 → p_o = 3/4, p_e = (2·1 + 2·2 + 0·1)/16 = 6/16
+        assert_eq!(e.confusion_valid.names, ["bob", "ann", "none"]);
+        let kappa = (0.75 - 6.0 / 16.0) / (1.0 - 6.0 / 16.0);
+        assert!((e.kappa_valid - kappa).abs() < 1e-12, "{}", e.kappa_valid);
+        assert_eq!(e.people[0].person, "ann");
+        assert!((e.people[1].evaluation.accuracy_valid - 1.0).abs() < 1e-12);
+    }
 }
 
 /// The tolerance within which a label is matched to a track row: half the labels' median frame
@@ -267,6 +292,99 @@ pub fn score(labels: &[Label], predicted: &[Predicted], skip_seconds: f64) -> Ev
     let first = labels.iter().map(|l| l.timestamp_ns).min().unwrap_or(0);
     let skip_ns = (skip_seconds.max(0.0) * 1e9).min(u64::MAX as f64) as u64;
     evaluate(labels, predicted, first.saturating_add(skip_ns), matching_tolerance(labels))
+}
+
+/// One person's scores in a meeting.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PersonEvaluation {
+    /// The person.
+    pub person: String,
+    /// Their scores.
+    pub evaluation: Evaluation,
+}
+
+/// A meeting track's scores (the keys of `attn eval --json` for a meeting).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MeetingEvaluation {
+    /// Label frames evaluated, over every person.
+    pub frames: u64,
+    /// Of those, frames the track has a row for.
+    pub matched: u64,
+    /// Accuracy over every person's frames with a valid pose.
+    pub accuracy_valid: f64,
+    /// Cohen's κ over every person's frames with a valid pose (their confusions pooled).
+    pub kappa_valid: f64,
+    /// The pooled confusion matrix over the frames with a valid pose.
+    pub confusion_valid: Confusion,
+    /// Per person, in the labels' order.
+    pub people: Vec<PersonEvaluation>,
+}
+
+impl Confusion {
+    /// The sum of several confusion matrices, their names merged (in order of first
+    /// appearance, `none` last as [`Confusion::from_pairs`] keeps them).
+    pub fn pooled(parts: &[Confusion]) -> Confusion {
+        let mut names: Vec<String> = Vec::new();
+        for c in parts {
+            for n in &c.names {
+                if !names.contains(n) {
+                    names.push(n.clone());
+                }
+            }
+        }
+        if let Some(i) = names.iter().position(|n| n == "none") {
+            let none = names.remove(i);
+            names.push(none);
+        }
+        let mut counts = vec![vec![0u64; names.len()]; names.len()];
+        for c in parts {
+            let at: Vec<usize> = c.names.iter().map(|n| names.iter().position(|m| m == n).unwrap_or(0)).collect();
+            for (i, row) in c.counts.iter().enumerate() {
+                for (j, &v) in row.iter().enumerate() {
+                    counts[at[i]][at[j]] += v;
+                }
+            }
+        }
+        Confusion { names, counts }
+    }
+}
+
+/// Scores a meeting: each person's labels against their rows of the track, as [`score`] does,
+/// a label matched within half the larger of the labels' and the track's median intervals
+/// (the track is on the common timeline, the labels on each person's clock); the people's
+/// confusions pooled for the overall κ. People without rows score every label as `none`.
+pub fn score_meeting(
+    labels: &[(String, Vec<Label>)],
+    predicted: &[(String, Vec<Predicted>)],
+    skip_seconds: f64,
+) -> MeetingEvaluation {
+    let first = labels.iter().flat_map(|(_, l)| l.iter().map(|l| l.timestamp_ns)).min().unwrap_or(0);
+    let skip_ns = (skip_seconds.max(0.0) * 1e9).min(u64::MAX as f64) as u64;
+    let mut people = Vec::with_capacity(labels.len());
+    for (person, l) in labels {
+        let rows = predicted.iter().find(|(p, _)| p == person).map_or(&[][..], |(_, r)| r.as_slice());
+        let mut stamps: Vec<u64> = rows.iter().map(|r| r.timestamp_ns).collect();
+        stamps.sort_unstable();
+        stamps.dedup();
+        let mut dt: Vec<u64> = stamps.windows(2).map(|w| w[1] - w[0]).collect();
+        dt.sort_unstable();
+        let track_half = dt.get(dt.len() / 2).copied().unwrap_or(0) / 2;
+        let tolerance = matching_tolerance(l).max(track_half);
+        people.push(PersonEvaluation {
+            person: person.clone(),
+            evaluation: evaluate(l, rows, first.saturating_add(skip_ns), tolerance),
+        });
+    }
+    let confusion_valid =
+        Confusion::pooled(&people.iter().map(|p| p.evaluation.confusion_valid.clone()).collect::<Vec<_>>());
+    MeetingEvaluation {
+        frames: people.iter().map(|p| p.evaluation.frames).sum(),
+        matched: people.iter().map(|p| p.evaluation.matched).sum(),
+        accuracy_valid: confusion_valid.accuracy(),
+        kappa_valid: confusion_valid.kappa(),
+        confusion_valid,
+        people,
+    }
 }
 
 /// How far a target's GMM components lie from the target's centroid (the centroid of the scene

@@ -183,6 +183,16 @@ pub enum Error {
         #[source]
         source: attn_core::Error,
     },
+    /// Meeting mode cannot track these people (one person and no static target, a name used
+    /// twice).
+    #[error("{source} ({})", path.display())]
+    Meeting {
+        /// The pose file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: attn_core::meeting::MeetingError,
+    },
     /// The contents are valid but the core rejects them (for example an empty cloud).
     #[error("{source} in {}", path.display())]
     Core {

@@ -19,6 +19,7 @@ pub mod cloud;
 mod error;
 pub mod inspect;
 pub mod mcap;
+pub mod meeting;
 pub mod pipeline;
 pub mod poses;
 pub mod render;

@@ -136,6 +136,9 @@ impl Observer for () {}
 pub struct FaceRun {
     /// OpenFace's `face_id`, when the log tracks several faces.
     pub face_id: Option<u32>,
+    /// The `person` column's value, for a pose table of several people.
+    #[serde(default)]
+    pub person: Option<String>,
     /// What the protocol produced.
     pub result: ProtocolResult,
     /// The files written (empty without [`Outputs`]).
@@ -223,8 +226,9 @@ pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn O
         }
         let written = match outputs {
             Some(o) => {
-                let dir = match (several, log.face_id) {
-                    (true, Some(f)) => o.dir.join(format!("face_{f}")),
+                let dir = match (several, log.face_id, &log.person) {
+                    (true, Some(f), _) => o.dir.join(format!("face_{f}")),
+                    (true, None, Some(p)) => o.dir.join(format!("person_{}", file_safe(p))),
                     _ => o.dir.clone(),
                 };
                 let inputs = Inputs {
@@ -253,9 +257,14 @@ pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn O
         if report.lost_data() {
             observer.note(&format!("warning: input was skipped ({report}); summary.json lists it"));
         }
-        runs.push(FaceRun { face_id: log.face_id, result, written, report });
+        runs.push(FaceRun { face_id: log.face_id, person: log.person.clone(), result, written, report });
     }
     Ok(runs)
+}
+
+/// A name made safe as a file or folder name: letters, digits, `-`, `_` and `.` kept, the rest `_`.
+pub fn file_safe(name: &str) -> String {
+    name.chars().map(|c| if c.is_alphanumeric() || matches!(c, '-' | '_' | '.') { c } else { '_' }).collect()
 }
 
 /// Reads the pose log(s), as [`read_poses`], and notes what was read.

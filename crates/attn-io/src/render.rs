@@ -394,6 +394,110 @@ fn dwell(root: &Area<'_>, p: &Pictures<'_>) -> DrawResult {
     Ok(())
 }
 
+/// A meeting's pictures into `dir`: `looking_at.png` (the share of each person's time spent
+/// looking at each person, target or nobody, as a matrix) and `timeline.png` (one lane per
+/// person, coloured by the focus). Returns the file names.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn render_meeting(dir: &Path, r: &attn_core::meeting::MeetingResult) -> Result<Vec<&'static str>> {
+    register_font();
+    let g = &r.group;
+    let (rows, cols) = (g.rows.len() as u32, g.columns.len() as u32);
+    draw(&dir.join("looking_at.png"), (220 + 110 * cols, 160 + 60 * rows), |root| looking_at(root, g))?;
+    draw(&dir.join("timeline.png"), (1400, 160 + 50 * rows), |root| meeting_timeline(root, r))?;
+    Ok(vec!["looking_at.png", "timeline.png"])
+}
+
+fn looking_at(root: &Area<'_>, g: &attn_core::meeting::GroupSummary) -> DrawResult {
+    let (n_rows, n_cols) = (g.rows.len(), g.columns.len());
+    let mut chart = ChartBuilder::on(root)
+        .caption("share of each person's time looking at (columns)", ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(150)
+        .build_cartesian_2d(0.0..n_cols as f64, 0.0..n_rows as f64)?;
+    chart.configure_mesh().disable_mesh().x_labels(0).y_labels(0).draw()?;
+    row_labels(root, &chart, &g.rows)?;
+    let style = TextStyle::from(("sans-serif", 15).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
+    for (c, name) in g.columns.iter().enumerate() {
+        let (x, y) = chart.backend_coord(&(c as f64 + 0.5, 0.0));
+        let (left, top) = root.get_base_pixel();
+        root.draw(&Text::new(name.clone(), (x - left, y - top + 15), style.clone()))?;
+    }
+    for (a, row) in g.looking_at.iter().enumerate() {
+        let y = (n_rows - 1 - a) as f64;
+        for (b, &share) in row.iter().enumerate() {
+            let fill = if a == b { RGBColor(235, 235, 235) } else { rgb(viridis(share as f32)) };
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(b as f64, y), (b as f64 + 1.0, y + 1.0)],
+                fill.filled(),
+            )))?;
+            if a != b {
+                let ink = if share > 0.6 { BLACK } else { WHITE };
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("{:.0} %", 100.0 * share),
+                    (b as f64 + 0.35, y + 0.6),
+                    ("sans-serif", 16).into_font().color(&ink),
+                )))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn meeting_timeline(root: &Area<'_>, r: &attn_core::meeting::MeetingResult) -> DrawResult {
+    let times = &r.timeline.times;
+    let Some(&first) = times.first() else { return Ok(()) };
+    let secs = |ns: u64| (ns - first) as f64 * 1e-9;
+    let period = r.timeline.period_ns as f64 * 1e-9;
+    let end = times.last().map_or(1.0, |&t| secs(t) + period).max(1e-3);
+    let mut names = r.names.clone();
+    names.push("none".into());
+    let people: Vec<String> = r.people.iter().map(|p| p.name.clone()).collect();
+    let n = people.len();
+    let mut chart = ChartBuilder::on(root)
+        .caption("each person's focus over time (grey: nobody, white: no pose)", ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(150)
+        .build_cartesian_2d(0.0..end, 0.0..n as f64)?;
+    chart.configure_mesh().disable_mesh().y_labels(0).x_desc("time (s)").draw()?;
+    row_labels(root, &chart, &people)?;
+    for (p, person) in r.people.iter().enumerate() {
+        let y = (n - 1 - p) as f64;
+        // runs of one focus, as one bar each
+        let mut start = 0;
+        for f in 1..=person.frames.len() {
+            let same = f < person.frames.len()
+                && person.frames[f].target == person.frames[start].target
+                && person.frames[f].status == person.frames[start].status;
+            if same {
+                continue;
+            }
+            let frame = &person.frames[start];
+            if frame.status == attn_core::FrameStatus::Ok {
+                let k = frame.target.unwrap_or(r.names.len());
+                let (x0, x1) = (secs(frame.timestamp_ns), secs(person.frames[f - 1].timestamp_ns) + period);
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(x0, y + 0.15), (x1, y + 0.85)],
+                    name_colour(&names, k).filled(),
+                )))?;
+            }
+            start = f;
+        }
+    }
+    for (k, name) in names.iter().enumerate() {
+        let c = name_colour(&names, k);
+        chart
+            .draw_series(std::iter::once(Rectangle::new([(0.0, 0.0), (0.0, 0.0)], c.filled())))?
+            .label(name.clone())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -27,6 +27,7 @@
 
 mod behaviour;
 mod family;
+pub mod meeting;
 mod office;
 mod search;
 mod surfaces;

@@ -58,7 +58,88 @@ fn check_matched(
     Ok(Outcome::Success)
 }
 
+/// A meeting: labels and track with a `person` column, scored per person and pooled.
+fn run_meeting(args: &EvalArgs, labels: &[(String, Vec<attn_core::eval::Label>)]) -> Result<Outcome> {
+    let Some(track) = attn_io::meeting::read_meeting_track(&args.track)
+        .with_context(|| format!("reading the track {}", args.track.display()))?
+    else {
+        anyhow::bail!(
+            "the labels {} name people (a `person` column) but the track {} does not: score a track from `attn meeting`",
+            args.labels.display(),
+            args.track.display()
+        );
+    };
+    let e = attn_core::eval::score_meeting(labels, &track, args.skip_seconds);
+    if e.frames == 0 {
+        anyhow::bail!("no labelled frame to score after skipping {} s", args.skip_seconds);
+    }
+    if e.matched == 0 {
+        anyhow::bail!(
+            "none of the {} labelled frames has a track row of its person at its time: are both on the same clock?",
+            e.frames
+        );
+    }
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&e)?)?;
+    } else {
+        writeln!(
+            out,
+            "{} frames of {} people evaluated ({} with a track row), after skipping {:.0} s",
+            e.frames,
+            e.people.len(),
+            e.matched,
+            args.skip_seconds
+        )?;
+        writeln!(
+            out,
+            "accuracy {:.3}, Cohen's κ {:.3} (valid poses, every person pooled)",
+            e.accuracy_valid, e.kappa_valid
+        )?;
+        writeln!(out, "{:<14} {:>8} {:>9} {:>8}", "person", "frames", "accuracy", "κ")?;
+        for p in &e.people {
+            writeln!(
+                out,
+                "{:<14} {:>8} {:>9.3} {:>8.3}",
+                p.person, p.evaluation.frames, p.evaluation.accuracy_valid, p.evaluation.kappa_valid
+            )?;
+        }
+        let c = &e.confusion_valid;
+        writeln!(out, "confusion (valid poses, pooled; rows truth, columns tracked):")?;
+        write!(out, "{:<14}", "")?;
+        for n in &c.names {
+            write!(out, " {:>9}", truncate(n))?;
+        }
+        writeln!(out)?;
+        for (n, row) in c.names.iter().zip(&c.counts) {
+            write!(out, "{:<14}", truncate(n))?;
+            for v in row {
+                write!(out, " {v:>9}")?;
+            }
+            writeln!(out)?;
+        }
+    }
+    if 2 * e.matched < e.frames {
+        log::warn!("only {} of {} labelled frames have a track row of their person at their time", e.matched, e.frames);
+        return Ok(Outcome::Warnings);
+    }
+    Ok(Outcome::Success)
+}
+
 pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
+    if let Some(labels) = attn_io::write::read_person_labels(&args.labels)
+        .with_context(|| format!("reading the labels {}", args.labels.display()))?
+    {
+        return run_meeting(&args, &labels);
+    }
+    if attn_io::meeting::read_meeting_track(&args.track).ok().flatten().is_some() {
+        anyhow::bail!(
+            "the track {} is a meeting's (a `person` column) but the labels {} name no person: give labels with \
+             `timestamp_ns,person,target`",
+            args.track.display(),
+            args.labels.display()
+        );
+    }
     let track = attn_io::write::read_track(&args.track)
         .with_context(|| format!("reading the track {}", args.track.display()))?;
     let labels = attn_io::write::read_labels(&args.labels)

@@ -50,7 +50,58 @@ pub fn write_scenario(dir: &Path, s: &Scenario, tf: bool, openface: bool) -> Res
     Ok(pose_file)
 }
 
+/// Writes a simulated meeting into `dir`: poses.csv (a pose table with a `person` column),
+/// poses.mcap (a PoseStamped topic per person, `/<name>/head_pose`), targets.json (the static
+/// target; empty without one), labels.csv (`timestamp_ns,person,target,pose_valid`) and
+/// conditions.json.
+pub fn write_meeting(dir: &Path, s: &attn_sim::meeting::MeetingScenario) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let people: Vec<(String, Vec<attn_core::HeadPose>)> =
+        s.people.iter().map(|p| (p.name.clone(), p.poses.clone())).collect();
+    attn_io::poses::write_people_csv(&dir.join("poses.csv"), &people, attn_core::HeadAxes::Optical)?;
+    let topics: Vec<(String, Vec<attn_core::HeadPose>)> =
+        people.iter().map(|(n, p)| (format!("/{n}/head_pose"), p.clone())).collect();
+    attn_io::write::write_pose_stamped_topics(&dir.join("poses.mcap"), &topics, "world", 5_000_000)?;
+    attn_io::targets::write_targets(
+        &dir.join("targets.json"),
+        &attn_io::targets::Targets { frame_id: "world".into(), targets: s.targets.clone() },
+    )?;
+    attn_io::write::write_person_labels(&dir.join("labels.csv"), &s.labels())?;
+    attn_io::write::write_json(&dir.join("conditions.json"), &s.conditions)?;
+    Ok(())
+}
+
+fn run_meeting(args: &SimulateArgs) -> Result<Outcome> {
+    let start = std::time::Instant::now();
+    let s = attn_sim::meeting::simulate_meeting(args.seed, args.minutes, 1_700_000_000_000_000_000);
+    let took = start.elapsed();
+    write_meeting(&args.out, &s)?;
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "Meeting seed {}: {} people ({}) and {} static targets, {} poses at 20–25 Hz, simulated in {:.0} ms",
+        args.seed,
+        s.people.len(),
+        s.conditions.people.join(", "),
+        s.targets.len(),
+        s.people.iter().map(|p| p.poses.len()).sum::<usize>(),
+        took.as_secs_f64() * 1e3
+    )?;
+    writeln!(out, "wrote poses.csv, poses.mcap, targets.json, labels.csv, conditions.json in {}", args.out.display())?;
+    writeln!(
+        out,
+        "track it with: attn meeting --poses {} --targets {} --out {}",
+        args.out.join("poses.csv").display(),
+        args.out.join("targets.json").display(),
+        args.out.join("out").display()
+    )?;
+    Ok(Outcome::Success)
+}
+
 pub fn run(_ctx: &Ctx, args: SimulateArgs) -> Result<Outcome> {
+    if args.preset == crate::cli::PresetArg::Meeting {
+        return run_meeting(&args);
+    }
     let preset = Preset::from(args.preset);
     let openface = args.format == PoseFormat::Openface;
     let mut params = SimParams { minutes: args.minutes, hz: args.hz, ..SimParams::new(preset, args.seed) };

@@ -135,7 +135,15 @@ fn read_log_poses(source: Source<'_>, options: &PoseOptions) -> Result<PoseLog> 
     let axes = options.head_axes.unwrap_or(kind.default_axes());
     let schema = listing.0.iter().find(|t| t.topic == topic).map_or_else(String::new, |t| t.schema.clone());
     let poses = to_head_poses(raw, axes, &mut report);
-    Ok(PoseLog { poses, head_axes: axes, source: format!("topic {topic} ({schema})"), frame_id, face_id: None, report })
+    Ok(PoseLog {
+        poses,
+        head_axes: axes,
+        source: format!("topic {topic} ({schema})"),
+        frame_id,
+        face_id: None,
+        person: None,
+        report,
+    })
 }
 
 fn topic_kind(path: &Path, topic: &str, readable: &[(String, Kind)], listing: &Listing) -> Result<Kind> {
@@ -241,6 +249,7 @@ fn read_tf_chain(
         source: format!("TF {world} → {head}"),
         frame_id: Some(world),
         face_id: None,
+        person: None,
         report,
     })
 }

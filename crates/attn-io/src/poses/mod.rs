@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::report::Report;
 
 pub use openface::OPENFACE_REQUIRED;
-pub use pose_table::{POSE_CSV_HEADER, write_pose_csv, write_pose_jsonl};
+pub use pose_table::{PEOPLE_CSV_HEADER, POSE_CSV_HEADER, write_people_csv, write_pose_csv, write_pose_jsonl};
 
 /// Which clock stamps an MCAP frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -105,6 +105,8 @@ pub struct PoseLog {
     pub frame_id: Option<String>,
     /// OpenFace's `face_id`, when the file tracks several faces.
     pub face_id: Option<u32>,
+    /// The `person` column's value, for a pose table that holds several people.
+    pub person: Option<String>,
     /// What was skipped or repaired.
     pub report: Report,
 }
@@ -151,7 +153,8 @@ pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut
 /// files, read as one log); the format is taken from the content first (see the
 /// [module docs](self) and [`crate::sniff`]).
 ///
-/// Returns one log per person: several only for an OpenFace CSV that tracks several faces.
+/// Returns one log per person: several for an OpenFace CSV that tracks several faces, and for a
+/// pose table with a `person` column.
 ///
 /// # Errors
 /// The reader's errors; [`Error::Unsupported`] for an unknown extension; [`Error::Empty`] when no
@@ -213,6 +216,14 @@ fn read_stdin(options: &PoseOptions) -> Result<Vec<PoseLog>> {
 fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     let ext = crate::sniff::format_of(path)?;
     let is_openface = ext == "csv" && first_line(path)?.contains("pose_Tx");
+    if is_openface && first_line(path)?.split(',').any(|c| c.trim() == "person") {
+        return Err(Error::Unsupported {
+            path: path.to_path_buf(),
+            reason: "an OpenFace CSV with a `person` column: OpenFace names its people by `face_id`; give either a \
+                     pose table with a `person` column or OpenFace's own CSV"
+                .to_owned(),
+        });
+    }
     if options.axis == SightAxis::Gaze && !is_openface && options.gaze_file.is_none() {
         return Err(Error::Unsupported {
             path: path.to_path_buf(),
@@ -239,7 +250,7 @@ fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
             if header.contains("pose_Tx") {
                 openface::read_openface(path, options)?
             } else if header.contains("timestamp_ns") {
-                vec![pose_table::read_pose_csv(path, options)?]
+                pose_table::read_pose_csv(path, options)?
             } else {
                 return Err(Error::Unsupported {
                     path: path.to_path_buf(),
@@ -249,7 +260,7 @@ fn read_file(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
                 });
             }
         }
-        "jsonl" | "ndjson" => vec![pose_table::read_pose_jsonl(path, options)?],
+        "jsonl" | "ndjson" => pose_table::read_pose_jsonl(path, options)?,
         _ => {
             return Err(Error::Unsupported {
                 path: path.to_path_buf(),

@@ -142,6 +142,7 @@ pub(crate) fn read_openface(path: &Path, options: &PoseOptions) -> Result<Vec<Po
                 // with the camera's pose the frames are in its world (whatever its name is)
                 frame_id: options.camera_pose.is_none().then(|| "camera".to_owned()),
                 face_id,
+                person: None,
                 report: rep,
             }
         })

@@ -2,6 +2,10 @@
 //! with the same keys. Positions in metres, the orientation `[qx, qy, qz, qw]` of the head in
 //! the world; NaN (or an empty cell, as pandas writes a missing value) marks a frame without a
 //! pose.
+//!
+//! An optional `person` column (key) holds several people in one table
+//! (`timestamp_ns,person,x,y,z,qx,qy,qz,qw`): each person becomes a log of their own, in the
+//! order they first appear.
 
 use std::io::{BufRead, Write};
 use std::path::Path;
@@ -29,20 +33,49 @@ fn parse_time(text: &str) -> std::result::Result<u64, String> {
     text.parse::<u64>().map_err(|_| format!("timestamp_ns `{text}` is not a time (a whole number of nanoseconds)"))
 }
 
-fn finish(path: &Path, raw: Vec<RawFrame>, options: &PoseOptions, mut report: Report, kind: &str) -> PoseLog {
-    let axes = options.head_axes.unwrap_or(HeadAxes::Optical);
-    let poses = to_head_poses(raw, axes, &mut report);
-    PoseLog {
-        poses,
-        head_axes: axes,
-        source: format!("{kind} {}", path.display()),
-        frame_id: None,
-        face_id: None,
-        report,
+/// The frames of each person (one unnamed person for a table without a `person` column).
+#[derive(Default)]
+struct ByPerson {
+    people: Vec<(Option<String>, Vec<RawFrame>)>,
+}
+
+impl ByPerson {
+    fn push(&mut self, person: Option<&str>, frame: RawFrame) {
+        match self.people.iter_mut().find(|(p, _)| p.as_deref() == person) {
+            Some((_, frames)) => frames.push(frame),
+            None => self.people.push((person.map(str::to_owned), vec![frame])),
+        }
     }
 }
 
-pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
+fn finish(path: &Path, by_person: ByPerson, options: &PoseOptions, report: Report, kind: &str) -> Vec<PoseLog> {
+    let axes = options.head_axes.unwrap_or(HeadAxes::Optical);
+    let mut people = by_person.people;
+    if people.is_empty() {
+        people.push((None, Vec::new()));
+    }
+    people
+        .into_iter()
+        .map(|(person, raw)| {
+            let mut report = report.clone();
+            let poses = to_head_poses(raw, axes, &mut report);
+            PoseLog {
+                poses,
+                head_axes: axes,
+                source: match &person {
+                    Some(p) => format!("{kind} {}, person {p}", path.display()),
+                    None => format!("{kind} {}", path.display()),
+                },
+                frame_id: None,
+                face_id: None,
+                person,
+                report,
+            }
+        })
+        .collect()
+}
+
+pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
@@ -54,11 +87,27 @@ pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<PoseLo
             Error::parse(path, Place::Header, format!("missing column `{key}` (expected {POSE_CSV_HEADER})"))
         })?;
     }
-    let mut raw = Vec::new();
+    if headers.iter().any(|h| h == "face_id") {
+        return Err(Error::parse(
+            path,
+            Place::Header,
+            "a pose table with a `face_id` column: name each person in a `person` column instead (face_id belongs to \
+             OpenFace's CSV, which attn reads by its `pose_Tx` columns)",
+        ));
+    }
+    let person = headers.iter().position(|h| h == "person");
+    let mut raw = ByPerson::default();
     let mut report = Report::default();
     for (i, record) in reader.records().enumerate() {
         let line = i as u64 + 2;
         let parsed = record.map_err(|e| e.to_string()).and_then(|r| {
+            let who = match person {
+                Some(j) => match r.get(j).filter(|p| !p.is_empty()) {
+                    Some(p) => Some(p.to_owned()),
+                    None => return Err("the `person` cell is empty".to_owned()),
+                },
+                None => None,
+            };
             let t = parse_time(r.get(idx[0]).ok_or("missing `timestamp_ns`")?)?;
             let mut v = [0.0f64; 7];
             for (k, (&j, key)) in idx.iter().zip(KEYS).skip(1).enumerate() {
@@ -70,10 +119,10 @@ pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<PoseLo
                     text.parse().map_err(|_| format!("column `{key}`: `{text}` is not a number"))?
                 };
             }
-            Ok(frame(t, &v))
+            Ok((who, frame(t, &v)))
         });
         match parsed {
-            Ok(f) => raw.push(f),
+            Ok((who, f)) => raw.push(who.as_deref(), f),
             Err(msg) => report.skip("rows with a missing or non-numeric cell", || format!("line {line}: {msg}")),
         }
     }
@@ -83,6 +132,7 @@ pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<PoseLo
 #[derive(serde::Deserialize)]
 struct JsonFrame {
     timestamp_ns: u64,
+    person: Option<String>,
     x: Option<f64>,
     y: Option<f64>,
     z: Option<f64>,
@@ -92,9 +142,9 @@ struct JsonFrame {
     qw: Option<f64>,
 }
 
-pub(crate) fn read_pose_jsonl(path: &Path, options: &PoseOptions) -> Result<PoseLog> {
+pub(crate) fn read_pose_jsonl(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
-    let mut raw = Vec::new();
+    let mut raw = ByPerson::default();
     let mut report = Report::default();
     for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
         let line_no = i as u64 + 1;
@@ -107,7 +157,7 @@ pub(crate) fn read_pose_jsonl(path: &Path, options: &PoseOptions) -> Result<Pose
                 // null (or a missing key) marks a frame without a pose
                 let v = [j.x, j.y, j.z, j.qx, j.qy, j.qz, j.qw].map(|v| v.unwrap_or(f64::NAN));
                 let pose = v.iter().all(|c| c.is_finite()).then_some(([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]]));
-                raw.push(RawFrame { t_ns: j.timestamp_ns, pose });
+                raw.push(j.person.as_deref(), RawFrame { t_ns: j.timestamp_ns, pose });
             }
             Err(e) => report.skip("unparsable JSON lines", || format!("line {line_no}: {e}")),
         }
@@ -139,6 +189,34 @@ pub fn write_pose_csv(path: &Path, poses: &[HeadPose], axes: HeadAxes) -> Result
         }
     }
     out.write_all(lines.as_bytes()).and_then(|()| out.flush()).map_err(|e| Error::write(path, e))
+}
+
+/// The header of a pose CSV with several people.
+pub const PEOPLE_CSV_HEADER: &str = "timestamp_ns,person,x,y,z,qx,qy,qz,qw";
+
+/// Writes several people's frames as one pose CSV with a `person` column, in time order
+/// (orientation in the given source axes; no pose = NaN).
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_people_csv(path: &Path, people: &[(String, Vec<HeadPose>)], axes: HeadAxes) -> Result<()> {
+    let mut rows: Vec<(u64, usize, &HeadPose)> = people
+        .iter()
+        .enumerate()
+        .flat_map(|(i, (_, poses))| poses.iter().map(move |p| (p.timestamp_ns, i, p)))
+        .collect();
+    rows.sort_by_key(|r| (r.0, r.1));
+    let mut lines = format!("{PEOPLE_CSV_HEADER}\n");
+    for (t, i, p) in rows {
+        let name = &people[i].0;
+        match source_pose(p, axes) {
+            Some((x, q)) => {
+                lines += &format!("{t},{name},{},{},{},{},{},{},{}\n", x[0], x[1], x[2], q[0], q[1], q[2], q[3])
+            }
+            None => lines += &format!("{t},{name},NaN,NaN,NaN,NaN,NaN,NaN,NaN\n"),
+        }
+    }
+    std::fs::write(path, lines).map_err(|e| Error::write(path, e))
 }
 
 /// Writes frames as pose JSON lines (no pose = nulls).

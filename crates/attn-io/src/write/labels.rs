@@ -62,3 +62,46 @@ pub fn read_labels(path: &Path) -> Result<Vec<Label>> {
     }
     Ok(out)
 }
+
+/// Writes the labels of several people: `timestamp_ns,person,target,pose_valid`.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_person_labels(path: &Path, labels: &[(String, Label)]) -> Result<()> {
+    let err = |e: csv::Error| Error::write(path, std::io::Error::other(e));
+    let mut w = csv::Writer::from_path(path).map_err(err)?;
+    w.write_record(["timestamp_ns", "person", "target", "pose_valid"]).map_err(err)?;
+    for (p, l) in labels {
+        w.write_record([l.timestamp_ns.to_string(), p.clone(), l.target.clone(), u8::from(l.pose_valid).to_string()])
+            .map_err(err)?;
+    }
+    w.flush().map_err(|e| Error::write(path, e))
+}
+
+/// Labels per person: `(person, labels)`.
+pub type PersonLabels = Vec<(String, Vec<Label>)>;
+
+/// Reads labels with a `person` column, grouped by person in order of first appearance;
+/// `None` when the file has no `person` column.
+///
+/// # Errors
+/// As [`read_labels`].
+pub fn read_person_labels(path: &Path) -> Result<Option<PersonLabels>> {
+    let mut r = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| Error::read(path, std::io::Error::other(e)))?;
+    let headers = r.headers().map_err(|e| Error::parse(path, Place::Header, e.to_string()))?.clone();
+    let Some(person) = headers.iter().position(|h| h == "person") else { return Ok(None) };
+    let labels = read_labels(path)?;
+    let mut out: Vec<(String, Vec<Label>)> = Vec::new();
+    for (rec, label) in r.records().zip(labels) {
+        let rec = rec.map_err(|e| Error::parse(path, Place::Header, e.to_string()))?;
+        let who = rec.get(person).unwrap_or("").to_owned();
+        match out.iter_mut().find(|(p, _)| *p == who) {
+            Some((_, v)) => v.push(label),
+            None => out.push((who, vec![label])),
+        }
+    }
+    Ok(Some(out))
+}

@@ -28,25 +28,46 @@ fn cdr<T: serde::Serialize>(path: &Path, m: &T) -> Result<Vec<u8>> {
 /// # Errors
 /// [`Error::Write`].
 pub fn write_pose_stamped(path: &Path, topic: &str, frame_id: &str, poses: &[HeadPose], latency_ns: u64) -> Result<()> {
+    write_pose_stamped_topics(path, &[(topic.to_owned(), poses.to_vec())], frame_id, latency_ns)
+}
+
+/// Writes several people's poses as `geometry_msgs/msg/PoseStamped`, one topic each, in log-time
+/// order (as [`write_pose_stamped`] writes one).
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_pose_stamped_topics(
+    path: &Path,
+    topics: &[(String, Vec<HeadPose>)],
+    frame_id: &str,
+    latency_ns: u64,
+) -> Result<()> {
     let mut out = McapOut::create(path, "ros2")?;
-    let ch = out.channel_with_metadata(
-        topic,
-        "geometry_msgs/msg/PoseStamped",
-        "ros2msg",
-        ros2::schema_text::POSE_STAMPED.as_bytes(),
-        "cdr",
-        &qos(false),
-    )?;
-    for p in poses {
-        let Some((t, q)) = source_pose(p, HeadAxes::Rep103) else { continue };
-        let msg = ros2::PoseStamped {
-            header: ros2::Header { stamp: ros2::Time::from_nanos(p.timestamp_ns), frame_id: frame_id.to_owned() },
-            pose: ros2::Pose {
-                position: ros2::Vector3 { x: t[0], y: t[1], z: t[2] },
-                orientation: ros2::Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] },
-            },
-        };
-        out.write(ch, p.timestamp_ns + latency_ns, &cdr(path, &msg)?)?;
+    let mut messages: Vec<(u64, u16, Vec<u8>)> = Vec::new();
+    for (topic, poses) in topics {
+        let ch = out.channel_with_metadata(
+            topic,
+            "geometry_msgs/msg/PoseStamped",
+            "ros2msg",
+            ros2::schema_text::POSE_STAMPED.as_bytes(),
+            "cdr",
+            &qos(false),
+        )?;
+        for p in poses {
+            let Some((t, q)) = source_pose(p, HeadAxes::Rep103) else { continue };
+            let msg = ros2::PoseStamped {
+                header: ros2::Header { stamp: ros2::Time::from_nanos(p.timestamp_ns), frame_id: frame_id.to_owned() },
+                pose: ros2::Pose {
+                    position: ros2::Vector3 { x: t[0], y: t[1], z: t[2] },
+                    orientation: ros2::Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] },
+                },
+            };
+            messages.push((p.timestamp_ns + latency_ns, ch, cdr(path, &msg)?));
+        }
+    }
+    messages.sort_by_key(|m| (m.0, m.1));
+    for (t, ch, data) in messages {
+        out.write(ch, t, &data)?;
     }
     out.finish()
 }
