@@ -46,8 +46,8 @@ fn configs() -> Vec<Config> {
     out
 }
 
-/// κ over a draw's labelled frames.
-fn kappa(s: &MeetingScenario, params: &MeetingParams) -> f64 {
+/// κ and accuracy over a draw's labelled frames.
+fn kappa(s: &MeetingScenario, params: &MeetingParams) -> (f64, f64) {
     let people: Vec<Person> = s.people.iter().map(|p| Person::new(p.name.clone(), p.poses.clone())).collect();
     let r = track_meeting(&people, &s.targets, params).unwrap();
     let mut pairs: Vec<(String, String)> = Vec::new();
@@ -61,7 +61,8 @@ fn kappa(s: &MeetingScenario, params: &MeetingParams) -> f64 {
             pairs.push((truth.map_or("none".to_owned(), |j| s.names[j].clone()), predicted.to_owned()));
         }
     }
-    Confusion::from_pairs(&[], pairs.iter().map(|(a, b)| (a.as_str(), b.as_str()))).kappa()
+    let c = Confusion::from_pairs(&[], pairs.iter().map(|(a, b)| (a.as_str(), b.as_str())));
+    (c.kappa(), c.accuracy())
 }
 
 fn summarise(k: &[f64]) -> (f64, f64) {
@@ -81,15 +82,18 @@ fn main() {
     let draws = |seeds: std::ops::RangeInclusive<u64>| -> Vec<MeetingScenario> {
         seeds.into_par_iter().map(|s| simulate_meeting(s, minutes, 1_700_000_000_000_000_000)).collect()
     };
-    let score =
-        |draws: &[MeetingScenario], c: &Config| -> Vec<f64> { draws.par_iter().map(|s| kappa(s, &c.params)).collect() };
+    let score = |draws: &[MeetingScenario], c: &Config| -> Vec<(f64, f64)> {
+        draws.par_iter().map(|s| kappa(s, &c.params)).collect()
+    };
+    let kappas = |v: &[(f64, f64)]| v.iter().map(|x| x.0).collect::<Vec<_>>();
+    let accuracy = |v: &[(f64, f64)]| v.iter().map(|x| x.1).sum::<f64>() / v.len() as f64;
 
     let selection = draws(1..=select);
     println!("## Selection (meeting seeds 1–{select}, {minutes} min)\n");
     println!("| configuration | mean κ | worst decile κ | objective |\n|---|---|---|---|");
     let mut best: Option<(f64, Config)> = None;
     for c in &configs {
-        let (mean, worst) = summarise(&score(&selection, c));
+        let (mean, worst) = summarise(&kappas(&score(&selection, c)));
         println!("| {} | {mean:.3} | {worst:.3} | {:.3} |", c.name, mean + worst);
         if best.as_ref().is_none_or(|b| mean + worst > b.0) {
             best = Some((mean + worst, c.clone()));
@@ -100,7 +104,7 @@ fn main() {
 
     let held = draws(1001..=1000 + report);
     println!("## Held out (meeting seeds 1001–{}, {minutes} min)\n", 1000 + report);
-    println!("| configuration | mean κ | worst decile κ |\n|---|---|---|");
+    println!("| configuration | mean κ | worst decile κ | mean accuracy |\n|---|---|---|---|");
     let defaults = Config { name: "**defaults**".into(), params: MeetingParams::default() };
     let mut shown = vec![defaults, chosen];
     for c in &configs {
@@ -110,7 +114,8 @@ fn main() {
         shown.push(c.clone());
     }
     for c in &shown {
-        let (mean, worst) = summarise(&score(&held, c));
-        println!("| {} | {mean:.3} | {worst:.3} |", c.name);
+        let scores = score(&held, c);
+        let (mean, worst) = summarise(&kappas(&scores));
+        println!("| {} | {mean:.3} | {worst:.3} | {:.3} |", c.name, accuracy(&scores));
     }
 }

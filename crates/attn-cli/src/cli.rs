@@ -186,11 +186,13 @@ pub struct MeetingArgs {
     /// Add this many seconds (may be negative) to every frame's time.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = crate::options::parse_offset)]
     pub time_offset: Option<i64>,
-    /// How each person's focus is found: `model` (the head's pan as a fitted share of the turn
-    /// to each target, which moves with the people; `none` for looks elsewhere), `gmm` (the
-    /// paper's: a GMM over pan, one component per target, matched by order) or `cone` (the
-    /// target nearest the predicted pan within --cone-deg).
-    #[arg(long, value_enum, default_value_t = MeetingMethodArg::Model)]
+    /// How each person's focus is found. All fit, per person and without labels, the head's pan
+    /// as a share of the turn to each target (which moves with the people): `cone` takes the
+    /// target whose predicted pan is nearest the head's, within --cone-deg; `model` the
+    /// posterior of that mixture, with `none` for looks elsewhere; `gmm` is the paper's, a GMM
+    /// over pan with one component per target, matched by order (docs/evaluation.md compares
+    /// them).
+    #[arg(long, value_enum, default_value_t = MeetingMethodArg::Cone)]
     pub method: MeetingMethodArg,
     /// Use the head's tilt beside its pan.
     #[arg(long)]

@@ -38,10 +38,10 @@ fn help_teaches_every_command() {
     let o = attn(&["--help"]);
     assert_eq!(o.status.code(), Some(0));
     let help = text(&o.stdout);
-    for c in ["demo", "run", "map", "fit", "track", "inspect", "simulate", "eval"] {
+    for c in ["demo", "run", "map", "fit", "track", "meeting", "inspect", "simulate", "eval"] {
         assert!(help.contains(c), "{help}");
     }
-    for c in ["run", "map", "fit", "track", "render", "inspect", "simulate", "eval", "demo"] {
+    for c in ["run", "map", "fit", "track", "meeting", "render", "inspect", "simulate", "eval", "demo"] {
         let o = attn(&[c, "--help"]);
         assert!(o.status.success());
         assert!(text(&o.stdout).contains("Example"), "{c} --help has examples");

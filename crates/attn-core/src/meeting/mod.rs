@@ -78,11 +78,11 @@ impl Person {
 #[serde(rename_all = "lowercase")]
 pub enum MeetingMethod {
     /// The undershoot mixture: components tied to the targets' moving directions.
-    #[default]
     Model,
     /// The paper's free GMM over pan (and tilt), matched by order.
     Gmm,
-    /// The nearest predicted head direction within a cone.
+    /// The nearest predicted head direction within a cone (the default).
+    #[default]
     Cone,
 }
 
@@ -114,12 +114,14 @@ pub struct MeetingParams {
 }
 
 impl MeetingParams {
-    /// The default method, chosen by evaluation (docs/evaluation.md, "Meetings").
-    pub const DEFAULT_METHOD: MeetingMethod = MeetingMethod::Model;
+    /// The default method, chosen by evaluation (docs/evaluation.md, "Meetings"): on the
+    /// selection draws the cone (with the fitted undershoot) and the mixture tie within 0.01 κ,
+    /// the paper's GMM trails by 0.08 in mean κ and 0.13 in the worst decile.
+    pub const DEFAULT_METHOD: MeetingMethod = MeetingMethod::Cone;
     /// The default cone half-angle, degrees.
     pub const DEFAULT_CONE_DEG: f64 = 15.0;
-    /// The default HMM dwell, seconds.
-    pub const DEFAULT_DWELL_S: f64 = 0.5;
+    /// The default HMM dwell, seconds (chosen with the method).
+    pub const DEFAULT_DWELL_S: f64 = 0.25;
 
     /// Checks the parameters.
     ///
