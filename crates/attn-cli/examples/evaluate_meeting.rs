@@ -31,15 +31,20 @@ fn configs() -> Vec<Config> {
     let mut out = Vec::new();
     for method in [MeetingMethod::Model, MeetingMethod::Gmm, MeetingMethod::Cone] {
         for tilt in [false, true] {
-            for dwell in [None, Some(0.25), Some(0.5), Some(1.0)] {
-                let hmm = dwell.map(|d| HmmParams { dwell: d, max_evidence: 1.0 });
-                let name = format!(
-                    "`--method {}{}{}`",
-                    method.name(),
-                    if tilt { " --tilt" } else { "" },
-                    dwell.map_or(" --hmm false".to_owned(), |d| format!(" --dwell {d}"))
-                );
-                out.push(Config { name, params: MeetingParams { method, tilt, hmm, ..MeetingParams::default() } });
+            for settle in [0.0, 60.0] {
+                for dwell in [None, Some(0.25), Some(0.5)] {
+                    let hmm = dwell.map(|d| HmmParams { dwell: d, max_evidence: 1.0 });
+                    let name = format!(
+                        "`--method {}{}{}{}`",
+                        method.name(),
+                        if tilt { " --tilt" } else { "" },
+                        if settle > 0.0 { format!(" --settle-speed-deg-s {settle}") } else { String::new() },
+                        dwell.map_or(" --hmm false".to_owned(), |d| format!(" --dwell {d}"))
+                    );
+                    let params =
+                        MeetingParams { method, tilt, hmm, settle_speed_deg_s: settle, ..MeetingParams::default() };
+                    out.push(Config { name, params });
+                }
             }
         }
     }
@@ -108,7 +113,11 @@ fn main() {
     let defaults = Config { name: "**defaults**".into(), params: MeetingParams::default() };
     let mut shown = vec![defaults, chosen];
     for c in &configs {
-        if c.params.tilt || c.params.hmm.is_some_and(|h| h.dwell != 0.5) {
+        // each method bare (no tilt, head-turn rule or HMM), and with all three
+        let bare = !c.params.tilt && c.params.settle_speed_deg_s == 0.0 && c.params.hmm.is_none();
+        let full = c.params.tilt && c.params.settle_speed_deg_s > 0.0 && c.params.hmm.is_some_and(|h| h.dwell == 0.25);
+        let turn = !c.params.tilt && c.params.settle_speed_deg_s > 0.0 && c.params.hmm.is_some_and(|h| h.dwell == 0.25);
+        if !(bare || full || turn) {
             continue;
         }
         shown.push(c.clone());

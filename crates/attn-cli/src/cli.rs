@@ -162,7 +162,9 @@ pub struct MeetingArgs {
     /// repeat for each person [default: every pose topic of the file].
     #[arg(long, value_name = "TOPIC")]
     pub topic: Vec<String>,
-    /// MCAP: a person and their pose topic, `NAME=TOPIC`; repeat for each person.
+    /// A person and their source, `NAME=TOPIC` for an MCAP; for a pose table or an OpenFace CSV
+    /// a new name for one of its people, `NAME=PERSON` (`ana=face_0` or `ana=0` for OpenFace's
+    /// face 0). Repeat for each person.
     #[arg(long, value_name = "NAME=TOPIC", value_parser = parse_named)]
     pub person: Vec<(String, String)>,
     /// MCAP: a TF frame that is a person's head, `FRAME` or `NAME=FRAME`; repeat for each person.
@@ -186,16 +188,17 @@ pub struct MeetingArgs {
     /// Add this many seconds (may be negative) to every frame's time.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = crate::options::parse_offset)]
     pub time_offset: Option<i64>,
-    /// How each person's focus is found. All fit, per person and without labels, the head's pan
-    /// as a share of the turn to each target (which moves with the people): `cone` takes the
-    /// target whose predicted pan is nearest the head's, within --cone-deg; `model` the
-    /// posterior of that mixture, with `none` for looks elsewhere; `gmm` is the paper's, a GMM
-    /// over pan with one component per target, matched by order (docs/evaluation.md compares
-    /// them).
-    #[arg(long, value_enum, default_value_t = MeetingMethodArg::Cone)]
+    /// How each person's focus is found. `model` and `cone` fit, per person and without labels,
+    /// the head's pan as a share of the turn to each target (which moves with the people):
+    /// `model` takes the posterior of that mixture, with `none` for looks elsewhere; `cone` the
+    /// target whose predicted pan is nearest the head's, within --cone-deg; `gmm` is the
+    /// paper's, a GMM over pan with one component per target, matched by order
+    /// (docs/evaluation.md compares them).
+    #[arg(long, value_enum, default_value_t = MeetingMethodArg::Model)]
     pub method: MeetingMethodArg,
-    /// Use the head's tilt beside its pan.
-    #[arg(long)]
+    /// Use the head's tilt beside its pan (`--method model`: a look at nobody, such as at the
+    /// table or notes, tilts the head down).
+    #[arg(long, value_name = "BOOL", default_value_t = attn_core::meeting::MeetingParams::DEFAULT_TILT, action = clap::ArgAction::Set)]
     pub tilt: bool,
     /// Smooth each person's focus with the sticky HMM.
     #[arg(long, value_name = "BOOL", default_value_t = true, action = clap::ArgAction::Set)]
@@ -206,6 +209,10 @@ pub struct MeetingArgs {
     /// --method cone: the cone's half-angle about the predicted head pan, degrees.
     #[arg(long, value_name = "DEG", default_value_t = attn_core::meeting::MeetingParams::DEFAULT_CONE_DEG, value_parser = positive)]
     pub cone_deg: f64,
+    /// A frame taken while the head turns faster than this (degrees per second) is tracked from
+    /// the pose where the turn ends, within 0.6 s: the eyes land before the head does; 0 is off.
+    #[arg(long, value_name = "DEG_PER_S", default_value_t = attn_core::meeting::MeetingParams::DEFAULT_SETTLE_SPEED_DEG_S, value_parser = non_negative)]
+    pub settle_speed_deg_s: f64,
     /// The period of the common timeline, seconds [default: the median interval of the logs].
     #[arg(long, value_name = "SECONDS", value_parser = positive)]
     pub period: Option<f64>,
@@ -238,7 +245,15 @@ impl From<MeetingMethodArg> for attn_core::meeting::MeetingMethod {
 fn parse_named(text: &str) -> std::result::Result<(String, String), String> {
     match text.split_once('=') {
         Some((name, value)) if !name.is_empty() && !value.is_empty() => Ok((name.to_owned(), value.to_owned())),
-        _ => Err(format!("`{text}`: expected NAME=TOPIC, such as ana=/ana/head_pose")),
+        _ => Err(format!("`{text}`: expected NAME=TOPIC (or NAME=PERSON), such as ana=/ana/head_pose or ana=face_0")),
+    }
+}
+
+/// A finite number ≥ 0.
+fn non_negative(text: &str) -> std::result::Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("`{text}`: expected a number of 0 or more")),
     }
 }
 

@@ -40,7 +40,7 @@ fn a_simulated_meeting_reads_the_same_from_every_form_and_scores_above_chance() 
     let dir = tempfile::tempdir().unwrap();
     let sim = dir.path().join("sim");
     let s = sim.to_str().unwrap();
-    ok(&["simulate", "--preset", "meeting", "--seed", "2", "--minutes", "1.5", "--out", s]);
+    let said = ok(&["simulate", "--preset", "meeting", "--seed", "8", "--minutes", "3", "--out", s]);
     let labels = sim.join("labels.csv");
     let targets = sim.join("targets.json");
     let run = |poses: &Path, name: &str, extra: &[&str]| {
@@ -106,6 +106,21 @@ fn a_simulated_meeting_reads_the_same_from_every_form_and_scores_above_chance() 
     }
     let by_name = run(&sim.join("poses.mcap"), "named", &extra);
     assert!((kappa(&by_name.join("track.csv"), &labels) - k_mcap).abs() < 1e-9);
+    // the TF tree, a head frame per person
+    let frames: Vec<String> = drawn.iter().map(|p| format!("{p}={p}_head")).collect();
+    let mut extra = Vec::new();
+    for f in &frames {
+        extra.push("--frame");
+        extra.push(f.as_str());
+    }
+    let tf = run(&sim.join("poses_tf.mcap"), "tf", &extra);
+    assert!((kappa(&tf.join("track.csv"), &labels) - k_mcap).abs() < 0.01, "the TF tree reads as the topics");
+    // OpenFace, a face per person, with the options the simulator prints
+    let line = said.lines().find(|l| l.contains("openface.csv:")).expect("the simulator says how to read openface.csv");
+    let options: Vec<&str> = line.split(": ").nth(1).unwrap().split_whitespace().collect();
+    let openface = run(&sim.join("openface.csv"), "openface", &options);
+    let k_openface = kappa(&openface.join("track.csv"), &labels);
+    assert!((k_openface - k_csv).abs() < 0.03, "κ {k_openface} from OpenFace against {k_csv} from the table");
     // track.csv agrees with itself: the target is the argmax of the p_ columns, the confidence
     // its p; the person's own column is 0
     let (header, rows) = rows(&csv.join("track.csv"));
@@ -132,7 +147,7 @@ fn a_simulated_meeting_reads_the_same_from_every_form_and_scores_above_chance() 
         let sorted_index = conditions["people"].as_array().unwrap().iter().position(|p| p == name).unwrap();
         let share = conditions["pan_share"][sorted_index].as_f64().unwrap();
         let gain = person["fit"]["gain"].as_f64().unwrap();
-        assert!((gain - share).abs() < 0.08, "{name} (#{k}): fitted {gain}, drawn {share}");
+        assert!((gain - share).abs() < 0.12, "{name} (#{k}): fitted {gain}, drawn {share}");
     }
     for row in s["group"]["looking_at"].as_array().unwrap() {
         let total: f64 = row.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).sum();

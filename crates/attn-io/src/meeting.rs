@@ -161,7 +161,7 @@ pub fn read_people(
             let options = PoseOptions { frame: Some(frame.clone()), topic: None, ..request.pose_options.clone() };
             add(read_poses(&request.poses, &options)?, name.as_deref(), frame.trim_start_matches('/'));
         }
-    } else if !request.topics.is_empty() {
+    } else if !request.topics.is_empty() && is_log(&request.poses) {
         for (name, topic) in &request.topics {
             let options = PoseOptions { topic: Some(topic.clone()), ..request.pose_options.clone() };
             add(read_poses(&request.poses, &options)?, name.as_deref(), &topic_person(topic));
@@ -177,6 +177,34 @@ pub fn read_people(
             }
             Err(e) => return Err(e),
             Ok(read) => add(read, None, "person"),
+        }
+        // a table's or OpenFace's people renamed: `--person ana=face_0` (or `ana=0`, or the
+        // `person` column's value)
+        if !request.topics.is_empty() {
+            let found: Vec<String> = logs.iter().map(|(n, _)| n.clone()).collect();
+            for (name, source) in &request.topics {
+                let Some(name) = name else {
+                    return Err(Error::Unsupported {
+                        path: request.poses.clone(),
+                        reason: format!(
+                            "--topic {source}: this file has no topics (it holds the people {}); name a person with \
+                             --person NAME=PERSON",
+                            found.join(", ")
+                        ),
+                    });
+                };
+                let face = format!("face_{source}");
+                let Some(log) = logs.iter_mut().find(|(n, _)| n == source || *n == face) else {
+                    return Err(Error::Unsupported {
+                        path: request.poses.clone(),
+                        reason: format!(
+                            "--person {name}={source}: no such person; the file holds {}",
+                            found.join(", ")
+                        ),
+                    });
+                };
+                log.0.clone_from(name);
+            }
         }
     }
     let mut report = Report::default();
@@ -195,6 +223,12 @@ pub fn read_people(
         people.push(Person::new(name, log.poses));
     }
     Ok((people, sources, report))
+}
+
+/// Whether the poses are a log with topics (an MCAP, a rosbag2 bag or folder).
+fn is_log(path: &Path) -> bool {
+    path.is_dir()
+        || crate::sniff::format_of(path).is_ok_and(|f| matches!(f.as_str(), "mcap" | "mcap.zst" | "mcap.lz4" | "db3"))
 }
 
 /// A person's name from a topic: its first segment that is not a generic pose word

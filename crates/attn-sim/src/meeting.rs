@@ -3,13 +3,14 @@
 //!
 //! Each seed draws its conditions ([`MeetingConditions`]) from ranges that vary what the
 //! meeting-mode methods assume (DESIGN §6, issue 13):
-//! - 3–5 people seated on a circle of 0.8–1.5 m radius; on half the seeds one of them walks
+//! - 2–6 people seated on a circle of 0.8–1.5 m radius; on half the seeds one of them walks
 //!   round the table for part of the session, and on half of them one leaves for 10 s;
-//! - per person, the head's share of a gaze shift in pan 0.4–1.0 (one person of each meeting
-//!   at 0.4–0.6, about half-way) and in tilt 0.1–0.6, the head landing 0–4° off its aim at each
-//!   fixation;
-//! - tracker noise of 1–5° in pan and 3–10° in tilt (tilt nearly useless), a clock at 20–25 Hz
-//!   with irregular intervals;
+//! - per person, the head's share of a gaze shift in pan 0.5–0.9 (one person of each meeting
+//!   at 0.45–0.55, about half-way) and in tilt 0.1–0.6, the head landing 0–4° off its aim at
+//!   each fixation;
+//! - tracker noise of 1–5° in pan and 3–10° in tilt (tilt nearly useless), white plus a slow
+//!   drift; a clock at 20–25 Hz with irregular intervals; a panoramic camera at the table's
+//!   centre loses a face turned more than 45–70° (drawn per meeting) away from it (no pose);
 //! - fixations of 0.4–20 s: the listeners mostly on the speaker (who changes every 3–15 s),
 //!   some long stretches on one target, some on the table in front (`none`); a static robot
 //!   or screen on half the seeds.
@@ -52,6 +53,9 @@ pub struct MeetingConditions {
     pub absent: Option<(String, f64)>,
     /// The static target, if any.
     pub static_target: Option<String>,
+    /// A face turned further than this from the camera (degrees) has no pose.
+    #[serde(default)]
+    pub camera_limit_deg: f64,
 }
 
 /// One simulated person.
@@ -59,7 +63,8 @@ pub struct MeetingConditions {
 pub struct MeetingPerson {
     /// The name.
     pub name: String,
-    /// The measured head poses on the person's own clock (no rows while absent).
+    /// The measured head poses on the person's own clock (no rows while absent; "no pose"
+    /// while the face is turned away from the camera).
     pub poses: Vec<HeadPose>,
     /// The true focus at each pose: an index into [`MeetingScenario::names`], or `None`.
     pub focus: Vec<Option<usize>>,
@@ -76,6 +81,9 @@ pub struct MeetingScenario {
     pub targets: Vec<NamedTarget>,
     /// What was drawn.
     pub conditions: MeetingConditions,
+    /// The panoramic camera at the table's centre (`T_world_camera`, optical axes, looking along
+    /// world +x), for the OpenFace form.
+    pub camera: Iso3,
 }
 
 impl MeetingScenario {
@@ -100,7 +108,7 @@ impl MeetingScenario {
 /// (radians), and for `none` the direction looked in (pan about the rest, tilt).
 type Planned = (f64, Option<usize>, f64, f64, (f64, f64));
 
-const NAMES: [&str; 5] = ["ana", "ben", "chloe", "dev", "emma"];
+const NAMES: [&str; 6] = ["ana", "ben", "chloe", "dev", "emma", "femi"];
 const EYE_HEIGHT: f64 = 1.2;
 
 /// Where a person is at time `t`: seated at their seat, or the walker on the walk.
@@ -130,7 +138,7 @@ fn angles(d: &Vector3<f64>) -> (f64, f64) {
 /// Draws and renders one meeting of `minutes`.
 pub fn simulate_meeting(seed: u64, minutes: f64, start_ns: u64) -> MeetingScenario {
     let mut rng = Pcg64::seed_from_u64(seed ^ 0x006d_6565_7469_6e67);
-    let n = rng.random_range(3..=5usize);
+    let n = rng.random_range(2..=6usize);
     let duration = minutes * 60.0;
     let half_way = rng.random_range(0..n);
     let conditions = MeetingConditions {
@@ -138,7 +146,7 @@ pub fn simulate_meeting(seed: u64, minutes: f64, start_ns: u64) -> MeetingScenar
         people: NAMES[..n].iter().map(|s| (*s).to_owned()).collect(),
         radius_m: rng.random_range(0.8..1.5),
         pan_share: (0..n)
-            .map(|p| if p == half_way { rng.random_range(0.4..0.6) } else { rng.random_range(0.4..1.0) })
+            .map(|p| if p == half_way { rng.random_range(0.45..0.55) } else { rng.random_range(0.5..0.9) })
             .collect(),
         tilt_share: (0..n).map(|_| rng.random_range(0.1..0.6)).collect(),
         landing_sd_deg: (0..n).map(|_| rng.random_range(0.0..4.0)).collect(),
@@ -153,7 +161,19 @@ pub fn simulate_meeting(seed: u64, minutes: f64, start_ns: u64) -> MeetingScenar
             .random_bool(0.5)
             .then(|| (NAMES[rng.random_range(0..n)].to_owned(), rng.random_range(0.2..0.8) * duration)),
         static_target: rng.random_bool(0.5).then(|| if rng.random_bool(0.5) { "robot" } else { "screen" }.to_owned()),
+        camera_limit_deg: rng.random_range(45.0..70.0),
     };
+    let camera_at = Vector3::new(0.0, 0.0, 0.9);
+    // optical axes: z forward = world +x, x right = world −y, y down = world −z
+    let camera_rotation = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+        0.0, 0.0, 1.0, //
+        -1.0, 0.0, 0.0, //
+        0.0, -1.0, 0.0,
+    ));
+    let camera = Iso3::from_parts(
+        nalgebra::Translation3::from(camera_at.cast::<f32>()),
+        nalgebra::UnitQuaternion::from_rotation_matrix(&camera_rotation.cast::<f32>()),
+    );
     // seats evenly round the table, jittered; the static target at the table's edge between
     // two seats
     let seats: Vec<f64> =
@@ -265,10 +285,15 @@ pub fn simulate_meeting(seed: u64, minutes: f64, start_ns: u64) -> MeetingScenar
                 .as_ref()
                 .is_some_and(|(who, at)| *who == conditions.people[p] && t >= *at && t < at + 10.0);
             if !absent {
-                let here = position(&conditions, &seats, p, t).cast::<f32>();
-                let iso = Iso3::from_parts(nalgebra::Translation3::from(here), head_rotation(mp, mt, 0.0));
+                let here = position(&conditions, &seats, p, t);
+                let iso =
+                    Iso3::from_parts(nalgebra::Translation3::from(here.cast::<f32>()), head_rotation(mp, mt, 0.0));
                 let t_ns = start_ns + (t * 1e9).round() as u64;
-                poses.push(HeadPose::new(t_ns, iso));
+                // the camera sees a face turned less than its limit away from it
+                let sight = (iso.rotation * Vector3::z()).cast::<f64>();
+                let to_camera = (camera_at - here).normalize();
+                let seen = sight.dot(&to_camera) >= conditions.camera_limit_deg.to_radians().cos();
+                poses.push(if seen { HeadPose::new(t_ns, iso) } else { HeadPose::no_pose(t_ns) });
                 // a person looks only at those present
                 let present = |j: usize| {
                     j >= n
@@ -283,7 +308,7 @@ pub fn simulate_meeting(seed: u64, minutes: f64, start_ns: u64) -> MeetingScenar
         }
         people.push(MeetingPerson { name: conditions.people[p].clone(), poses, focus });
     }
-    MeetingScenario { names, people, targets, conditions }
+    MeetingScenario { names, people, targets, conditions, camera }
 }
 
 #[cfg(test)]
@@ -296,9 +321,9 @@ mod tests {
         let b = simulate_meeting(7, 0.5, 0);
         assert_eq!(a, b);
         let c = &a.conditions;
-        assert!((3..=5).contains(&c.people.len()));
-        assert!(c.pan_share.iter().all(|g| (0.4..=1.0).contains(g)));
-        assert!(c.pan_share.iter().any(|g| *g < 0.6), "one person turns about half-way");
+        assert!((2..=6).contains(&c.people.len()));
+        assert!(c.pan_share.iter().all(|g| (0.45..=0.9).contains(g)));
+        assert!(c.pan_share.iter().any(|g| (0.45..=0.55).contains(g)), "one person turns about half-way");
         for p in &a.people {
             assert!(p.poses.windows(2).all(|w| {
                 let dt = w[1].timestamp_ns - w[0].timestamp_ns;
@@ -313,7 +338,10 @@ mod tests {
     fn the_head_points_part_of_the_way_to_the_focus() {
         // averaged over a person's frames on a target, the head's pan lies between the rest
         // direction (the table's centre) and the target, at about the drawn share
-        let s = (1..).map(|seed| simulate_meeting(seed, 2.0, 0)).find(|s| s.conditions.walker.is_none()).unwrap();
+        let s = (1..)
+            .map(|seed| simulate_meeting(seed, 2.0, 0))
+            .find(|s| s.conditions.walker.is_none() && s.conditions.people.len() >= 4)
+            .unwrap();
         let c = &s.conditions;
         let p = 0;
         let person = &s.people[p];
@@ -326,8 +354,12 @@ mod tests {
             let here = iso.translation.vector.cast::<f64>();
             let sight = (iso.rotation * Vector3::z()).cast::<f64>();
             let rest = angles(&(Vector3::new(0.0, 0.0, EYE_HEIGHT) - here)).0;
-            let other = &s.people[*j].poses[0].world_from_head.unwrap().translation.vector.cast::<f64>();
+            let Some(other) = s.people[*j].poses.iter().find_map(|q| q.world_from_head) else { continue };
+            let other = other.translation.vector.cast::<f64>();
             let a = wrap_pi(angles(&(other - here)).0 - rest);
+            if a.abs() < 10f64.to_radians() {
+                continue;
+            }
             let h = wrap_pi(angles(&sight).0 - rest);
             num += h * a;
             den += a * a;

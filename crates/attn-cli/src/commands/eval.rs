@@ -69,6 +69,19 @@ fn run_meeting(args: &EvalArgs, labels: &[(String, Vec<attn_core::eval::Label>)]
             args.track.display()
         );
     };
+    let in_track: Vec<&str> = track.iter().map(|(p, _)| p.as_str()).collect();
+    let missing: Vec<&str> = labels.iter().map(|(p, _)| p.as_str()).filter(|p| !in_track.contains(p)).collect();
+    if missing.len() == labels.len() {
+        anyhow::bail!(
+            "none of the labels' people ({}) is in the track, which has {}: name them alike (attn meeting --person \
+             NAME=SOURCE)",
+            missing.join(", "),
+            in_track.join(", ")
+        );
+    }
+    if !missing.is_empty() {
+        log::warn!("the track has no rows for {}: their labels are scored as misses", missing.join(", "));
+    }
     let e = attn_core::eval::score_meeting(labels, &track, args.skip_seconds);
     if e.frames == 0 {
         anyhow::bail!("no labelled frame to score after skipping {} s", args.skip_seconds);

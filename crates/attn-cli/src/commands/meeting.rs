@@ -53,6 +53,7 @@ pub fn request(args: &MeetingArgs) -> Result<MeetingRequest> {
             hmm: args.hmm.then_some(HmmParams { dwell: args.dwell, max_evidence: 1.0 }),
             cone_deg: args.cone_deg,
             period_s: args.period,
+            settle_speed_deg_s: args.settle_speed_deg_s,
         },
     })
 }

@@ -50,10 +50,13 @@ pub fn write_scenario(dir: &Path, s: &Scenario, tf: bool, openface: bool) -> Res
     Ok(pose_file)
 }
 
-/// Writes a simulated meeting into `dir`: poses.csv (a pose table with a `person` column),
-/// poses.mcap (a PoseStamped topic per person, `/<name>/head_pose`), targets.json (the static
-/// target; empty without one), labels.csv (`timestamp_ns,person,target,pose_valid`) and
-/// conditions.json.
+/// Writes a simulated meeting into `dir` in the four forms `attn meeting` reads: poses.csv (a
+/// pose table with a `person` column, optical head axes), poses.mcap (a PoseStamped topic per
+/// person, `/<name>/head_pose`), poses_tf.mcap (a TF tree with a head frame per person,
+/// `world → <name>_head`), openface.csv (one `face_id` per person, in the order of
+/// conditions.json, seen by the camera of camera.json; its clock starts at 0 with the first
+/// frame); targets.json (the static target; empty without one), labels.csv
+/// (`timestamp_ns,person,target,pose_valid`) and conditions.json.
 pub fn write_meeting(dir: &Path, s: &attn_sim::meeting::MeetingScenario) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let people: Vec<(String, Vec<attn_core::HeadPose>)> =
@@ -62,6 +65,14 @@ pub fn write_meeting(dir: &Path, s: &attn_sim::meeting::MeetingScenario) -> Resu
     let topics: Vec<(String, Vec<attn_core::HeadPose>)> =
         people.iter().map(|(n, p)| (format!("/{n}/head_pose"), p.clone())).collect();
     attn_io::write::write_pose_stamped_topics(&dir.join("poses.mcap"), &topics, "world", 5_000_000)?;
+    let heads: Vec<(String, Vec<attn_core::HeadPose>)> =
+        people.iter().map(|(n, p)| (format!("{n}_head"), p.clone())).collect();
+    attn_io::write::write_tf_heads(&dir.join("poses_tf.mcap"), "world", &heads)?;
+    let faces: Vec<(u32, Vec<attn_core::HeadPose>)> =
+        people.iter().enumerate().map(|(i, (_, p))| (i as u32, p.clone())).collect();
+    let cam: nalgebra::Isometry3<f64> = nalgebra::convert(s.camera);
+    attn_io::write::write_openface_faces(&dir.join("openface.csv"), &faces, &cam)?;
+    attn_io::targets::write_camera_pose(&dir.join("camera.json"), &cam)?;
     attn_io::targets::write_targets(
         &dir.join("targets.json"),
         &attn_io::targets::Targets { frame_id: "world".into(), targets: s.targets.clone() },
@@ -87,13 +98,29 @@ fn run_meeting(args: &SimulateArgs) -> Result<Outcome> {
         s.people.iter().map(|p| p.poses.len()).sum::<usize>(),
         took.as_secs_f64() * 1e3
     )?;
-    writeln!(out, "wrote poses.csv, poses.mcap, targets.json, labels.csv, conditions.json in {}", args.out.display())?;
+    writeln!(
+        out,
+        "wrote poses.csv, poses.mcap, poses_tf.mcap, openface.csv, camera.json, targets.json, labels.csv, conditions.json \
+         in {}",
+        args.out.display()
+    )?;
     writeln!(
         out,
         "track it with: attn meeting --poses {} --targets {} --out {}",
         args.out.join("poses.csv").display(),
         args.out.join("targets.json").display(),
         args.out.join("out").display()
+    )?;
+    // the OpenFace CSV's clock starts at 0: its offset onto the labels' clock, exact
+    let t0 = s.people.iter().filter_map(|p| p.poses.first()).map(|p| p.timestamp_ns).min().unwrap_or(0);
+    let names: Vec<String> = s.conditions.people.iter().enumerate().map(|(i, n)| format!("--person {n}={i}")).collect();
+    writeln!(
+        out,
+        "or from openface.csv: --camera-pose {} --time-offset {}.{:09} {}",
+        args.out.join("camera.json").display(),
+        t0 / 1_000_000_000,
+        t0 % 1_000_000_000,
+        names.join(" ")
     )?;
     Ok(Outcome::Success)
 }

@@ -1,7 +1,7 @@
 //! The common timeline: every person's pose at the same instants.
 
 use crate::fov::HeadPose;
-use crate::math::Iso3;
+use crate::math::{Iso3, Vec3};
 use crate::meeting::{MeetingError, Person};
 
 /// Every person's pose at the times of one regular timeline.
@@ -14,7 +14,16 @@ pub struct Timeline {
     /// `poses[person][frame]`: the pose at that time, or `None` (no sample near enough, or the
     /// tracker gave none).
     pub poses: Vec<Vec<Option<Iso3>>>,
+    /// `positions[person][frame]`: where the person's head is as a target for the others: the
+    /// pose's position, or across a gap of at most [`TARGET_GAP_S`] between two poses (a face
+    /// the tracker lost for a moment, turned away from the camera) the positions either side
+    /// interpolated; `None` beyond (the person has left).
+    pub positions: Vec<Vec<Option<Vec3>>>,
 }
+
+/// A person stays a target for the others across a gap in their poses of at most this many
+/// seconds.
+pub const TARGET_GAP_S: f64 = 5.0;
 
 /// A pose is interpolated between two samples at most this many times the person's median
 /// interval apart (the gap tolerance of [`AttentionLedger`](crate::AttentionLedger)); a longer
@@ -70,7 +79,7 @@ pub fn align(people: &[Person], period_s: Option<f64>) -> Result<Timeline, Meeti
     }
     let frames = frames as usize;
     let times: Vec<u64> = (0..frames as u64).map(|k| first + k * period_ns).collect();
-    let poses = people
+    let poses: Vec<Vec<Option<Iso3>>> = people
         .iter()
         .zip(&intervals)
         .map(|(person, interval)| {
@@ -78,7 +87,32 @@ pub fn align(people: &[Person], period_s: Option<f64>) -> Result<Timeline, Meeti
             times.iter().map(|&t| pose_at(&person.poses, t, gap, period_ns)).collect()
         })
         .collect();
-    Ok(Timeline { times, period_ns, poses })
+    let positions = poses.iter().map(|p: &Vec<Option<Iso3>>| positions_across_gaps(p, period_ns)).collect();
+    Ok(Timeline { times, period_ns, poses, positions })
+}
+
+/// A person's positions on the timeline, gaps of at most [`TARGET_GAP_S`] bridged.
+fn positions_across_gaps(poses: &[Option<Iso3>], period_ns: u64) -> Vec<Option<Vec3>> {
+    let mut out: Vec<Option<Vec3>> = poses.iter().map(|p| p.map(|iso| iso.translation.vector)).collect();
+    let max_gap = (TARGET_GAP_S * 1e9 / period_ns as f64) as usize;
+    let mut last: Option<usize> = None;
+    for f in 0..out.len() {
+        if out[f].is_none() {
+            continue;
+        }
+        if let Some(l) = last
+            && f - l > 1
+            && f - l - 1 <= max_gap
+            && let (Some(a), Some(b)) = (out[l], out[f])
+        {
+            for g in l + 1..f {
+                let s = (g - l) as f32 / (f - l) as f32;
+                out[g] = Some(a + (b - a) * s);
+            }
+        }
+        last = Some(f);
+    }
+    out
 }
 
 /// A person's pose at `t`: the sample at `t`, the interpolation of the samples either side

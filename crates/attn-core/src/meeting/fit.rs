@@ -14,6 +14,8 @@ const MIN_GAIN: f64 = 0.3;
 /// least [`MIN_NONE_RANGE_DEG`] wide.
 const NONE_MARGIN_DEG: f64 = 10.0;
 const MIN_NONE_RANGE_DEG: f64 = 40.0;
+/// With tilt, the smallest tilt scatter of `none`, degrees.
+const MIN_NONE_TILT_SD_DEG: f64 = 3.0;
 /// EM iterations (at most) and the starting gains of [`MeetingMethod::Model`].
 const EM_ITERATIONS: usize = 60;
 const START_GAINS: [f64; 4] = [0.4, 0.6, 0.8, 1.0];
@@ -58,6 +60,12 @@ pub struct PersonFit {
     pub tilt_offset_deg: f64,
     /// See `tilt_gain`.
     pub tilt_sd_deg: f64,
+    /// With tilt: the mean and scatter of the head's tilt when looking at nobody, degrees.
+    #[serde(default)]
+    pub none_tilt_deg: f64,
+    /// See `none_tilt_deg`.
+    #[serde(default)]
+    pub none_tilt_sd_deg: f64,
     /// Prior of each target (as [`MeetingResult::names`](crate::meeting::MeetingResult::names);
     /// 0 for the person themself), then of `none`.
     pub priors: Vec<f64>,
@@ -69,6 +77,7 @@ pub struct PersonFit {
 
 /// A frame's data in the person's own angles: the head's pan (about the mean pan) and tilt,
 /// and each target's (`None`: absent or the person).
+#[derive(Clone, Copy)]
 struct Frame<'a> {
     pan: f64,
     tilt: f64,
@@ -84,6 +93,8 @@ struct Linear {
     tilt_gain: f64,
     tilt_offset: f64,
     tilt_sd: f64,
+    none_tilt: f64,
+    none_tilt_sd: f64,
 }
 
 const LN_SQRT_2PI: f64 = 0.918_938_533_204_672_7;
@@ -104,7 +115,8 @@ struct Data<'a> {
     frames: Vec<(usize, Frame<'a>)>,
     mean_pan: f64,
     names: usize,
-    /// ln of the `none` density (uniform over pan, and tilt with tilt).
+    /// ln of the `none` density in pan (uniform over the person's range of pans); with tilt, a
+    /// fitted Gaussian in tilt multiplies it (people look down at the table, at notes).
     ln_none: f64,
     tilt: bool,
 }
@@ -121,10 +133,7 @@ impl<'a> Data<'a> {
             let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
             ((hi - lo) + 2.0 * NONE_MARGIN_DEG.to_radians()).max(MIN_NONE_RANGE_DEG.to_radians())
         };
-        let mut ln_none = -range(&mut frames.iter().map(|f| f.1.pan)).ln();
-        if tilt {
-            ln_none -= range(&mut frames.iter().map(|f| f.1.tilt)).ln();
-        }
+        let ln_none = -range(&mut frames.iter().map(|f| f.1.pan)).ln();
         Data { frames, mean_pan, names, ln_none, tilt }
     }
 
@@ -161,6 +170,8 @@ pub(crate) fn fit_person(
         tilt_gain: 1.0,
         tilt_offset_deg: 0.0,
         tilt_sd_deg: MAX_SD_DEG,
+        none_tilt_deg: 0.0,
+        none_tilt_sd_deg: MAX_SD_DEG,
         priors: vec![0.0; names + 1],
         components: vec![None; names],
         log_likelihood: f64::NAN,
@@ -183,6 +194,8 @@ fn linear_of(fit: &PersonFit) -> Linear {
         tilt_gain: fit.tilt_gain,
         tilt_offset: fit.tilt_offset_deg.to_radians(),
         tilt_sd: fit.tilt_sd_deg.to_radians(),
+        none_tilt: fit.none_tilt_deg.to_radians(),
+        none_tilt_sd: fit.none_tilt_sd_deg.to_radians(),
     }
 }
 
@@ -205,8 +218,9 @@ fn weighted_line(sums: &[f64; 6], lo: f64, old: (f64, f64)) -> (f64, f64, f64) {
     (gain, offset, sd)
 }
 
-/// [`MeetingMethod::Model`]: EM over the priors, the line `pan = c + g · a` (and the tilt's)
-/// and the scatter, from several starting gains; the best likelihood wins.
+/// [`MeetingMethod::Model`]: EM over the priors, the line `pan = c + g · a` and the scatter,
+/// from several starting gains on pan alone (the best likelihood wins: pan identifies the
+/// share); then, with tilt, EM from that fit with the tilt's line and `none`'s tilt added.
 fn fit_linear(data: &Data<'_>, fit: &mut PersonFit) {
     let n = data.names;
     // the mean azimuth of the targets in front, for the starting offsets
@@ -222,73 +236,99 @@ fn fit_linear(data: &Data<'_>, fit: &mut PersonFit) {
         }
     }
     let mean_a = if count > 0 { sum / count as f64 } else { 0.0 };
+    let mean_tilt = data.frames.iter().map(|f| f.1.tilt).sum::<f64>() / data.frames.len().max(1) as f64;
+    let pan_only = Data { frames: data.frames.clone(), tilt: false, ..*data };
     let mut best: Option<(f64, Linear, Vec<f64>)> = None;
-    let mut w = vec![0.0; n + 1];
     for g0 in START_GAINS {
-        let mut m = Linear {
+        let m = Linear {
             gain: g0,
             offset: -g0 * mean_a,
             sd: 8f64.to_radians(),
             tilt_gain: 0.5,
             tilt_offset: 0.0,
             tilt_sd: 15f64.to_radians(),
+            none_tilt: mean_tilt - 10f64.to_radians(),
+            none_tilt_sd: 10f64.to_radians(),
         };
         let mut priors = vec![0.9 / n as f64; n + 1];
         priors[n] = 0.1;
-        let mut ll = f64::NEG_INFINITY;
-        for _ in 0..EM_ITERATIONS {
-            let (mut pan, mut tilt) = ([0.0f64; 6], [0.0f64; 6]);
-            let mut mass = vec![0.0; n + 1];
-            let mut total = 0.0;
-            for (_, f) in &data.frames {
-                let lse = responsibilities(data, &m, &priors, f, &mut w);
-                total += lse;
-                for j in 0..=n {
-                    mass[j] += w[j];
-                }
-                for (j, &wj) in w.iter().enumerate().take(n) {
-                    if wj <= 0.0 {
-                        continue;
-                    }
-                    let Some((a, e)) = data.target(f, j) else { continue };
-                    for (s, x, y) in [(&mut pan, a, f.pan), (&mut tilt, e, f.tilt)] {
-                        s[0] += wj;
-                        s[1] += wj * x;
-                        s[2] += wj * x * x;
-                        s[3] += wj * y;
-                        s[4] += wj * x * y;
-                        s[5] += wj * y * y;
-                    }
-                }
-            }
-            (m.gain, m.offset, m.sd) = weighted_line(&pan, MIN_GAIN, (m.gain, m.offset));
-            if data.tilt {
-                (m.tilt_gain, m.tilt_offset, m.tilt_sd) = weighted_line(&tilt, 0.0, (m.tilt_gain, m.tilt_offset));
-            }
-            let frames = data.frames.len() as f64;
-            for (p, q) in priors.iter_mut().zip(&mass) {
-                *p = (q / frames).max(1e-6);
-            }
-            let done = (total - ll).abs() < 1e-7 * frames;
-            ll = total;
-            if done {
-                break;
-            }
-        }
-        if best.as_ref().is_none_or(|b| ll > b.0) {
-            best = Some((ll, m, priors));
+        let found = em_linear(&pan_only, m, priors);
+        if best.as_ref().is_none_or(|b| found.0 > b.0) {
+            best = Some(found);
         }
     }
-    let Some((ll, m, priors)) = best else { return };
+    let Some(mut best) = best else { return };
+    if data.tilt {
+        best = em_linear(data, best.1, best.2);
+    }
+    let (ll, m, priors) = best;
     fit.gain = m.gain;
     fit.offset_deg = m.offset.to_degrees();
     fit.sd_deg = m.sd.to_degrees();
     fit.tilt_gain = m.tilt_gain;
     fit.tilt_offset_deg = m.tilt_offset.to_degrees();
     fit.tilt_sd_deg = m.tilt_sd.to_degrees();
+    fit.none_tilt_deg = m.none_tilt.to_degrees();
+    fit.none_tilt_sd_deg = m.none_tilt_sd.to_degrees();
     let total: f64 = priors.iter().sum();
     fit.priors = priors.iter().map(|p| p / total).collect();
     fit.log_likelihood = ll / data.frames.len() as f64;
+}
+
+/// EM of the linear model from `m` and `priors`; returns the log-likelihood, the model and the
+/// priors.
+fn em_linear(data: &Data<'_>, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, Vec<f64>) {
+    let n = data.names;
+    let mut w = vec![0.0; n + 1];
+    let mut ll = f64::NEG_INFINITY;
+    for _ in 0..EM_ITERATIONS {
+        let (mut pan, mut tilt) = ([0.0f64; 6], [0.0f64; 6]);
+        let mut none_tilt = [0.0f64; 3];
+        let mut mass = vec![0.0; n + 1];
+        let mut total = 0.0;
+        for (_, f) in &data.frames {
+            total += responsibilities(data, &m, &priors, f, &mut w);
+            for j in 0..=n {
+                mass[j] += w[j];
+            }
+            none_tilt[0] += w[n];
+            none_tilt[1] += w[n] * f.tilt;
+            none_tilt[2] += w[n] * f.tilt * f.tilt;
+            for (j, &wj) in w.iter().enumerate().take(n) {
+                if wj <= 0.0 {
+                    continue;
+                }
+                let Some((a, e)) = data.target(f, j) else { continue };
+                for (s, x, y) in [(&mut pan, a, f.pan), (&mut tilt, e, f.tilt)] {
+                    s[0] += wj;
+                    s[1] += wj * x;
+                    s[2] += wj * x * x;
+                    s[3] += wj * y;
+                    s[4] += wj * x * y;
+                    s[5] += wj * y * y;
+                }
+            }
+        }
+        (m.gain, m.offset, m.sd) = weighted_line(&pan, MIN_GAIN, (m.gain, m.offset));
+        if data.tilt {
+            (m.tilt_gain, m.tilt_offset, m.tilt_sd) = weighted_line(&tilt, 0.0, (m.tilt_gain, m.tilt_offset));
+            if none_tilt[0] > 1e-9 {
+                m.none_tilt = none_tilt[1] / none_tilt[0];
+                let var = (none_tilt[2] / none_tilt[0] - m.none_tilt * m.none_tilt).max(0.0);
+                m.none_tilt_sd = var.sqrt().clamp(MIN_NONE_TILT_SD_DEG.to_radians(), MAX_SD_DEG.to_radians());
+            }
+        }
+        let frames = data.frames.len() as f64;
+        for (p, q) in priors.iter_mut().zip(&mass) {
+            *p = (q / frames).max(1e-6);
+        }
+        let done = (total - ll).abs() < 1e-7 * frames;
+        ll = total;
+        if done {
+            break;
+        }
+    }
+    (ll, m, priors)
 }
 
 /// The responsibilities of the targets present and `none` for one frame under the linear
@@ -304,6 +344,9 @@ fn responsibilities(data: &Data<'_>, m: &Linear, priors: &[f64], f: &Frame<'_>, 
         best = best.max(w[j]);
     }
     w[n] = priors[n].ln() + data.ln_none;
+    if data.tilt {
+        w[n] += ln_normal(f.tilt, m.none_tilt, m.none_tilt_sd);
+    }
     best = best.max(w[n]);
     let mut sum = 0.0;
     for v in w.iter_mut() {

@@ -52,7 +52,7 @@ use crate::fov::HeadPose;
 use crate::tracker::{AttentionLedger, HmmParams, LedgerSummary, TrackFrame};
 use crate::{FrameStatus, NamedTarget};
 
-pub use align::{MAX_FRAMES, Timeline, align};
+pub use align::{MAX_FRAMES, TARGET_GAP_S, Timeline, align};
 pub use fit::PersonFit;
 pub use group::{GroupSummary, MutualGaze, group_summary};
 
@@ -77,12 +77,12 @@ impl Person {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MeetingMethod {
-    /// The undershoot mixture: components tied to the targets' moving directions.
+    /// The undershoot mixture: components tied to the targets' moving directions (the default).
+    #[default]
     Model,
     /// The paper's free GMM over pan (and tilt), matched by order.
     Gmm,
-    /// The nearest predicted head direction within a cone (the default).
-    #[default]
+    /// The nearest predicted head direction within a cone.
     Cone,
 }
 
@@ -111,15 +111,27 @@ pub struct MeetingParams {
     /// The frame period of the common timeline, seconds (default: the median interval of the
     /// people's logs).
     pub period_s: Option<f64>,
+    /// A frame taken while the head turns faster than this (degrees per second) is tracked
+    /// from the pose where the turn ends, within 0.6 s: the eyes land before the head
+    /// ([`settle_poses`](crate::settle_poses)); 0 turns it off.
+    #[serde(default)]
+    pub settle_speed_deg_s: f64,
 }
 
 impl MeetingParams {
-    /// The default method, chosen by evaluation (docs/evaluation.md, "Meetings"): on the
-    /// selection draws the cone (with the fitted undershoot) and the mixture tie within 0.01 κ,
-    /// the paper's GMM trails by 0.08 in mean κ and 0.13 in the worst decile.
-    pub const DEFAULT_METHOD: MeetingMethod = MeetingMethod::Cone;
+    /// The default method, chosen by evaluation (docs/evaluation.md, "Meetings"), with tilt,
+    /// the head-turn rule and the HMM: the undershoot mixture; the cone with the same fit
+    /// scores within 0.01 κ of it, the paper's GMM 0.09 lower in mean κ.
+    pub const DEFAULT_METHOD: MeetingMethod = MeetingMethod::Model;
+    /// Whether tilt is used by default (chosen with the method).
+    pub const DEFAULT_TILT: bool = true;
     /// The default cone half-angle, degrees.
     pub const DEFAULT_CONE_DEG: f64 = 15.0;
+    /// The default head-turn speed above which a frame is tracked from the end of the turn,
+    /// degrees per second (0: off).
+    pub const DEFAULT_SETTLE_SPEED_DEG_S: f64 = 60.0;
+    /// How far ahead a turn's end is looked for, seconds.
+    pub const SETTLE_MAX_S: f64 = 0.6;
     /// The default HMM dwell, seconds (chosen with the method).
     pub const DEFAULT_DWELL_S: f64 = 0.25;
 
@@ -138,6 +150,13 @@ impl MeetingParams {
         if let Some(p) = self.period_s {
             crate::error::check_positive("period_s", p)?;
         }
+        if !(self.settle_speed_deg_s.is_finite() && self.settle_speed_deg_s >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "settle_speed_deg_s",
+                value: self.settle_speed_deg_s,
+                expected: "finite and ≥ 0",
+            });
+        }
         if let Some(h) = &self.hmm {
             crate::error::check_positive("hmm.dwell", h.dwell)?;
             crate::error::check_positive("hmm.max_evidence", h.max_evidence)?;
@@ -150,10 +169,11 @@ impl Default for MeetingParams {
     fn default() -> Self {
         MeetingParams {
             method: MeetingParams::DEFAULT_METHOD,
-            tilt: false,
+            tilt: MeetingParams::DEFAULT_TILT,
             hmm: Some(HmmParams { dwell: MeetingParams::DEFAULT_DWELL_S, max_evidence: 1.0 }),
             cone_deg: MeetingParams::DEFAULT_CONE_DEG,
             period_s: None,
+            settle_speed_deg_s: MeetingParams::DEFAULT_SETTLE_SPEED_DEG_S,
         }
     }
 }
@@ -273,6 +293,19 @@ pub fn track_meeting(
             return Err(MeetingError::DuplicateName(n.clone()));
         }
     }
+    let settled: Vec<Person>;
+    let people = if params.settle_speed_deg_s > 0.0 {
+        settled = people
+            .iter()
+            .map(|p| {
+                let poses = crate::settle_poses(&p.poses, 0.0, params.settle_speed_deg_s, MeetingParams::SETTLE_MAX_S)?;
+                Ok(Person { name: p.name.clone(), poses })
+            })
+            .collect::<Result<_, Error>>()?;
+        &settled[..]
+    } else {
+        people
+    };
     let timeline = align(people, params.period_s)?;
     let up = world_up(&timeline);
     let basis = Basis::new(up);
@@ -294,8 +327,8 @@ pub fn track_meeting(
             head.push(Some(basis.angles(&sight)));
             let mut row: Seen = Vec::with_capacity(names.len());
             for q in 0..people.len() {
-                row.push(match (&timeline.poses[q][f], q == p) {
-                    (Some(other), false) => basis.direction_angles(&(other.translation.vector.cast::<f64>() - eye)),
+                row.push(match (&timeline.positions[q][f], q == p) {
+                    (Some(other), false) => basis.direction_angles(&(other.cast::<f64>() - eye)),
                     _ => None,
                 });
             }

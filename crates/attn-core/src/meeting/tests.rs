@@ -45,7 +45,7 @@ fn three_people() -> Vec<Person> {
 }
 
 fn params(method: MeetingMethod) -> MeetingParams {
-    MeetingParams { method, hmm: None, ..MeetingParams::default() }
+    MeetingParams { method, hmm: None, tilt: false, settle_speed_deg_s: 0.0, ..MeetingParams::default() }
 }
 
 #[test]
@@ -186,6 +186,21 @@ fn a_person_who_leaves_for_ten_seconds_is_no_pose_and_nobodys_focus_meanwhile() 
 }
 
 #[test]
+fn a_face_the_tracker_loses_for_two_seconds_is_still_looked_at() {
+    // Bob's tracker fails from 1 s to 3 s (his face turned from the camera): no pose for him,
+    // but Ann, looking at him throughout, still looks at him
+    let mut people = three_people();
+    for p in people[1].poses.iter_mut().filter(|p| (1_000 * MS..3_000 * MS).contains(&p.timestamp_ns)) {
+        p.world_from_head = None;
+    }
+    let result = track_meeting(&people, &[], &params(MeetingMethod::Model)).unwrap();
+    let (ann, bob) = (&result.people[0], &result.people[1]);
+    let lost: Vec<usize> = (0..bob.frames.len()).filter(|&f| bob.frames[f].status == FrameStatus::NoPose).collect();
+    assert_eq!(lost.len(), 40);
+    assert!(lost.iter().all(|&f| ann.frames[f].target == Some(1)), "Ann keeps looking at Bob");
+}
+
+#[test]
 fn clocks_are_aligned_by_interpolation_within_the_gap_limit() {
     // Ann at 20 Hz, Bob at 20 Hz shifted by 25 ms and moving at 1 m/s along y
     let ann =
@@ -245,4 +260,41 @@ fn a_static_target_is_a_focus_beside_the_people() {
     assert_eq!(result.names, ["ann", "bob", "robot"]);
     let ann = &result.people[0];
     assert!(ann.frames[100..].iter().all(|f| f.target == Some(2)));
+}
+
+#[test]
+fn with_tilt_a_look_down_at_the_table_is_nobody() {
+    // Ann faces Bob across the table; every other second she looks down at her notes in the
+    // same direction (head 25° down): pan alone cannot tell the two, tilt can
+    let ann = Vector3::new(0.0f32, 0.0, 1.2);
+    let bob = Vector3::new(2.0f32, 0.0, 1.2);
+    let down = |k: u64| (k / 20) % 2 == 1;
+    let ann_poses = (0..400u64)
+        .map(|k| {
+            let scatter = if k % 2 == 0 { 1.0f32 } else { -1.0 }.to_radians();
+            let tilt = if down(k) { -25f32.to_radians() } else { 0.0 } + scatter;
+            let d = Vector3::new(tilt.cos(), 0.0, tilt.sin());
+            HeadPose::new(k * 50 * MS, look_at(ann, ann + d, Vector3::z()).unwrap())
+        })
+        .collect();
+    let people = vec![
+        Person::new("ann", ann_poses),
+        Person::new("bob", (0..400).map(|k| HeadPose::new(k * 50 * MS, head_towards(bob, 180.0, ann, 1.0))).collect()),
+    ];
+    let share_of_down_as_none = |tilt: bool| {
+        let r = track_meeting(&people, &[], &MeetingParams { tilt, ..params(MeetingMethod::Model) }).unwrap();
+        let frames = &r.people[0].frames;
+        let (mut none, mut total) = (0, 0);
+        for (k, f) in frames.iter().enumerate() {
+            if down(k as u64) {
+                total += 1;
+                none += usize::from(f.target.is_none());
+            } else {
+                assert_eq!(f.target, Some(1), "frame {k}: level, at Bob");
+            }
+        }
+        none as f64 / total as f64
+    };
+    assert!(share_of_down_as_none(true) > 0.95, "{}", share_of_down_as_none(true));
+    assert!(share_of_down_as_none(false) < 0.05, "pan alone sees Bob: {}", share_of_down_as_none(false));
 }

@@ -13,8 +13,10 @@ mod viz;
 pub use labels::{PersonLabels, read_labels, read_person_labels, write_labels, write_person_labels};
 pub use mcap_out::McapOut;
 pub use meeting_viz::write_meeting_viz;
-pub use openface::write_openface_csv;
-pub use poses_mcap::{write_pose_in_frame, write_pose_stamped, write_pose_stamped_topics, write_tf_chain};
+pub use openface::{write_openface_csv, write_openface_faces};
+pub use poses_mcap::{
+    write_pose_in_frame, write_pose_stamped, write_pose_stamped_topics, write_tf_chain, write_tf_heads,
+};
 pub use summary::{
     DataLoss, FrameCounts, ModelSummary, PosesSummary, ProtocolConfig, RunConfig, RunSummary, SceneSummary, Times,
     Transitions, write_json,

@@ -16,15 +16,37 @@ use crate::error::{Error, Result};
 /// # Errors
 /// [`Error::Write`].
 pub fn write_openface_csv(path: &Path, poses: &[HeadPose], world_from_camera: &Isometry3<f64>) -> Result<()> {
+    write_openface_faces(path, &[(0, poses.to_vec())], world_from_camera)
+}
+
+/// Writes several faces as one OpenFace CSV (one row per face and frame, `face_id` as given), in
+/// time order; `timestamp` counts from the first frame of any face (OpenFace's video clock).
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_openface_faces(
+    path: &Path,
+    faces: &[(u32, Vec<HeadPose>)],
+    world_from_camera: &Isometry3<f64>,
+) -> Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| Error::write(path, e))?);
     let mut text = String::from(
         "frame, face_id, timestamp, confidence, success, pose_Tx, pose_Ty, pose_Tz, pose_Rx, pose_Ry, pose_Rz\n",
     );
     let cam_from_world = world_from_camera.inverse();
     let to_source: UnitQuaternion<f64> = nalgebra::convert(HeadAxes::OpenFace.source_from_head().inverse());
-    let t0 = poses.first().map_or(0, |p| p.timestamp_ns);
-    for (i, p) in poses.iter().enumerate() {
-        let t = (p.timestamp_ns - t0) as f64 * 1e-9;
+    let mut rows: Vec<(u64, u32, &HeadPose)> =
+        faces.iter().flat_map(|(id, poses)| poses.iter().map(move |p| (p.timestamp_ns, *id, p))).collect();
+    rows.sort_by_key(|r| (r.0, r.1));
+    let t0 = rows.first().map_or(0, |r| r.0);
+    let mut frame = 0u64;
+    let mut last = None;
+    for (ns, id, p) in rows {
+        if last != Some(ns) {
+            frame += 1;
+            last = Some(ns);
+        }
+        let t = (ns - t0) as f64 * 1e-9;
         match p.world_from_head {
             Some(iso) => {
                 let iso: Isometry3<f64> = nalgebra::convert(iso);
@@ -37,14 +59,11 @@ pub fn write_openface_csv(path: &Path, poses: &[HeadPose], world_from_camera: &I
                 let c = (-m[(0, 1)]).atan2(m[(0, 0)]);
                 let tr = head.translation.vector * 1000.0;
                 text += &format!(
-                    "{}, 0, {t:.6}, 0.98, 1, {:.3}, {:.3}, {:.3}, {a:.6}, {b:.6}, {c:.6}\n",
-                    i + 1,
-                    tr.x,
-                    tr.y,
-                    tr.z
+                    "{frame}, {id}, {t:.6}, 0.98, 1, {:.3}, {:.3}, {:.3}, {a:.6}, {b:.6}, {c:.6}\n",
+                    tr.x, tr.y, tr.z
                 );
             }
-            None => text += &format!("{}, 0, {t:.6}, 0.00, 0, 0, 0, 0, 0, 0, 0\n", i + 1),
+            None => text += &format!("{frame}, {id}, {t:.6}, 0.00, 0, 0, 0, 0, 0, 0, 0\n"),
         }
     }
     out.write_all(text.as_bytes()).and_then(|()| out.flush()).map_err(|e| Error::write(path, e))

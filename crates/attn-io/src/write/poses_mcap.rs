@@ -86,6 +86,37 @@ fn qos(latched: bool) -> std::collections::BTreeMap<String, String> {
     std::collections::BTreeMap::from([("offered_qos_profiles".to_owned(), profile)])
 }
 
+/// Writes several heads on `/tf`, each an edge `world → <frame>` (REP 103 axes), in time order:
+/// a TF tree with a head frame per person.
+///
+/// # Errors
+/// [`Error::Write`].
+pub fn write_tf_heads(path: &Path, world: &str, heads: &[(String, Vec<HeadPose>)]) -> Result<()> {
+    let mut out = McapOut::create(path, "ros2")?;
+    let schema = ros2::schema_text::TF_MESSAGE.as_bytes();
+    let tf = out.channel_with_metadata("/tf", "tf2_msgs/msg/TFMessage", "ros2msg", schema, "cdr", &qos(false))?;
+    let mut messages: Vec<(u64, Vec<u8>)> = Vec::new();
+    for (frame, poses) in heads {
+        for p in poses {
+            let Some((t, q)) = source_pose(p, HeadAxes::Rep103) else { continue };
+            let edge = ros2::TransformStamped {
+                header: ros2::Header { stamp: ros2::Time::from_nanos(p.timestamp_ns), frame_id: world.to_owned() },
+                child_frame_id: frame.clone(),
+                transform: ros2::Transform {
+                    translation: ros2::Vector3 { x: t[0], y: t[1], z: t[2] },
+                    rotation: ros2::Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] },
+                },
+            };
+            messages.push((p.timestamp_ns, cdr(path, &ros2::TfMessage { transforms: vec![edge] })?));
+        }
+    }
+    messages.sort_by_key(|m| m.0);
+    for (t, data) in messages {
+        out.write(tf, t, &data)?;
+    }
+    out.finish()
+}
+
 /// Writes the head poses as a TF chain `world → base → head`: `/tf_static` holds `base` fixed
 /// at the origin of `world`, and `/tf` the moving edge `base → head` (REP 103 axes).
 ///
