@@ -259,7 +259,25 @@ fn fit_linear(data: &Data<'_>, fit: &mut PersonFit) {
     }
     let Some(mut best) = best else { return };
     if data.tilt {
-        best = em_linear(data, best.1, best.2);
+        // the tilt started from two clusters of the head's tilts (2-means): the upper one the
+        // targets' line, the lower one `none` (looks down at the table or notes, which pan
+        // alone gives to the target in that direction)
+        let tilts: Vec<f64> = data.frames.iter().map(|f| f.1.tilt).collect();
+        let (upper, lower) = two_means(&tilts);
+        let mut m = best.1;
+        m.tilt_gain = 0.0;
+        m.tilt_offset = upper.0;
+        m.tilt_sd = upper.1.max(MIN_SD_DEG.to_radians());
+        m.none_tilt = lower.0;
+        m.none_tilt_sd = lower.1.max(MIN_NONE_TILT_SD_DEG.to_radians());
+        let mut priors = best.2.clone();
+        let none = lower.2.clamp(0.05, 0.5);
+        priors[n] = none;
+        let rest: f64 = priors[..n].iter().sum();
+        for p in &mut priors[..n] {
+            *p *= (1.0 - none) / rest.max(1e-12);
+        }
+        best = em_linear(data, m, priors);
     }
     let (ll, m, priors) = best;
     fit.gain = m.gain;
@@ -273,6 +291,40 @@ fn fit_linear(data: &Data<'_>, fit: &mut PersonFit) {
     let total: f64 = priors.iter().sum();
     fit.priors = priors.iter().map(|p| p / total).collect();
     fit.log_likelihood = ll / data.frames.len() as f64;
+}
+
+/// 2-means of values: the upper and the lower cluster's (mean, standard deviation, share).
+fn two_means(x: &[f64]) -> ((f64, f64, f64), (f64, f64, f64)) {
+    let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let (mut c_lo, mut c_hi) = (lo, hi);
+    for _ in 0..50 {
+        let split = 0.5 * (c_lo + c_hi);
+        let (mut s_lo, mut n_lo, mut s_hi, mut n_hi) = (0.0, 0usize, 0.0, 0usize);
+        for &v in x {
+            if v < split {
+                s_lo += v;
+                n_lo += 1;
+            } else {
+                s_hi += v;
+                n_hi += 1;
+            }
+        }
+        let (a, b) = (if n_lo > 0 { s_lo / n_lo as f64 } else { c_lo }, if n_hi > 0 { s_hi / n_hi as f64 } else { c_hi });
+        let moved = (a - c_lo).abs() + (b - c_hi).abs();
+        (c_lo, c_hi) = (a, b);
+        if moved < 1e-12 {
+            break;
+        }
+    }
+    let split = 0.5 * (c_lo + c_hi);
+    let stats = |keep: &dyn Fn(f64) -> bool| {
+        let v: Vec<f64> = x.iter().copied().filter(|&v| keep(v)).collect();
+        let n = v.len().max(1) as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let sd = (v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / n).sqrt();
+        (mean, sd, v.len() as f64 / x.len().max(1) as f64)
+    };
+    (stats(&|v| v >= split), stats(&|v| v < split))
 }
 
 /// EM of the linear model from `m` and `priors`; returns the log-likelihood, the model and the
