@@ -78,10 +78,11 @@ pub struct PersonFit {
 /// A frame's data in the person's own angles: the head's pan (about the mean pan) and tilt,
 /// and each target's (`None`: absent or the person).
 #[derive(Clone, Copy)]
-struct Frame<'a> {
+struct Frame {
     pan: f64,
     tilt: f64,
-    seen: &'a Seen,
+    /// The frame's row of [`Data::seen`].
+    row: usize,
 }
 
 /// The part of the fit the posterior needs, as radians.
@@ -111,8 +112,10 @@ fn circular_mean(pans: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// Everything the fit and the posterior share.
-struct Data<'a> {
-    frames: Vec<(usize, Frame<'a>)>,
+struct Data {
+    frames: Vec<(usize, Frame)>,
+    /// `seen[row * names + j]`: target j's azimuth about the mean pan and its elevation.
+    seen: Vec<Option<(f64, f64)>>,
     mean_pan: f64,
     names: usize,
     /// ln of the `none` density in pan (uniform over the person's range of pans); with tilt, a
@@ -121,36 +124,60 @@ struct Data<'a> {
     tilt: bool,
 }
 
-impl<'a> Data<'a> {
-    fn new(head: &[Option<(f64, f64)>], seen: &'a [Seen], names: usize, tilt: bool) -> Self {
+impl Data {
+    /// The frames with a pose, every `step`-th of them.
+    fn new(head: &[Option<(f64, f64)>], seen: &[Seen], names: usize, tilt: bool, step: usize) -> Self {
         let mean_pan = circular_mean(head.iter().flatten().map(|h| h.0));
-        let frames: Vec<(usize, Frame<'a>)> = head
+        let mut rows = Vec::new();
+        let frames: Vec<(usize, Frame)> = head
             .iter()
             .enumerate()
-            .filter_map(|(f, h)| h.map(|(pan, tilt)| (f, Frame { pan: wrap_pi(pan - mean_pan), tilt, seen: &seen[f] })))
+            .filter_map(|(f, h)| h.map(|h| (f, h)))
+            .step_by(step.max(1))
+            .enumerate()
+            .map(|(row, (f, (pan, tilt)))| {
+                rows.extend((0..names).map(|j| {
+                    seen[f].get(j).copied().flatten().map(|(a, e)| (wrap_pi(a - mean_pan), e))
+                }));
+                (f, Frame { pan: wrap_pi(pan - mean_pan), tilt, row })
+            })
             .collect();
         let range = |v: &mut dyn Iterator<Item = f64>| {
             let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
             ((hi - lo) + 2.0 * NONE_MARGIN_DEG.to_radians()).max(MIN_NONE_RANGE_DEG.to_radians())
         };
         let ln_none = -range(&mut frames.iter().map(|f| f.1.pan)).ln();
-        Data { frames, mean_pan, names, ln_none, tilt }
+        Data { frames, seen: rows, mean_pan, names, ln_none, tilt }
     }
 
     /// A target's azimuth about the mean pan, and its elevation, as this person sees it.
-    fn target(&self, frame: &Frame<'_>, j: usize) -> Option<(f64, f64)> {
-        frame.seen.get(j).copied().flatten().map(|(a, e)| (wrap_pi(a - self.mean_pan), e))
-    }
-
-    /// ln p(head | focus j) under the linear model.
-    fn ln_linear(&self, m: &Linear, frame: &Frame<'_>, a: f64, e: f64) -> f64 {
-        let mut l = ln_normal(frame.pan, m.offset + m.gain * a, m.sd);
-        if self.tilt {
-            l += ln_normal(frame.tilt, m.tilt_offset + m.tilt_gain * e, m.tilt_sd);
-        }
-        l
+    fn target(&self, frame: &Frame, j: usize) -> Option<(f64, f64)> {
+        self.seen[frame.row * self.names + j]
     }
 }
+
+/// The linear model's constants for one pass over the frames: the logs taken once.
+struct Prepared {
+    ln_priors: Vec<f64>,
+    ln_pan: f64,
+    ln_tilt: f64,
+    ln_none_tilt: f64,
+}
+
+impl Prepared {
+    fn new(m: &Linear, priors: &[f64]) -> Self {
+        Prepared {
+            ln_priors: priors.iter().map(|p| p.ln()).collect(),
+            ln_pan: -m.sd.ln() - LN_SQRT_2PI,
+            ln_tilt: -m.tilt_sd.ln() - LN_SQRT_2PI,
+            ln_none_tilt: -m.none_tilt_sd.ln() - LN_SQRT_2PI,
+        }
+    }
+}
+
+/// The head model is fitted on at most this many frames, evenly spaced (an hour at 20 Hz is
+/// 72,000); the posterior is computed on every frame.
+const MAX_FIT_FRAMES: usize = 12_000;
 
 /// Fits the person's head model by `params.method`.
 pub(crate) fn fit_person(
@@ -159,7 +186,8 @@ pub(crate) fn fit_person(
     names: usize,
     params: &MeetingParams,
 ) -> PersonFit {
-    let data = Data::new(head, seen, names, params.tilt);
+    let posed = head.iter().filter(|h| h.is_some()).count();
+    let data = Data::new(head, seen, names, params.tilt, posed.div_ceil(MAX_FIT_FRAMES));
     let mut fit = PersonFit {
         method: params.method,
         frames: data.frames.len(),
@@ -221,7 +249,7 @@ fn weighted_line(sums: &[f64; 6], lo: f64, old: (f64, f64)) -> (f64, f64, f64) {
 /// [`MeetingMethod::Model`]: EM over the priors, the line `pan = c + g · a` and the scatter,
 /// from several starting gains on pan alone (the best likelihood wins: pan identifies the
 /// share); then, with tilt, EM from that fit with the tilt's line and `none`'s tilt added.
-fn fit_linear(data: &Data<'_>, fit: &mut PersonFit) {
+fn fit_linear(data: &Data, fit: &mut PersonFit) {
     let n = data.names;
     // the mean azimuth of the targets in front, for the starting offsets
     let (mut sum, mut count) = (0.0, 0usize);
@@ -237,7 +265,7 @@ fn fit_linear(data: &Data<'_>, fit: &mut PersonFit) {
     }
     let mean_a = if count > 0 { sum / count as f64 } else { 0.0 };
     let mean_tilt = data.frames.iter().map(|f| f.1.tilt).sum::<f64>() / data.frames.len().max(1) as f64;
-    let pan_only = Data { frames: data.frames.clone(), tilt: false, ..*data };
+    let pan_only = Data { frames: data.frames.clone(), seen: data.seen.clone(), tilt: false, ..*data };
     let mut best: Option<(f64, Linear, Vec<f64>)> = None;
     for g0 in START_GAINS {
         let m = Linear {
@@ -329,7 +357,7 @@ fn two_means(x: &[f64]) -> ((f64, f64, f64), (f64, f64, f64)) {
 
 /// EM of the linear model from `m` and `priors`; returns the log-likelihood, the model and the
 /// priors.
-fn em_linear(data: &Data<'_>, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, Vec<f64>) {
+fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, Vec<f64>) {
     let n = data.names;
     let mut w = vec![0.0; n + 1];
     let mut ll = f64::NEG_INFINITY;
@@ -338,8 +366,9 @@ fn em_linear(data: &Data<'_>, mut m: Linear, mut priors: Vec<f64>) -> (f64, Line
         let mut none_tilt = [0.0f64; 3];
         let mut mass = vec![0.0; n + 1];
         let mut total = 0.0;
+        let prepared = Prepared::new(&m, &priors);
         for (_, f) in &data.frames {
-            total += responsibilities(data, &m, &priors, f, &mut w);
+            total += responsibilities(data, &m, &prepared, f, &mut w);
             for j in 0..=n {
                 mass[j] += w[j];
             }
@@ -385,19 +414,28 @@ fn em_linear(data: &Data<'_>, mut m: Linear, mut priors: Vec<f64>) -> (f64, Line
 
 /// The responsibilities of the targets present and `none` for one frame under the linear
 /// model (into `w`, 0 for absent targets); returns the frame's log-likelihood.
-fn responsibilities(data: &Data<'_>, m: &Linear, priors: &[f64], f: &Frame<'_>, w: &mut [f64]) -> f64 {
+fn responsibilities(data: &Data, m: &Linear, p: &Prepared, f: &Frame, w: &mut [f64]) -> f64 {
     let n = data.names;
     let mut best = f64::NEG_INFINITY;
     for j in 0..n {
         w[j] = match data.target(f, j) {
-            Some((a, e)) => priors[j].ln() + data.ln_linear(m, f, a, e),
+            Some((a, e)) => {
+                let z = (f.pan - m.offset - m.gain * a) / m.sd;
+                let mut l = p.ln_priors[j] + p.ln_pan - 0.5 * z * z;
+                if data.tilt {
+                    let z = (f.tilt - m.tilt_offset - m.tilt_gain * e) / m.tilt_sd;
+                    l += p.ln_tilt - 0.5 * z * z;
+                }
+                l
+            }
             None => f64::NEG_INFINITY,
         };
         best = best.max(w[j]);
     }
-    w[n] = priors[n].ln() + data.ln_none;
+    w[n] = p.ln_priors[n] + data.ln_none;
     if data.tilt {
-        w[n] += ln_normal(f.tilt, m.none_tilt, m.none_tilt_sd);
+        let z = (f.tilt - m.none_tilt) / m.none_tilt_sd;
+        w[n] += p.ln_none_tilt - 0.5 * z * z;
     }
     best = best.max(w[n]);
     let mut sum = 0.0;
@@ -411,7 +449,7 @@ fn responsibilities(data: &Data<'_>, m: &Linear, priors: &[f64], f: &Frame<'_>, 
 
 /// [`MeetingMethod::Gmm`]: the paper's free mixture over pan (and tilt), k-means initialised,
 /// its components matched to the targets in the order of their pans.
-fn fit_gmm(data: &Data<'_>, fit: &mut PersonFit) {
+fn fit_gmm(data: &Data, fit: &mut PersonFit) {
     let n = data.names;
     let frames = data.frames.len();
     // the targets this person sees often enough, by their mean azimuth
@@ -543,8 +581,9 @@ pub(crate) fn posteriors(
 ) {
     let n = fit.priors.len() - 1;
     let columns = n + 1;
-    let data = Data::new(head, seen, n, params.tilt);
+    let data = Data::new(head, seen, n, params.tilt, 1);
     let m = linear_of(fit);
+    let prepared = Prepared::new(&m, &fit.priors);
     let mut hmm = params.hmm.map(|h| HmmFilter::new(h, columns));
     let mut allowed = vec![false; columns];
     let mut evidence = vec![0.0; columns];
@@ -552,7 +591,7 @@ pub(crate) fn posteriors(
         let row = &mut out[f * columns..(f + 1) * columns];
         match params.method {
             MeetingMethod::Model => {
-                responsibilities(&data, &m, &fit.priors, frame, row);
+                responsibilities(&data, &m, &prepared, frame, row);
             }
             MeetingMethod::Cone => {
                 // the target whose predicted head pan is nearest, within the cone
