@@ -136,9 +136,9 @@ impl Data {
             .step_by(step.max(1))
             .enumerate()
             .map(|(row, (f, (pan, tilt)))| {
-                rows.extend((0..names).map(|j| {
-                    seen[f].get(j).copied().flatten().map(|(a, e)| (wrap_pi(a - mean_pan), e))
-                }));
+                rows.extend(
+                    (0..names).map(|j| seen[f].get(j).copied().flatten().map(|(a, e)| (wrap_pi(a - mean_pan), e))),
+                );
                 (f, Frame { pan: wrap_pi(pan - mean_pan), tilt, row })
             })
             .collect();
@@ -337,7 +337,8 @@ fn two_means(x: &[f64]) -> ((f64, f64, f64), (f64, f64, f64)) {
                 n_hi += 1;
             }
         }
-        let (a, b) = (if n_lo > 0 { s_lo / n_lo as f64 } else { c_lo }, if n_hi > 0 { s_hi / n_hi as f64 } else { c_hi });
+        let (a, b) =
+            (if n_lo > 0 { s_lo / n_lo as f64 } else { c_lo }, if n_hi > 0 { s_hi / n_hi as f64 } else { c_hi });
         let moved = (a - c_lo).abs() + (b - c_hi).abs();
         (c_lo, c_hi) = (a, b);
         if moved < 1e-12 {
