@@ -54,6 +54,8 @@ pub fn io_err(e: attn_io::Error) -> PyErr {
         E::Core { source, .. } => with_message(core_err(source), message),
         // the option's name is the keyword argument's
         E::Options { .. } => PyValueError::new_err(message),
+        // too few people, a name used twice: the input's content, not its format
+        E::Meeting { .. } => PyValueError::new_err(message),
         _ => FormatError::new_err(message),
     }
 }

@@ -31,6 +31,31 @@ struct PoseKw<'a> {
     gaze: Option<PathBuf>,
 }
 
+/// The pose options of ``attn.meeting`` (its people's topics and frames are set per person).
+pub(crate) fn pose_options(
+    world_frame: Option<String>,
+    time: &str,
+    head_axes: Option<String>,
+    camera_pose: Option<String>,
+    min_confidence: f64,
+    time_offset: f64,
+) -> PyResult<PoseOptions> {
+    PoseKw {
+        topic: None,
+        frame: None,
+        world_frame,
+        time,
+        head_axes,
+        camera_pose,
+        min_confidence,
+        face_id: None,
+        time_offset,
+        axis: "head",
+        gaze: None,
+    }
+    .options()
+}
+
 impl PoseKw<'_> {
     fn options(&self) -> PyResult<PoseOptions> {
         let time = match self.time {

@@ -25,10 +25,12 @@ __all__ = [
     "GaussianMixture",
     "Tracker",
     "RunResult",
+    "MeetingResult",
     "fit_gmm",
     "read_poses",
     "read_cloud",
     "run",
+    "meeting",
     "default_options",
     "num_threads",
     "_after_fork",
@@ -289,6 +291,50 @@ class RunResult:
     def written(self) -> list[str]: ...
     @property
     def lost_data(self) -> bool: ...
+
+@final
+class MeetingResult:
+    @property
+    def track(self) -> dict[str, Any]: ...
+    @property
+    def names(self) -> list[str]: ...
+    @property
+    def people(self) -> list[str]: ...
+    @property
+    def summary(self) -> Any: ...
+    @property
+    def looking_at(self) -> dict[str, dict[str, float]]: ...
+    @property
+    def mutual_gaze(self) -> list[dict[str, Any]]: ...
+    @property
+    def written(self) -> list[str]: ...
+    @property
+    def lost_data(self) -> bool: ...
+
+def meeting(
+    poses: _Path,
+    *,
+    targets: Optional[_Path] = None,
+    out: Optional[_Path] = None,
+    viz: bool = True,
+    pictures: bool = True,
+    topics: Optional[list[str]] = None,
+    person: Optional[dict[str, str]] = None,
+    frames: Optional[list[str]] = None,
+    world_frame: Optional[str] = None,
+    time: Literal["header", "log"] = "header",
+    head_axes: Optional[Literal["rep103", "optical", "openface"]] = None,
+    camera_pose: Optional[str] = None,
+    min_confidence: float = 0.5,
+    time_offset: float = 0.0,
+    method: Literal["model", "gmm", "cone"] = "model",
+    tilt: bool = True,
+    hmm: bool = True,
+    dwell: float = 0.25,
+    cone_deg: float = 15.0,
+    period: Optional[float] = None,
+    settle_speed_deg_s: float = 60.0,
+) -> MeetingResult: ...
 
 def run(
     poses: _Path,
