@@ -104,6 +104,22 @@ fn a_simulated_meeting_reads_the_same_from_every_form_and_scores_above_chance() 
         extra.push("--person");
         extra.push(n.as_str());
     }
+    // the MCAP on standard input: read once, every topic a person
+    let piped = dir.path().join("piped");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_attn"))
+        .args(["meeting", "--poses", "-", "--targets", targets.to_str().unwrap(), "--out", piped.to_str().unwrap()])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::io::Write::write_all(&mut child.stdin.take().unwrap(), &std::fs::read(sim.join("poses.mcap")).unwrap())
+        .unwrap();
+    assert!(child.wait().unwrap().success());
+    assert_eq!(
+        std::fs::read_to_string(piped.join("track.csv")).unwrap(),
+        std::fs::read_to_string(mcap.join("track.csv")).unwrap(),
+        "standard input reads as the file"
+    );
     let by_name = run(&sim.join("poses.mcap"), "named", &extra);
     assert!((kappa(&by_name.join("track.csv"), &labels) - k_mcap).abs() < 1e-9);
     // the TF tree, a head frame per person

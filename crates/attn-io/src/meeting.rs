@@ -143,6 +143,27 @@ pub fn read_people(
     request: &MeetingRequest,
     observer: &mut dyn Observer,
 ) -> Result<(Vec<Person>, Vec<PersonSource>, Report)> {
+    // standard input is read once, into a file that each person's reading opens again
+    if request.poses == Path::new("-") {
+        use std::io::Read;
+        let stdin = Path::new("standard input");
+        let mut bytes = Vec::new();
+        std::io::stdin().lock().read_to_end(&mut bytes).map_err(|e| Error::read(stdin, e))?;
+        if bytes.is_empty() {
+            return Err(Error::Empty { path: stdin.to_path_buf(), what: "nothing on standard input".into() });
+        }
+        let unique = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+        let spool = std::env::temp_dir().join(format!("attn-meeting-stdin-{}-{unique}", std::process::id()));
+        std::fs::write(&spool, &bytes).map_err(|e| Error::write(&spool, e))?;
+        let spooled = MeetingRequest { poses: spool.clone(), ..request.clone() };
+        let read = read_people(&spooled, observer);
+        let _ = std::fs::remove_file(&spool);
+        let (people, mut sources, report) = read?;
+        for s in &mut sources {
+            s.source = s.source.replace(&spool.display().to_string(), "standard input");
+        }
+        return Ok((people, sources, report));
+    }
     let mut logs: Vec<(String, PoseLog)> = Vec::new();
     let mut add = |read: Vec<PoseLog>, name: Option<&str>, default: &str| {
         for log in read {
