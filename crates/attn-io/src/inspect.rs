@@ -31,6 +31,8 @@ pub struct PoseReport {
     pub source: String,
     /// OpenFace face id.
     pub face_id: Option<u32>,
+    /// A pose table's `person`.
+    pub person: Option<String>,
     /// Frames.
     pub frames: usize,
     /// Frames with a pose.
@@ -98,6 +100,7 @@ fn pose_report(log: &crate::poses::PoseLog) -> PoseReport {
     PoseReport {
         source: log.source.clone(),
         face_id: log.face_id,
+        person: log.person.clone(),
         frames: log.poses.len(),
         with_pose: log.with_pose(),
         time_span_ns: log.poses.first().zip(log.poses.last()).map(|(a, b)| (a.timestamp_ns, b.timestamp_ns)),

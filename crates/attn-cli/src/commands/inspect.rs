@@ -56,7 +56,11 @@ pub fn run(_ctx: &Ctx, args: InspectArgs) -> Result<Outcome> {
         Inspection::Poses { flavour, people } => {
             writeln!(out, "{flavour}")?;
             for p in people {
-                let face = p.face_id.map_or_else(String::new, |f| format!("face {f}: "));
+                let face = match (&p.person, p.face_id) {
+                    (Some(name), _) => format!("{name}: "),
+                    (None, Some(f)) => format!("face {f}: "),
+                    (None, None) => String::new(),
+                };
                 writeln!(
                     out,
                     "{face}{} frames, {} with a pose, {} [{} axes]",
@@ -68,6 +72,13 @@ pub fn run(_ctx: &Ctx, args: InspectArgs) -> Result<Outcome> {
                 if let Some((lo, hi)) = p.position_bounds {
                     writeln!(out, "  head positions from {lo:.3?} to {hi:.3?} m")?;
                 }
+            }
+            if people.len() > 1 {
+                writeln!(
+                    out,
+                    "{} people: `attn meeting` tracks who looks at whom; `attn run` tracks each in a folder of their own",
+                    people.len()
+                )?;
             }
         }
         Inspection::Cloud { format, points, finite_points, fields, colors, bounds } => {
