@@ -456,6 +456,10 @@ fn meeting_timeline(root: &Area<'_>, r: &attn_core::meeting::MeetingResult) -> D
     names.push("none".into());
     let people: Vec<String> = r.people.iter().map(|p| p.name.clone()).collect();
     let n = people.len();
+    // the legend in a column of its own on the right, clear of the lanes
+    let (width, _) = root.dim_in_pixel();
+    let (lanes, legend) = root.split_horizontally(width.saturating_sub(150));
+    let root = &lanes;
     let mut chart = ChartBuilder::on(root)
         .caption("each person's focus over time (grey: nobody, white: no pose)", ("sans-serif", 20))
         .margin(10)
@@ -487,14 +491,12 @@ fn meeting_timeline(root: &Area<'_>, r: &attn_core::meeting::MeetingResult) -> D
             start = f;
         }
     }
+    let style = TextStyle::from(("sans-serif", 15).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
     for (k, name) in names.iter().enumerate() {
-        let c = name_colour(&names, k);
-        chart
-            .draw_series(std::iter::once(Rectangle::new([(0.0, 0.0), (0.0, 0.0)], c.filled())))?
-            .label(name.clone())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+        let y = 50 + 24 * k as i32;
+        legend.draw(&Rectangle::new([(10, y - 7), (28, y + 7)], name_colour(&names, k).filled()))?;
+        legend.draw(&Text::new(name.clone(), (36, y), style.clone()))?;
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
     Ok(())
 }
 
