@@ -83,7 +83,11 @@ fn main() {
         args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).map_or(default, |v| v.parse().unwrap())
     };
     let (select, report, minutes) = (arg("--select", 20.0) as u64, arg("--report", 40.0) as u64, arg("--minutes", 4.0));
-    let configs = configs();
+    let mut configs = configs();
+    // ATTN_MEETING_DEFAULTS_ONLY: the defaults alone (a quick check of a change)
+    if std::env::var("ATTN_MEETING_DEFAULTS_ONLY").is_ok() {
+        configs = vec![Config { name: "**defaults**".into(), params: MeetingParams::default() }];
+    }
     let draws = |seeds: std::ops::RangeInclusive<u64>| -> Vec<MeetingScenario> {
         seeds.into_par_iter().map(|s| simulate_meeting(s, minutes, 1_700_000_000_000_000_000)).collect()
     };
