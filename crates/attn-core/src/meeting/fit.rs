@@ -66,9 +66,6 @@ pub struct PersonFit {
     /// See `none_tilt_deg`.
     #[serde(default)]
     pub none_tilt_sd_deg: f64,
-    /// With tilt: the mean and scatter of the head's pan when looking at nobody, degrees.
-    #[serde(default)]
-    pub none_pan_deg: Option<(f64, f64)>,
     /// Prior of each target (as [`MeetingResult::names`](crate::meeting::MeetingResult::names);
     /// 0 for the person themself), then of `none`.
     pub priors: Vec<f64>,
@@ -99,8 +96,6 @@ struct Linear {
     tilt_sd: f64,
     none_tilt: f64,
     none_tilt_sd: f64,
-    /// With tilt: `none`'s pan, a fitted Gaussian of 10–60° (`None`: uniform over the range).
-    none_pan: Option<(f64, f64)>,
 }
 
 const LN_SQRT_2PI: f64 = 0.918_938_533_204_672_7;
@@ -205,7 +200,6 @@ pub(crate) fn fit_person(
         tilt_sd_deg: MAX_SD_DEG,
         none_tilt_deg: 0.0,
         none_tilt_sd_deg: MAX_SD_DEG,
-        none_pan_deg: None,
         priors: vec![0.0; names + 1],
         components: vec![None; names],
         log_likelihood: f64::NAN,
@@ -230,7 +224,6 @@ fn linear_of(fit: &PersonFit) -> Linear {
         tilt_sd: fit.tilt_sd_deg.to_radians(),
         none_tilt: fit.none_tilt_deg.to_radians(),
         none_tilt_sd: fit.none_tilt_sd_deg.to_radians(),
-        none_pan: fit.none_pan_deg.map(|(a, b)| (a.to_radians(), b.to_radians())),
     }
 }
 
@@ -284,7 +277,6 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
             tilt_sd: 15f64.to_radians(),
             none_tilt: mean_tilt - 10f64.to_radians(),
             none_tilt_sd: 10f64.to_radians(),
-            none_pan: None,
         };
         let mut priors = vec![0.9 / n as f64; n + 1];
         priors[n] = 0.1;
@@ -306,9 +298,6 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
         m.tilt_sd = upper.1.max(MIN_SD_DEG.to_radians());
         m.none_tilt = lower.0;
         m.none_tilt_sd = lower.1.max(MIN_NONE_TILT_SD_DEG.to_radians());
-        // and `none`'s pan a Gaussian about the mean pan: looks at nobody (the table, notes) lie
-        // in front, down
-        m.none_pan = Some((0.0, 30f64.to_radians()));
         let mut priors = best.2.clone();
         let none = lower.2.clamp(0.05, 0.5);
         priors[n] = none;
@@ -327,7 +316,6 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
     fit.tilt_sd_deg = m.tilt_sd.to_degrees();
     fit.none_tilt_deg = m.none_tilt.to_degrees();
     fit.none_tilt_sd_deg = m.none_tilt_sd.to_degrees();
-    fit.none_pan_deg = m.none_pan.map(|(a, b)| (a.to_degrees(), b.to_degrees()));
     let total: f64 = priors.iter().sum();
     fit.priors = priors.iter().map(|p| p / total).collect();
     fit.log_likelihood = ll / data.frames.len() as f64;
@@ -377,7 +365,6 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
     for _ in 0..EM_ITERATIONS {
         let (mut pan, mut tilt) = ([0.0f64; 6], [0.0f64; 6]);
         let mut none_tilt = [0.0f64; 3];
-        let mut none_pan = [0.0f64; 3];
         let mut mass = vec![0.0; n + 1];
         let mut total = 0.0;
         let prepared = Prepared::new(&m, &priors);
@@ -389,9 +376,6 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
             none_tilt[0] += w[n];
             none_tilt[1] += w[n] * f.tilt;
             none_tilt[2] += w[n] * f.tilt * f.tilt;
-            none_pan[0] += w[n];
-            none_pan[1] += w[n] * f.pan;
-            none_pan[2] += w[n] * f.pan * f.pan;
             for (j, &wj) in w.iter().enumerate().take(n) {
                 if wj <= 0.0 {
                     continue;
@@ -414,11 +398,6 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
                 m.none_tilt = none_tilt[1] / none_tilt[0];
                 let var = (none_tilt[2] / none_tilt[0] - m.none_tilt * m.none_tilt).max(0.0);
                 m.none_tilt_sd = var.sqrt().clamp(MIN_NONE_TILT_SD_DEG.to_radians(), MAX_SD_DEG.to_radians());
-            }
-            if m.none_pan.is_some() && none_pan[0] > 1e-9 {
-                let mean = none_pan[1] / none_pan[0];
-                let var = (none_pan[2] / none_pan[0] - mean * mean).max(0.0);
-                m.none_pan = Some((mean, var.sqrt().clamp(10f64.to_radians(), 60f64.to_radians())));
             }
         }
         let frames = data.frames.len() as f64;
@@ -454,11 +433,7 @@ fn responsibilities(data: &Data, m: &Linear, p: &Prepared, f: &Frame, w: &mut [f
         };
         best = best.max(w[j]);
     }
-    w[n] = p.ln_priors[n]
-        + match m.none_pan {
-            Some((mean, sd)) => ln_normal(f.pan, mean, sd),
-            None => data.ln_none,
-        };
+    w[n] = p.ln_priors[n] + data.ln_none;
     if data.tilt {
         let z = (f.tilt - m.none_tilt) / m.none_tilt_sd;
         w[n] += p.ln_none_tilt - 0.5 * z * z;
