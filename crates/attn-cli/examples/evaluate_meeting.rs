@@ -34,12 +34,11 @@ fn configs() -> Vec<Config> {
             for settle in [0.0, 60.0] {
                 for dwell in [None, Some(0.25), Some(0.5)] {
                     let hmm = dwell.map(|d| HmmParams { dwell: d, max_evidence: 1.0 });
+                    // every option spelled out, so that a row is exactly `attn meeting <options>`
                     let name = format!(
-                        "`--method {}{}{}{}`",
+                        "`--method {} --tilt {tilt} --settle-speed-deg-s {settle} {}`",
                         method.name(),
-                        if tilt { " --tilt" } else { "" },
-                        if settle > 0.0 { format!(" --settle-speed-deg-s {settle}") } else { String::new() },
-                        dwell.map_or(" --hmm false".to_owned(), |d| format!(" --dwell {d}"))
+                        dwell.map_or("--hmm false".to_owned(), |d| format!("--dwell {d}"))
                     );
                     let params =
                         MeetingParams { method, tilt, hmm, settle_speed_deg_s: settle, ..MeetingParams::default() };

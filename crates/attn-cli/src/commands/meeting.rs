@@ -69,9 +69,10 @@ pub fn run(ctx: &Ctx, args: MeetingArgs) -> Result<Outcome> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "{} people, {} static targets, {} frames at {:.1} Hz ({} method{})",
+        "{} people, {} static {}, {} frames at {:.1} Hz ({} method{})",
         r.people_count,
         run.targets.len(),
+        if run.targets.len() == 1 { "target" } else { "targets" },
         r.timeline.times.len(),
         1e9 / r.timeline.period_ns as f64,
         request.params.method.name(),

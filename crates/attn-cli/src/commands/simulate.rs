@@ -90,7 +90,7 @@ fn run_meeting(args: &SimulateArgs) -> Result<Outcome> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "Meeting seed {}: {} people ({}) and {} static targets, {} poses at 20–25 Hz, simulated in {:.0} ms",
+        "Meeting seed {}: {} people ({}) and {} static target(s), {} poses at 20–25 Hz, simulated in {:.0} ms",
         args.seed,
         s.people.len(),
         s.conditions.people.join(", "),
