@@ -451,14 +451,15 @@ pub enum PresetArg {
     Meeting,
 }
 
-impl From<PresetArg> for attn_sim::Preset {
-    fn from(p: PresetArg) -> Self {
-        match p {
-            PresetArg::Office => attn_sim::Preset::Office,
-            PresetArg::Search => attn_sim::Preset::Search,
-            PresetArg::Family => attn_sim::Preset::Family,
-            // written by its own path (simulate::write_meeting)
-            PresetArg::Meeting => attn_sim::Preset::Family,
+impl PresetArg {
+    /// The single-person scenario preset; `None` for a meeting (simulated by
+    /// `attn_sim::meeting`).
+    pub fn scene_preset(self) -> Option<attn_sim::Preset> {
+        match self {
+            PresetArg::Office => Some(attn_sim::Preset::Office),
+            PresetArg::Search => Some(attn_sim::Preset::Search),
+            PresetArg::Family => Some(attn_sim::Preset::Family),
+            PresetArg::Meeting => None,
         }
     }
 }

@@ -23,7 +23,7 @@ fn ok(args: &[&str]) -> String {
 fn kappa(track: &Path, labels: &Path) -> f64 {
     let out = ok(&["eval", "--track", track.to_str().unwrap(), "--labels", labels.to_str().unwrap(), "--json"]);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(v["people"].as_array().map(Vec::len), Some(v["people"].as_array().unwrap().len()));
+    assert!(v["people"].as_array().is_some_and(|p| !p.is_empty()), "scored per person");
     v["kappa_valid"].as_f64().unwrap()
 }
 
@@ -159,11 +159,10 @@ fn a_simulated_meeting_reads_the_same_from_every_form_and_scores_above_chance() 
     // the head's share of the turn, fitted without labels, is the one the simulator drew
     for person in s["attention"].as_array().unwrap() {
         let name = person["name"].as_str().unwrap();
-        let k = drawn.iter().position(|d| d == name).unwrap();
-        let sorted_index = conditions["people"].as_array().unwrap().iter().position(|p| p == name).unwrap();
-        let share = conditions["pan_share"][sorted_index].as_f64().unwrap();
+        let drawn_index = conditions["people"].as_array().unwrap().iter().position(|p| p == name).unwrap();
+        let share = conditions["pan_share"][drawn_index].as_f64().unwrap();
         let gain = person["fit"]["gain"].as_f64().unwrap();
-        assert!((gain - share).abs() < 0.12, "{name} (#{k}): fitted {gain}, drawn {share}");
+        assert!((gain - share).abs() < 0.12, "{name}: fitted {gain}, drawn {share}");
     }
     for row in s["group"]["looking_at"].as_array().unwrap() {
         let total: f64 = row.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).sum();

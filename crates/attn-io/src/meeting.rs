@@ -21,9 +21,9 @@
 
 use std::path::{Path, PathBuf};
 
+use attn_core::NamedTarget;
 use attn_core::meeting::{GroupSummary, MeetingParams, MeetingResult, Person, PersonFit, track_meeting};
 use attn_core::tracker::LedgerSummary;
-use attn_core::{HeadAxes, NamedTarget};
 
 use crate::error::{Error, Result};
 use crate::pipeline::Observer;
@@ -145,16 +145,7 @@ pub fn read_people(
 ) -> Result<(Vec<Person>, Vec<PersonSource>, Report)> {
     // standard input is read once, into a file that each person's reading opens again
     if request.poses == Path::new("-") {
-        use std::io::Read;
-        let stdin = Path::new("standard input");
-        let mut bytes = Vec::new();
-        std::io::stdin().lock().read_to_end(&mut bytes).map_err(|e| Error::read(stdin, e))?;
-        if bytes.is_empty() {
-            return Err(Error::Empty { path: stdin.to_path_buf(), what: "nothing on standard input".into() });
-        }
-        let unique = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
-        let spool = std::env::temp_dir().join(format!("attn-meeting-stdin-{}-{unique}", std::process::id()));
-        std::fs::write(&spool, &bytes).map_err(|e| Error::write(&spool, e))?;
+        let spool = crate::poses::spool_stdin()?;
         let spooled = MeetingRequest { poses: spool.clone(), ..request.clone() };
         let read = read_people(&spooled, observer);
         let _ = std::fs::remove_file(&spool);
@@ -331,39 +322,68 @@ pub fn track_header(names: &[String]) -> String {
     h
 }
 
+/// One row of a meeting's track.csv: a person at a frame of the timeline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeetingRow<'a> {
+    /// The frame's time, ns.
+    pub timestamp_ns: u64,
+    /// Seconds from the timeline's first frame.
+    pub time_s: f64,
+    /// The person.
+    pub person: &'a str,
+    /// The focus: a name, `none` for nobody, empty without a pose.
+    pub target: &'a str,
+    /// The focus's posterior.
+    pub confidence: f64,
+    /// `ok` or `no_pose`.
+    pub state: &'static str,
+    /// The posterior per name, then `none`.
+    pub posterior: &'a [f64],
+}
+
+/// The rows of a meeting's track, frame by frame and, within a frame, person by person.
+pub fn track_rows(r: &MeetingResult) -> impl Iterator<Item = MeetingRow<'_>> {
+    let first = r.timeline.times.first().copied().unwrap_or(0);
+    let columns = r.columns();
+    (0..r.timeline.times.len()).flat_map(move |f| {
+        r.people.iter().map(move |person| {
+            let frame = &person.frames[f];
+            let target = match (frame.status == attn_core::FrameStatus::Ok, frame.target) {
+                (false, _) => "",
+                (true, Some(j)) => r.names[j].as_str(),
+                (true, None) => "none",
+            };
+            MeetingRow {
+                timestamp_ns: frame.timestamp_ns,
+                time_s: (frame.timestamp_ns - first) as f64 * 1e-9,
+                person: person.name.as_str(),
+                target,
+                confidence: frame.confidence,
+                state: frame.status.name(),
+                posterior: &person.posterior[f * columns..(f + 1) * columns],
+            }
+        })
+    })
+}
+
 /// Writes the meeting's track.csv (floats in their shortest round-trip form).
 ///
 /// # Errors
 /// [`Error::Write`].
 pub fn write_meeting_track(path: &Path, r: &MeetingResult) -> Result<()> {
     use std::fmt::Write as _;
-    let first = r.timeline.times.first().copied().unwrap_or(0);
-    let columns = r.columns();
     let mut text = track_header(&r.names);
     text.push('\n');
-    for f in 0..r.timeline.times.len() {
-        for person in &r.people {
-            let frame = &person.frames[f];
-            let ok = frame.status == attn_core::FrameStatus::Ok;
-            let target = match (ok, frame.target) {
-                (false, _) => "",
-                (true, Some(j)) => r.names[j].as_str(),
-                (true, None) => "none",
-            };
-            let t = frame.timestamp_ns;
-            let _ = write!(
-                text,
-                "{t},{},{},{target},{},{}",
-                (t - first) as f64 * 1e-9,
-                person.name,
-                frame.confidence,
-                frame.status.name()
-            );
-            for p in &person.posterior[f * columns..(f + 1) * columns] {
-                let _ = write!(text, ",{p}");
-            }
-            text.push('\n');
+    for row in track_rows(r) {
+        let _ = write!(
+            text,
+            "{},{},{},{},{},{}",
+            row.timestamp_ns, row.time_s, row.person, row.target, row.confidence, row.state
+        );
+        for p in row.posterior {
+            let _ = write!(text, ",{p}");
         }
+        text.push('\n');
     }
     std::fs::write(path, text).map_err(|e| Error::write(path, e))
 }
@@ -394,43 +414,22 @@ pub fn write_meeting(
     run: &MeetingRun,
     o: &MeetingOutputs,
 ) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
-    let staging = dir.join(format!(".attn-staging-{}", std::process::id()));
-    std::fs::create_dir_all(&staging).map_err(|e| Error::write(&staging, e))?;
-    let written = (|| -> Result<Vec<&'static str>> {
+    crate::pipeline::write_staged(dir, |staging| {
         let r = &run.result;
         let mut names = vec!["track.csv", "visits.csv", "summary.json"];
         write_meeting_track(&staging.join("track.csv"), r)?;
         write_visits(&staging.join("visits.csv"), r)?;
         crate::write::write_json(&staging.join("summary.json"), &meeting_summary(request, run))?;
         if o.pictures {
-            names.extend(crate::render::render_meeting(&staging, r)?);
+            names.extend(crate::render::render_meeting(staging, r)?);
         }
         if o.viz {
             crate::write::write_meeting_viz(&staging.join("viz.mcap"), r, &run.targets)?;
             names.push("viz.mcap");
         }
-        Ok(names)
-    })();
-    let names = match written {
-        Ok(n) => n,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&staging);
-            return Err(e);
-        }
-    };
-    let mut out = Vec::with_capacity(names.len());
-    for name in names {
-        let to = dir.join(name);
-        std::fs::rename(staging.join(name), &to).map_err(|e| Error::write(&to, e))?;
-        out.push(to);
-    }
-    let _ = std::fs::remove_dir_all(&staging);
-    Ok(out)
+        Ok(names.into_iter().map(|n| staging.join(n)).collect())
+    })
 }
-
-/// The axes a meeting pose table is written in by the simulator (the pose table's default).
-pub const TABLE_AXES: HeadAxes = HeadAxes::Optical;
 
 /// A meeting track's rows per person: `(person, rows)`.
 pub type PersonRows = Vec<(String, Vec<attn_core::eval::Predicted>)>;

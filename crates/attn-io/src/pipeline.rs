@@ -373,10 +373,20 @@ pub struct Inputs<'a> {
 /// # Errors
 /// [`Error::Write`].
 pub fn write_outputs(dir: &Path, inputs: &Inputs<'_>, r: &ProtocolResult, outputs: &Outputs) -> Result<Vec<PathBuf>> {
+    write_staged(dir, |staging| write_outputs_into(staging, inputs, r, outputs))
+}
+
+/// Runs `write` on a staging folder inside `dir`, then renames each file it returns into
+/// `dir`: a run stopped mid-write leaves the previous outputs or the new ones, never a
+/// half-written file, and no staging folder on an error.
+///
+/// # Errors
+/// `write`'s errors, or [`Error::Write`].
+pub fn write_staged(dir: &Path, write: impl FnOnce(&Path) -> Result<Vec<PathBuf>>) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
     let staging = dir.join(format!(".attn-writing-{}", std::process::id()));
     std::fs::create_dir_all(&staging).map_err(|e| Error::write(&staging, e))?;
-    let staged = write_outputs_into(&staging, inputs, r, outputs);
+    let staged = write(&staging);
     let result = staged.and_then(|files| {
         files
             .iter()

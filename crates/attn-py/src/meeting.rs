@@ -33,28 +33,18 @@ impl PyMeetingResult {
     #[getter]
     fn track<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let r = &self.run.result;
-        let columns = r.columns();
-        let first = r.timeline.times.first().copied().unwrap_or(0);
         let (mut t, mut time_s, mut person, mut target, mut confidence, mut state) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let mut p: Vec<Vec<f64>> = vec![Vec::new(); columns];
-        for f in 0..r.timeline.times.len() {
-            for track in &r.people {
-                let frame = &track.frames[f];
-                let ok = frame.status == attn_core::FrameStatus::Ok;
-                t.push(frame.timestamp_ns);
-                time_s.push((frame.timestamp_ns - first) as f64 * 1e-9);
-                person.push(track.name.as_str());
-                target.push(match (ok, frame.target) {
-                    (false, _) => "",
-                    (true, Some(j)) => r.names[j].as_str(),
-                    (true, None) => "none",
-                });
-                confidence.push(frame.confidence);
-                state.push(frame.status.name());
-                for (c, col) in p.iter_mut().enumerate() {
-                    col.push(track.posterior[f * columns + c]);
-                }
+        let mut p: Vec<Vec<f64>> = vec![Vec::new(); r.columns()];
+        for row in attn_io::meeting::track_rows(r) {
+            t.push(row.timestamp_ns);
+            time_s.push(row.time_s);
+            person.push(row.person);
+            target.push(row.target);
+            confidence.push(row.confidence);
+            state.push(row.state);
+            for (col, &v) in p.iter_mut().zip(row.posterior) {
+                col.push(v);
             }
         }
         let d = PyDict::new(py);

@@ -117,20 +117,7 @@ fn run_meeting(args: &EvalArgs, labels: &[(String, Vec<attn_core::eval::Label>)]
                 p.person, p.evaluation.frames, p.evaluation.accuracy_valid, p.evaluation.kappa_valid
             )?;
         }
-        let c = &e.confusion_valid;
-        writeln!(out, "confusion (valid poses, pooled; rows truth, columns tracked):")?;
-        write!(out, "{:<14}", "")?;
-        for n in &c.names {
-            write!(out, " {:>9}", truncate(n))?;
-        }
-        writeln!(out)?;
-        for (n, row) in c.names.iter().zip(&c.counts) {
-            write!(out, "{:<14}", truncate(n))?;
-            for v in row {
-                write!(out, " {v:>9}")?;
-            }
-            writeln!(out)?;
-        }
+        print_confusion(&mut out, "valid poses, pooled", &e.confusion_valid)?;
     }
     if 2 * e.matched < e.frames {
         log::warn!("only {} of {} labelled frames have a track row of their person at their time", e.matched, e.frames);
@@ -200,8 +187,18 @@ pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
             t.name, t.support, t.kappa, t.kappa_valid, t.precision, t.recall
         )?;
     }
-    let c = &e.confusion_valid;
-    writeln!(out, "confusion (valid poses; rows truth, columns tracked):")?;
+    print_confusion(&mut out, "valid poses", &e.confusion_valid)?;
+    if let Some(d) = &displacement {
+        for t in d {
+            writeln!(out, "GMM: {} ({} component(s)): {t}", t.name, t.components)?;
+        }
+    }
+    Ok(matched)
+}
+
+/// A confusion matrix as a table (rows truth, columns tracked).
+fn print_confusion(out: &mut impl Write, what: &str, c: &attn_core::eval::Confusion) -> std::io::Result<()> {
+    writeln!(out, "confusion ({what}; rows truth, columns tracked):")?;
     write!(out, "{:<14}", "")?;
     for n in &c.names {
         write!(out, " {:>9}", truncate(n))?;
@@ -214,12 +211,7 @@ pub fn run(_ctx: &Ctx, args: EvalArgs) -> Result<Outcome> {
         }
         writeln!(out)?;
     }
-    if let Some(d) = &displacement {
-        for t in d {
-            writeln!(out, "GMM: {} ({} component(s)): {t}", t.name, t.components)?;
-        }
-    }
-    Ok(matched)
+    Ok(())
 }
 
 fn truncate(s: &str) -> String {

@@ -4,7 +4,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use attn_sim::{Behaviour, Preset, Scenario, SimParams, simulate};
+use attn_sim::{Behaviour, Scenario, SimParams, simulate};
 
 use crate::cli::{PoseFormat, SimulateArgs};
 use crate::commands::Outcome;
@@ -126,10 +126,7 @@ fn run_meeting(args: &SimulateArgs) -> Result<Outcome> {
 }
 
 pub fn run(_ctx: &Ctx, args: SimulateArgs) -> Result<Outcome> {
-    if args.preset == crate::cli::PresetArg::Meeting {
-        return run_meeting(&args);
-    }
-    let preset = Preset::from(args.preset);
+    let Some(preset) = args.preset.scene_preset() else { return run_meeting(&args) };
     let openface = args.format == PoseFormat::Openface;
     let mut params = SimParams { minutes: args.minutes, hz: args.hz, ..SimParams::new(preset, args.seed) };
     if args.ideal {

@@ -185,16 +185,8 @@ pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
 /// `-`: standard input, read whole into a temporary file and read by its content (an MCAP, a
 /// pose CSV, an OpenFace CSV or JSON lines).
 fn read_stdin(options: &PoseOptions) -> Result<Vec<PoseLog>> {
-    use std::io::Read;
     let stdin = Path::new("standard input");
-    let mut bytes = Vec::new();
-    std::io::stdin().lock().read_to_end(&mut bytes).map_err(|e| Error::read(stdin, e))?;
-    if bytes.is_empty() {
-        return Err(Error::Empty { path: stdin.to_path_buf(), what: "nothing on standard input".into() });
-    }
-    let unique = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
-    let spool = std::env::temp_dir().join(format!("attn-stdin-{}-{unique}", std::process::id()));
-    std::fs::write(&spool, &bytes).map_err(|e| Error::write(&spool, e))?;
+    let spool = spool_stdin()?;
     let logs = read_poses(&spool, options);
     let _ = std::fs::remove_file(&spool);
     let mut logs = logs.map_err(|e| match e {
@@ -210,6 +202,24 @@ fn read_stdin(options: &PoseOptions) -> Result<Vec<PoseLog>> {
         };
     }
     Ok(logs)
+}
+
+/// Reads standard input whole into a temporary file (the caller removes it).
+///
+/// # Errors
+/// [`Error::Read`], [`Error::Empty`] for nothing on standard input, [`Error::Write`].
+pub(crate) fn spool_stdin() -> Result<std::path::PathBuf> {
+    use std::io::Read;
+    let stdin = Path::new("standard input");
+    let mut bytes = Vec::new();
+    std::io::stdin().lock().read_to_end(&mut bytes).map_err(|e| Error::read(stdin, e))?;
+    if bytes.is_empty() {
+        return Err(Error::Empty { path: stdin.to_path_buf(), what: "nothing on standard input".into() });
+    }
+    let unique = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    let spool = std::env::temp_dir().join(format!("attn-stdin-{}-{unique}", std::process::id()));
+    std::fs::write(&spool, &bytes).map_err(|e| Error::write(&spool, e))?;
+    Ok(spool)
 }
 
 /// One pose file, by its format.
