@@ -4,7 +4,7 @@
 //! `../shared/data/vr_cafe` is there (reported, never used to choose).
 //!
 //! ```text
-//! cargo run --release -p attn-cli --example evaluate -- [--select N] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only]
+//! cargo run --release -p attn-cli --example evaluate -- [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only]
 //! python3 scripts/plot_evaluation.py DIR/runs.csv docs/img
 //! ```
 //!
@@ -32,6 +32,18 @@ use attn_core::eval::{Label, Predicted, evaluate};
 use attn_core::{HeadPose, NamedTarget, PointCloud, Start, run_protocol};
 use attn_sim::{Conditions, Preset, SimParams, simulate};
 use rayon::prelude::*;
+
+const USAGE: &str =
+    "evaluate [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only]
+
+  --select N         family draws to choose the defaults on (default 16)
+  --select-from SEED the first of them (default 1; the report uses 1001 on)
+  --report N         held-out family draws (default 50)
+  --minutes M        session length (default 4)
+  --out DIR          where runs.csv goes (default target/evaluation)
+  --no-vr            leave out the VR café sessions
+  --select-only      stop after the selection
+  ATTN_EVAL_CONFIGS  ';'-separated flag sets to select among instead of the grid";
 
 /// A configuration: `attn run`'s options, exactly as a user would type them.
 #[derive(Clone)]
@@ -144,6 +156,8 @@ struct Score {
     tracker_failure: f64,
     /// Per target ≥ 10 cm with a component: the distance of its nearest component's mean from its centroid.
     displacement: Vec<f64>,
+    /// The fitted head–eye model, if any.
+    head_eye: Option<attn_core::HeadEyeModel>,
 }
 
 /// The nearest-centre rule: the target whose centre is nearest the head's line of sight, within
@@ -173,8 +187,8 @@ fn rule(case: &Case) -> Vec<Predicted> {
 fn run(case: &Case, config: &Config, fast: bool) -> Option<Score> {
     let skip = case.labels.iter().map(|l| l.timestamp_ns).min()? + 60_000_000_000;
     let tolerance = attn_core::eval::matching_tolerance(&case.labels);
-    let (predicted, model) = if config.rule {
-        (rule(case), None)
+    let (predicted, model, head_eye) = if config.rule {
+        (rule(case), None, None)
     } else {
         let cloud = Arc::new(PointCloud::new(&case.points).ok()?);
         let flags: Vec<&str> = config.flags.iter().map(String::as_str).collect();
@@ -199,7 +213,7 @@ fn run(case: &Case, config: &Config, fast: bool) -> Option<Score> {
             .zip(&r.target_names)
             .map(|(f, &n)| Predicted { timestamp_ns: f.timestamp_ns, target: r.names[n].clone() })
             .collect();
-        (predicted, r.model)
+        (predicted, r.model, r.head_eye)
     };
     let e = evaluate(&case.labels, &predicted, skip, tolerance);
     let mut displacement = Vec::new();
@@ -211,7 +225,7 @@ fn run(case: &Case, config: &Config, fast: bool) -> Option<Score> {
             }
         }
     }
-    Some(Score { kappa: e.kappa_valid, tracker_failure: e.tracker_failure_pct, displacement })
+    Some(Score { kappa: e.kappa_valid, tracker_failure: e.tracker_failure_pct, displacement, head_eye })
 }
 
 fn largest_size(t: &NamedTarget) -> f64 {
@@ -257,7 +271,12 @@ fn arg(name: &str) -> Option<String> {
 }
 
 fn main() {
+    if std::env::args().any(|a| a == "--help" || a == "-h") {
+        println!("{}", USAGE);
+        return;
+    }
     let n_select: u64 = arg("--select").and_then(|s| s.parse().ok()).unwrap_or(16);
+    let select_from: u64 = arg("--select-from").and_then(|s| s.parse().ok()).unwrap_or(1);
     let n_report: u64 = arg("--report").and_then(|s| s.parse().ok()).unwrap_or(50);
     let minutes: f64 = arg("--minutes").and_then(|s| s.parse().ok()).unwrap_or(4.0);
     let out = PathBuf::from(arg("--out").unwrap_or_else(|| "target/evaluation".into()));
@@ -265,7 +284,7 @@ fn main() {
     let mut rows = std::fs::File::create(out.join("runs.csv")).unwrap();
     writeln!(
         rows,
-        "phase,set,case,config,kappa,tracker_failure_pct,head_share_yaw,head_share_pitch,head_pitch_bias_deg,label_switch_s,reading_offset_m,background_density,smallest_target_m,mean_distance_m,targets,pose_noise_deg"
+        "phase,set,case,config,kappa,tracker_failure_pct,head_share_yaw,head_share_pitch,head_pitch_bias_deg,label_switch_s,reading_offset_m,background_density,smallest_target_m,mean_distance_m,targets,pose_noise_deg,fitted_gain_yaw,fitted_gain_pitch,fitted_pitch_offset_deg,fitted_yaw_offset_deg"
     )
     .unwrap();
     let write_rows =
@@ -277,7 +296,7 @@ fn main() {
                     let Some(s) = s else { continue };
                     writeln!(
                         rows,
-                        "{phase},{},{},\"{}\",{:.4},{:.3},{},{},{},{},{},{},{},{},{},{}",
+                        "{phase},{},{},\"{}\",{:.4},{:.3},{},{},{},{},{},{},{},{},{},{},{}",
                         case.set,
                         case.id,
                         config.name.replace(['`', '*'], ""),
@@ -293,6 +312,10 @@ fn main() {
                         f(&|c| mean(&c.targets.iter().map(|t| t.distance_m).collect::<Vec<_>>())),
                         f(&|c| c.targets.len() as f64),
                         f(&|c| c.pose_noise_deg),
+                        s.head_eye.map_or(",,,".into(), |m| format!(
+                            "{:.3},{:.3},{:.2},{:.2}",
+                            m.gain_yaw, m.gain_pitch, m.pitch_offset_deg, m.yaw_offset_deg
+                        )),
                     )
                     .unwrap();
                 }
@@ -300,7 +323,8 @@ fn main() {
         };
 
     // 1. selection
-    let mut select: Vec<Case> = (1..=n_select).map(|s| simulated("family", Preset::Family, s, minutes)).collect();
+    let family_seeds = select_from..select_from + n_select;
+    let mut select: Vec<Case> = family_seeds.clone().map(|s| simulated("family", Preset::Family, s, minutes)).collect();
     for s in 1..=3 {
         select.push(simulated("office", Preset::Office, s, minutes));
         select.push(simulated("search", Preset::Search, s, minutes));
@@ -309,7 +333,9 @@ fn main() {
     let scores = run_all(&select, &configs, true);
     write_rows(&mut rows, "select", &select, &configs, &scores);
     println!(
-        "## Selection: family seeds 1–{n_select}, office and search seeds 1–3, {minutes} min each\n\n| configuration | mean κ | worst decile κ | objective |\n|---|---|---|---|"
+        "## Selection: family seeds {}–{}, office and search seeds 1–3, {minutes} min each\n\n| configuration | mean κ | worst decile κ | objective |\n|---|---|---|---|",
+        family_seeds.start,
+        family_seeds.end - 1
     );
     let mut best = (f64::NEG_INFINITY, 0);
     for (k, c) in configs.iter().enumerate() {
