@@ -156,6 +156,20 @@ pub enum Command {
         after_help = "Example:\n  attn eval --track out/track.csv --labels sim/labels.csv --skip-seconds 60 --json"
     )]
     Eval(EvalArgs),
+    /// Run many sessions listed in a manifest, several at once, resumably.
+    ///
+    /// The manifest is a CSV or JSON-lines file, one session per row: id,poses,scene and, when
+    /// there are, targets, labels and options (that session's `attn run` options, e.g.
+    /// `--topic /head`). Relative paths are taken from the manifest's folder. Each session runs as
+    /// `attn run` would, into OUT/<id>/; OUT/sessions.csv has a row per session: its summary,
+    /// and with labels its scores (κ after the training window). A session whose outputs are
+    /// complete for the same input bytes and options (OUT/<id>/batch.json) is not run again; one
+    /// that fails is a row with its error and does not stop the others. Options after `--`
+    /// apply to every session.
+    #[command(
+        after_help = "Examples:\n  attn batch sessions.csv --out results/\n  attn batch sessions.jsonl --out results/ --jobs 2 -- --no-viz --no-pictures --train-seconds 30\n\nsessions.csv:\n  id,poses,scene,targets,labels,options\n  p01,p01/poses.mcap,room.ply,targets.json,p01/labels.csv,\n  p02,p02/face.csv,room.ply,targets.json,,\"--camera-pose 0,0.75,1.3,0,0,0,1\""
+    )]
+    Batch(BatchArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -434,6 +448,29 @@ pub struct RunArgs {
     pub track: TrackArgs,
     #[command(flatten)]
     pub protocol: ProtocolArgs,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct BatchArgs {
+    /// The manifest (CSV or JSON lines): id,poses,scene[,targets][,labels][,options].
+    #[arg(value_name = "MANIFEST")]
+    pub manifest: PathBuf,
+    /// The batch's folder: OUT/<id>/ per session and OUT/sessions.csv.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Threads for the batch, shared by the sessions running side by side [default: one per core].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub jobs: Option<u16>,
+    /// With labels, leave out this many seconds at the start [default: the training window
+    /// (--train-seconds) when a mixture is fitted, else 0].
+    #[arg(long, value_name = "SECONDS", value_parser = crate::options::number_in(0.0..=f64::MAX, "a time in seconds, ≥ 0"))]
+    pub skip_seconds: Option<f64>,
+    /// Run every session again, even those whose outputs are complete.
+    #[arg(long)]
+    pub force: bool,
+    /// `attn run` options for every session (after `--`; see `attn run --help`).
+    #[arg(last = true, value_name = "RUN_OPTIONS", allow_hyphen_values = true)]
+    pub run_options: Vec<String>,
 }
 
 #[derive(Debug, clap::Args)]

@@ -1,5 +1,6 @@
 //! The subcommands: each `run(&Ctx, Args) -> Result<Outcome>`.
 
+mod batch;
 mod demo;
 pub mod eval;
 mod fit;
@@ -45,6 +46,7 @@ pub fn dispatch(ctx: &Ctx, command: Command) -> Result<Outcome> {
         Command::Meeting(a) => meeting::run(ctx, a),
         Command::Screen(a) => screen::run(ctx, a),
         Command::Eval(a) => eval::run(ctx, a),
+        Command::Batch(a) => batch::run(ctx, a),
     }
 }
 

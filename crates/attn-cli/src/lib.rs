@@ -5,6 +5,7 @@
 //! [`attn_io::pipeline::run`] with [`attn_core::pipeline::RunOptions`] built from its flags,
 //! the same call Python's `attn.run` makes.
 
+pub mod batch;
 pub mod cli;
 pub mod commands;
 pub mod context;

@@ -15,6 +15,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod cloud;
 mod error;
 pub mod inspect;

@@ -21,5 +21,6 @@ pub use summary::{
     DataLoss, FrameCounts, ModelSummary, PosesSummary, ProtocolConfig, RunConfig, RunSummary, SceneSummary, Times,
     Transitions, write_json,
 };
+pub(crate) use track::number;
 pub use track::{TrackRow, TrackTable, read_track, score_track, write_track_csv, write_track_jsonl, write_visits_csv};
 pub use viz::{VizInput, ellipsoid, write_viz};

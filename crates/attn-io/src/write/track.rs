@@ -62,7 +62,7 @@ pub fn write_track_csv(path: &Path, track: &TrackTable) -> Result<()> {
 
 /// A number in its shortest round-trip form: `0`, `1`, `0.25`, `4.4e-21` (Rust's `Display`
 /// for `f64` never uses an exponent, so tiny probabilities would take 300 digits).
-fn number(x: f64) -> String {
+pub(crate) fn number(x: f64) -> String {
     if x == 0.0 {
         "0".to_owned()
     } else if x == x.trunc() && x.abs() < 1e15 {
