@@ -6,6 +6,7 @@
 //! GIL is held; the engine then runs with the GIL released (`py.detach`). Errors are mapped in
 //! `errors.rs` only.
 
+mod batch;
 mod errors;
 mod geometry;
 mod io;
@@ -47,6 +48,11 @@ fn _attn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(meeting::meeting, m)?)?;
     m.add_function(wrap_pyfunction!(screen::screen, m)?)?;
     m.add_function(wrap_pyfunction!(io::default_options, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::read_manifest, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::check_batch_options, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::batch_session, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::batch_local, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::write_sessions, m)?)?;
     m.add_function(wrap_pyfunction!(threads::num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(threads::_after_fork, m)?)?;
     Ok(())

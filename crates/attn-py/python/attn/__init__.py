@@ -44,6 +44,8 @@ from ._attn import (
     screen,
 )
 
+from ._batch import batch
+
 # rayon's threads do not survive fork(); a child process builds its own pool.
 if hasattr(_os, "register_at_fork"):
     _os.register_at_fork(after_in_child=_after_fork)
@@ -67,6 +69,7 @@ __all__ = [
     "Tracker",
     "Uniform",
     "__version__",
+    "batch",
     "fit_gmm",
     "meeting",
     "num_threads",

@@ -34,6 +34,11 @@ __all__ = [
     "meeting",
     "screen",
     "default_options",
+    "read_manifest",
+    "check_batch_options",
+    "batch_session",
+    "batch_local",
+    "write_sessions",
     "num_threads",
     "_after_fork",
 ]
@@ -427,5 +432,23 @@ def run(
     paper: bool = False,
 ) -> RunResult: ...
 def default_options() -> dict[str, Any]: ...
+def read_manifest(path: _Path) -> list[dict[str, Any]]: ...
+def check_batch_options(options: Sequence[str]) -> None: ...
+def batch_session(
+    session: dict[str, Any],
+    out: _Path,
+    options: Sequence[str] = ...,
+    skip_seconds: Optional[float] = None,
+    force: bool = False,
+) -> list[dict[str, Any]]: ...
+def batch_local(
+    manifest: _Path,
+    out: _Path,
+    options: Sequence[str] = ...,
+    jobs: Optional[int] = None,
+    skip_seconds: Optional[float] = None,
+    force: bool = False,
+) -> list[dict[str, Any]]: ...
+def write_sessions(path: _Path, rows: list[dict[str, Any]]) -> None: ...
 def num_threads() -> int: ...
 def _after_fork() -> None: ...
