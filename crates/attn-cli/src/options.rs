@@ -313,6 +313,11 @@ pub struct GmmArgs {
     /// Add a uniform background component over the scene's bounding box.
     #[arg(long)]
     pub background: bool,
+    /// Fit the mixture on a weighted subsample of at most N attended points (systematic
+    /// resampling by attention; 0: every point). Fits and refits then cost the same on any
+    /// cloud; the components move by millimetres (docs/performance.md).
+    #[arg(long, value_name = "N", default_value_t = attn_core::GmmParams::DEFAULT_MAX_POINTS)]
+    pub fit_points: usize,
 }
 
 impl GmmArgs {
@@ -329,6 +334,7 @@ impl GmmArgs {
         o.seed = self.seed;
         o.n_init = self.n_init as usize;
         o.background = self.background;
+        o.fit_points = self.fit_points;
     }
 
     /// The mixture's parameters over a scene with these bounds.

@@ -131,6 +131,9 @@ pub struct RunOptions {
     pub n_init: usize,
     /// A uniform background component over the scene's bounding box.
     pub background: bool,
+    /// Fit the mixture on a weighted subsample of at most this many attended points (0: all
+    /// of them); see [`GmmParams::max_points`].
+    pub fit_points: usize,
     /// How a frame's attention becomes evidence.
     pub evidence: Evidence,
     /// The sticky HMM filter.
@@ -179,6 +182,7 @@ impl Default for RunOptions {
             seed: 0,
             n_init: 1,
             background: false,
+            fit_points: GmmParams::DEFAULT_MAX_POINTS,
             evidence: d::EVIDENCE,
             hmm: d::HMM,
             dwell: d::DWELL,
@@ -250,6 +254,7 @@ impl RunOptions {
             (None, false) => Components::Bic { min: self.k_range.0, max: self.k_range.1 },
         };
         let mut p = GmmParams::new(components).weight_model(self.weight_model).seed(self.seed).n_init(self.n_init);
+        p.max_points = (self.fit_points > 0).then_some(self.fit_points);
         if self.background {
             let (lo, hi) = bounds;
             let pad = defaults::BACKGROUND_PAD;

@@ -203,12 +203,13 @@ pub fn name_components(
     let m = k + usize::from(model.background.is_some());
     let mut mass = vec![vec![0.0f64; targets.len() + 1]; k];
     let mut r = vec![0.0; m];
+    let prepared = model.prepared()?;
     for (i, p) in cloud.points().enumerate() {
         let w = f64::from(weights[i]);
         if w <= 0.0 {
             continue;
         }
-        model.predict_proba_into([f64::from(p.x), f64::from(p.y), f64::from(p.z)], &mut r)?;
+        prepared.predict_proba_into([f64::from(p.x), f64::from(p.y), f64::from(p.z)], &mut r)?;
         let slot = if labels[i] == NO_TARGET { targets.len() } else { usize::from(labels[i]) };
         for j in 0..k {
             mass[j][slot] += w * r[j];

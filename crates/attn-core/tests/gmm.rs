@@ -140,6 +140,51 @@ fn bic_picks_three_components_on_three_blobs() {
 }
 
 #[test]
+fn a_fit_on_a_weighted_subsample_matches_the_fit_on_every_point() {
+    // 3 × 40,000 attended points; the subsample keeps 6,000 of them (GmmParams::max_points)
+    let mut rng = Pcg64::seed_from_u64(7);
+    let noise = Normal::new(0.0, 0.05).unwrap();
+    let centers = [[0.0, 0.0, 1.0], [0.4, 0.0, 1.0], [0.0, 1.5, 0.5]];
+    let (mut pts, mut w) = (Vec::new(), Vec::new());
+    for (j, c) in centers.iter().enumerate() {
+        for _ in 0..40_000 {
+            pts.push([0, 1, 2].map(|a| c[a] + noise.sample(&mut rng) as f32));
+            w.push(rng.random_range(0.1..2.0) * (j + 1) as f32);
+        }
+    }
+    let all = fit_gmm(&pts, &w, &GmmParams::new(Components::Bic { min: 1, max: 5 })).unwrap();
+    let mut params = GmmParams::new(Components::Bic { min: 1, max: 5 });
+    params.max_points = Some(6_000);
+    let some = fit_gmm(&pts, &w, &params).unwrap();
+    assert_eq!(all.k(), 3);
+    assert_eq!(some.k(), 3, "{:?}", some.report.bic_by_k);
+    let means: Vec<[f64; 3]> = all.components.iter().map(|c| c.mean).collect();
+    for (j, &i) in matching(&some, &means).iter().enumerate() {
+        let (c, full) = (&some.components[i], &all.components[j]);
+        let moved = (0..3).map(|a| (c.mean[a] - full.mean[a]).powi(2)).sum::<f64>().sqrt();
+        assert!(moved < 0.003, "component {j} moved {moved} m");
+        assert!((c.weight - full.weight).abs() < 0.01, "{} vs {}", c.weight, full.weight);
+    }
+}
+
+#[test]
+fn a_prepared_mixture_gives_the_models_responsibilities() {
+    let (pts, w) = three_blobs(4);
+    let model = fit_gmm(&pts, &w, &GmmParams::new(Components::Fixed(3))).unwrap();
+    let prepared = model.prepared().unwrap();
+    let (mut a, mut b, mut la, mut lb) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
+    for p in pts.iter().step_by(37) {
+        let x = p.map(f64::from);
+        model.predict_proba_into(x, &mut a).unwrap();
+        prepared.predict_proba_into(x, &mut b).unwrap();
+        model.log_densities_into(x, &mut la).unwrap();
+        prepared.log_densities_into(x, &mut lb).unwrap();
+        assert_eq!((a, la), (b, lb));
+        assert!((a.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+}
+
+#[test]
 fn log_likelihood_never_decreases() {
     let (pts, w) = three_blobs(2);
     for k in [2, 3, 5] {

@@ -131,8 +131,9 @@ impl PyGaussianMixture {
         }
         let m = self.inner.k() + usize::from(self.inner.background.is_some());
         let mut out = vec![0.0; a.nrows() * m];
+        let prepared = self.inner.prepared().map_err(core_err)?;
         for (r, o) in a.rows().into_iter().zip(out.chunks_mut(m)) {
-            self.inner.predict_proba_into([r[0], r[1], r[2]], o).map_err(core_err)?;
+            prepared.predict_proba_into([r[0], r[1], r[2]], o).map_err(core_err)?;
         }
         PyArray1::from_vec(py, out).reshape([a.nrows(), m])
     }

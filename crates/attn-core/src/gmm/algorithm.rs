@@ -50,7 +50,7 @@ use crate::gmm::params::{GmmInit, GmmParams};
 /// ```
 pub fn fit_gmm(points: &[[f32; 3]], weights: &[f32], params: &GmmParams) -> Result<GaussianMixture> {
     params.check()?;
-    let data = WeightedPoints::new(points, weights)?;
+    let data = WeightedPoints::new(points, weights, params.max_points)?;
     let n = data.len();
     let k_min = *params.k_range().start();
     if n < k_min {
@@ -237,7 +237,7 @@ fn fit_k(data: &WeightedPoints, k: usize, params: &GmmParams) -> Result<Gaussian
             converged,
             log_likelihood: final_ll,
             log_likelihood_history: history,
-            n_points: data.len(),
+            n_points: data.n,
             total_weight: data.total_weight,
             bic: f64::NAN,
             bic_by_k: Vec::new(),

@@ -16,6 +16,6 @@ mod params;
 mod refit;
 
 pub use algorithm::fit_gmm;
-pub use model::{Background, BicEntry, Component, FitReport, GaussianMixture};
+pub use model::{Background, BicEntry, Component, FitReport, GaussianMixture, PreparedMixture};
 pub use params::{Components, GmmInit, GmmParams, MAX_COMPONENTS, WeightModel};
 pub use refit::refit_gmm;

@@ -189,15 +189,13 @@ impl GaussianMixture {
 
     /// `log N(x | μ_j, Σ_j)` for every component.
     ///
+    /// Each call factors every covariance; over many points, [`prepared`](Self::prepared) once.
+    ///
     /// # Errors
     /// [`Error::NotPositiveDefinite`] for a broken covariance; [`Error::BufferLength`] unless
     /// `out.len() == k()`.
     pub fn log_densities_into(&self, x: [f64; 3], out: &mut [f64]) -> Result<()> {
-        crate::attention::check_len(self.k(), out.len())?;
-        for (o, g) in out.iter_mut().zip(self.gaussians()?) {
-            *o = g.log_pdf(&x);
-        }
-        Ok(())
+        self.prepared()?.log_densities_into(x, out)
     }
 
     /// The responsibilities `p(j | x)` of the components (and, last, of the background), which
@@ -207,21 +205,74 @@ impl GaussianMixture {
     /// As [`log_densities_into`](Self::log_densities_into); `out.len()` must be `k()` (+1 with
     /// a background).
     pub fn predict_proba_into(&self, x: [f64; 3], out: &mut [f64]) -> Result<()> {
-        let m = self.k() + usize::from(self.background.is_some());
-        crate::attention::check_len(m, out.len())?;
-        for (j, (g, c)) in self.gaussians()?.iter().zip(&self.components).enumerate() {
-            out[j] = c.weight.ln() + g.log_pdf(&x);
+        self.prepared()?.predict_proba_into(x, out)
+    }
+
+    /// The mixture with its covariances factored once, for evaluation at many points.
+    ///
+    /// # Errors
+    /// [`Error::NotPositiveDefinite`] for a broken covariance.
+    pub fn prepared(&self) -> Result<PreparedMixture> {
+        Ok(PreparedMixture {
+            gaussians: self.gaussians()?,
+            log_weights: self.components.iter().map(|c| c.weight.ln()).collect(),
+            log_background: self.background.as_ref().map(|b| b.weight.ln() + b.log_density()),
+        })
+    }
+
+    /// Component names, in order.
+    pub fn names(&self) -> Vec<&str> {
+        self.components.iter().map(|c| c.name.as_str()).collect()
+    }
+}
+
+/// A [`GaussianMixture`] ready to evaluate: each component's Cholesky factor computed once
+/// ([`GaussianMixture::prepared`]).
+#[derive(Debug, Clone)]
+pub struct PreparedMixture {
+    gaussians: Vec<Gauss3>,
+    log_weights: Vec<f64>,
+    log_background: Option<f64>,
+}
+
+impl PreparedMixture {
+    /// `log N(x | μ_j, Σ_j)` for every component.
+    ///
+    /// # Errors
+    /// [`Error::BufferLength`] unless `out` holds one value per component.
+    pub fn log_densities_into(&self, x: [f64; 3], out: &mut [f64]) -> Result<()> {
+        crate::attention::check_len(self.gaussians.len(), out.len())?;
+        for (o, g) in out.iter_mut().zip(&self.gaussians) {
+            *o = g.log_pdf(&x);
         }
-        if let Some(b) = &self.background {
-            out[self.k()] = b.weight.ln() + b.log_density();
+        Ok(())
+    }
+
+    /// The responsibilities `p(j | x)` of the components (and, last, of the background).
+    ///
+    /// # Errors
+    /// [`Error::BufferLength`] unless `out` holds one value per component (+1 with a
+    /// background).
+    pub fn predict_proba_into(&self, x: [f64; 3], out: &mut [f64]) -> Result<()> {
+        let k = self.gaussians.len();
+        crate::attention::check_len(k + usize::from(self.log_background.is_some()), out.len())?;
+        for (j, (g, lw)) in self.gaussians.iter().zip(&self.log_weights).enumerate() {
+            out[j] = lw + g.log_pdf(&x);
+        }
+        if let Some(b) = self.log_background {
+            out[k] = b;
         }
         let lse = logsumexp(out);
         out.iter_mut().for_each(|v| *v = (*v - lse).exp());
         Ok(())
     }
 
-    /// Component names, in order.
-    pub fn names(&self) -> Vec<&str> {
-        self.components.iter().map(|c| c.name.as_str()).collect()
+    /// `log p(x)` of the components alone (the background left out):
+    /// `log Σ_j π_j N(x | μ_j, Σ_j)`; `scratch` holds one value per component.
+    pub(crate) fn log_components_density(&self, x: [f64; 3], scratch: &mut [f64]) -> f64 {
+        for ((t, g), lw) in scratch.iter_mut().zip(&self.gaussians).zip(&self.log_weights) {
+            *t = g.log_pdf(&x) + lw.max(-690.0);
+        }
+        logsumexp(scratch)
     }
 }

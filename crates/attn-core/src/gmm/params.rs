@@ -78,6 +78,11 @@ pub struct GmmParams {
     pub background: Option<([f64; 3], [f64; 3])>,
     /// Spread the E-step over rayon's threads.
     pub parallel: bool,
+    /// Fit on a weighted subsample of at most this many distinct points when there are more
+    /// (systematic resampling by weight, Σ w and BIC's n kept; `None`: every point, the
+    /// default here). `attn run` uses [`GmmParams::DEFAULT_MAX_POINTS`].
+    #[serde(default)]
+    pub max_points: Option<usize>,
 }
 
 impl GmmParams {
@@ -95,8 +100,13 @@ impl GmmParams {
             n_init: 1,
             background: None,
             parallel: true,
+            max_points: None,
         }
     }
+
+    /// The subsample `attn run` fits on (docs/performance.md: the fit's time against the
+    /// components' change).
+    pub const DEFAULT_MAX_POINTS: usize = 20_000;
 
     /// Sets the weight model.
     pub fn weight_model(mut self, m: WeightModel) -> Self {

@@ -37,18 +37,14 @@ fn split_broadest(components: &[Component]) -> Option<[Component; 2]> {
 /// The attended point the model explains worst: the largest attention × −log density.
 fn worst_explained(model: &GaussianMixture, points: &[[f32; 3]], values: &[f32]) -> Result<Option<[f64; 3]>> {
     let mut worst = (f64::NEG_INFINITY, None);
-    let mut r = vec![0.0; model.k()];
-    let mut terms = vec![0.0; model.k()];
+    let prepared = model.prepared()?;
+    let mut scratch = vec![0.0; model.k()];
     for (p, &w) in points.iter().zip(values) {
         if w <= 0.0 {
             continue;
         }
         let x = p.map(f64::from);
-        model.log_densities_into(x, &mut r)?;
-        for ((t, l), c) in terms.iter_mut().zip(&r).zip(&model.components) {
-            *t = l + c.weight.max(1e-300).ln();
-        }
-        let score = f64::from(w) * -crate::gmm::gaussian::logsumexp(&terms);
+        let score = f64::from(w) * -prepared.log_components_density(x, &mut scratch);
         if score > worst.0 {
             worst = (score, Some(x));
         }

@@ -417,6 +417,7 @@ def run(
     seed: int = 0,
     n_init: int = 1,
     background: bool = False,
+    fit_points: int = 20000,
     evidence: Literal["raw", "normalized", "vote", "sight"] = "sight",
     hmm: bool = True,
     dwell: float = 0.25,
