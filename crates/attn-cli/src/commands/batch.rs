@@ -57,8 +57,13 @@ fn describe(rows: &[SessionRow]) -> String {
         match r.status {
             Status::Failed => format!("failed: {}", r.error),
             status => {
-                let what = if status == Status::UpToDate { "up to date" } else { "done" };
-                let time = r.run_s.map(|s| format!(" in {s:.1} s")).unwrap_or_default();
+                let up_to_date = status == Status::UpToDate;
+                let what = if up_to_date { "up to date" } else { "done" };
+                let time = match r.run_s {
+                    Some(s) if up_to_date => format!(" (ran in {s:.1} s)"),
+                    Some(s) => format!(" in {s:.1} s"),
+                    None => String::new(),
+                };
                 let frames = r.frames.map(|f| format!(", {f} frames")).unwrap_or_default();
                 let most =
                     r.most_attended_s.map(|s| format!(", most on {} ({s:.1} s)", r.most_attended)).unwrap_or_default();
