@@ -447,7 +447,9 @@ pub struct ProtocolArgs {
     #[arg(long, default_value_t = defaults::TRAIN_SECONDS, value_name = "SECONDS",
           value_parser = number_in(0.0..=f64::MAX, "a training window in seconds, ≥ 0"))]
     pub train_seconds: f64,
-    /// Refit every SECONDS after the training window, warm-started (0: fit once, as the paper).
+    /// Every SECONDS after the training window, refit the GMM, warm-started, if the normalised
+    /// map has moved by 5 % since the last fit or 5 % more of the new attention lies outside
+    /// every component (0: fit once, as the paper).
     #[arg(long, default_value_t = defaults::REFIT_EVERY, value_name = "SECONDS",
           value_parser = number_in(0.0..=f64::MAX, "0 (fit once) or a period in seconds"))]
     pub refit_every: f64,

@@ -156,7 +156,8 @@ pub struct RunOptions {
     pub settle_speed_deg_s: f64,
     /// The training window, seconds.
     pub train_seconds: f64,
-    /// Refit every this many seconds after the training window (0: fit once).
+    /// Every this many seconds after the training window, refit when the map has changed
+    /// ([`crate::gmm::MapChange`]; 0: fit once).
     pub refit_every: f64,
     /// Veronese et al.'s configuration.
     pub paper: bool,

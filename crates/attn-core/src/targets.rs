@@ -194,11 +194,22 @@ pub fn name_components(
     weights: &[f32],
     targets: &[NamedTarget],
 ) -> Result<Vec<f64>> {
+    name_components_labelled(model, cloud, weights, targets, &label_points(cloud, targets))
+}
+
+/// [`name_components`] with the cloud's [`label_points`] already computed.
+pub(crate) fn name_components_labelled(
+    model: &mut GaussianMixture,
+    cloud: &PointCloud,
+    weights: &[f32],
+    targets: &[NamedTarget],
+    labels: &[u16],
+) -> Result<Vec<f64>> {
     crate::attention::check_len(cloud.len(), weights.len())?;
+    crate::attention::check_len(cloud.len(), labels.len())?;
     if targets.is_empty() {
         return Ok(vec![0.0; model.k()]);
     }
-    let labels = label_points(cloud, targets);
     let k = model.k();
     let m = k + usize::from(model.background.is_some());
     let mut mass = vec![vec![0.0f64; targets.len() + 1]; k];

@@ -185,6 +185,36 @@ fn a_prepared_mixture_gives_the_models_responsibilities() {
 }
 
 #[test]
+fn map_change_measures_moved_and_unexplained_attention() {
+    use attn_core::gmm::map_change;
+    let (mut pts, mut w) = three_blobs(5);
+    // a point far from every blob, unattended when the model is fitted
+    pts.push([5.0, 5.0, 5.0]);
+    w.push(0.0);
+    let model = fit_gmm(&pts, &w, &GmmParams::new(Components::Fixed(3))).unwrap();
+    let same = map_change(&model, &pts, &w, &w).unwrap();
+    assert_eq!((same.moved, same.unexplained), (0.0, 0.0));
+    assert!(!same.calls_for_refit());
+    // three times the same attention: the normalised map has not moved
+    let tripled: Vec<f32> = w.iter().map(|v| v * 3.0).collect();
+    let scaled = map_change(&model, &pts, &w, &tripled).unwrap();
+    assert!(scaled.moved < 1e-6 && scaled.unexplained.abs() < 1e-6, "{scaled:?}");
+    assert!(!scaled.calls_for_refit());
+    // a tenth more attention, all on the far point: TV = 0.1 / 1.1 of the mass, and all of the new
+    // attention is unexplained (the blobs' own points lie almost all within the 99 % ellipsoids)
+    let total: f32 = w.iter().sum();
+    let mut far = w.clone();
+    *far.last_mut().unwrap() = 0.1 * total;
+    let novel = map_change(&model, &pts, &w, &far).unwrap();
+    assert!((novel.moved - 0.1 / 1.1).abs() < 1e-5, "{novel:?}");
+    assert!(novel.unexplained > 0.9, "{novel:?}");
+    assert!(novel.calls_for_refit());
+    // no fitted attention (a model from elsewhere): everything has moved
+    assert!(map_change(&model, &pts, &vec![0.0; pts.len()], &w).unwrap().calls_for_refit());
+    assert!(map_change(&model, &pts, &w[1..], &w).is_err());
+}
+
+#[test]
 fn log_likelihood_never_decreases() {
     let (pts, w) = three_blobs(2);
     for k in [2, 3, 5] {

@@ -267,6 +267,11 @@ impl PreparedMixture {
         Ok(())
     }
 
+    /// Whether `x` lies within squared Mahalanobis distance `d2` of some component's mean.
+    pub(crate) fn covers(&self, x: [f64; 3], d2: f64) -> bool {
+        self.gaussians.iter().any(|g| 2.0 * (g.log_peak() - g.log_pdf(&x)) <= d2)
+    }
+
     /// `log p(x)` of the components alone (the background left out):
     /// `log Σ_j π_j N(x | μ_j, Σ_j)`; `scratch` holds one value per component.
     pub(crate) fn log_components_density(&self, x: [f64; 3], scratch: &mut [f64]) -> f64 {

@@ -52,6 +52,73 @@ fn worst_explained(model: &GaussianMixture, points: &[[f32; 3]], values: &[f32])
     Ok(worst.1)
 }
 
+/// A refit is due when the normalised map has moved by at least this much since the model was
+/// fitted (total variation: the share of attention that would have to move).
+pub const REFIT_MAP_CHANGE: f64 = 0.05;
+
+/// Or when this much more of the new attention than of the fitted attention lies outside every
+/// component's 99 % ellipsoid (a target first looked at after the fit).
+pub const REFIT_UNEXPLAINED: f64 = 0.05;
+
+/// χ²₃'s 99 % quantile: the squared Mahalanobis radius of a component's 99 % ellipsoid.
+const CHI2_3_99: f64 = 11.344_866_730_144_373;
+
+/// How the attention map has changed since `model` was fitted to `fitted` (both in leaf order,
+/// one value per point of `points`; `now` is the cumulative map, so `now ≥ fitted`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapChange {
+    /// Total variation between the two normalised maps, 0–1.
+    pub moved: f64,
+    /// Share of the attention added since the fit outside every component's 99 % ellipsoid,
+    /// less the same share of the fitted attention.
+    pub unexplained: f64,
+}
+
+impl MapChange {
+    /// Whether the change calls for a refit ([`REFIT_MAP_CHANGE`], [`REFIT_UNEXPLAINED`]).
+    pub fn calls_for_refit(&self) -> bool {
+        self.moved >= REFIT_MAP_CHANGE || self.unexplained >= REFIT_UNEXPLAINED
+    }
+}
+
+/// How the map `now` differs from the map `fitted` that `model` was fitted to (see
+/// [`MapChange`]). With no fitted attention (a model given from elsewhere) everything has moved.
+///
+/// # Errors
+/// [`Error::LengthMismatch`] unless the three slices have the same length; the errors of
+/// [`GaussianMixture::prepared`].
+pub fn map_change(model: &GaussianMixture, points: &[[f32; 3]], fitted: &[f32], now: &[f32]) -> Result<MapChange> {
+    if fitted.len() != points.len() || now.len() != points.len() {
+        return Err(Error::LengthMismatch {
+            what: "maps",
+            expected: points.len(),
+            found: if fitted.len() == points.len() { now.len() } else { fitted.len() },
+        });
+    }
+    let sum = |v: &[f32]| v.iter().map(|&x| f64::from(x.max(0.0))).sum::<f64>();
+    let (total_fitted, total_now) = (sum(fitted), sum(now));
+    if total_fitted <= 0.0 || total_now <= 0.0 {
+        return Ok(MapChange { moved: 1.0, unexplained: 1.0 });
+    }
+    let prepared = model.prepared()?;
+    let (mut moved, mut outside_fitted, mut outside_new, mut new) = (0.0, 0.0, 0.0, 0.0);
+    for ((p, &f), &n) in points.iter().zip(fitted).zip(now) {
+        let (f, n) = (f64::from(f.max(0.0)), f64::from(n.max(0.0)));
+        if n == 0.0 && f == 0.0 {
+            continue;
+        }
+        moved += (n / total_now - f / total_fitted).abs();
+        let added = (n - f).max(0.0);
+        new += added;
+        if !prepared.covers(p.map(f64::from), CHI2_3_99) {
+            outside_fitted += f;
+            outside_new += added;
+        }
+    }
+    let unexplained = if new > 0.0 { outside_new / new - outside_fitted / total_fitted } else { 0.0 };
+    Ok(MapChange { moved: 0.5 * moved, unexplained })
+}
+
 /// A component proposed for a target the current model has none for.
 enum Candidate {
     /// A new component at the attended point the model explains worst.

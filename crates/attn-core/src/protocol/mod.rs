@@ -8,8 +8,8 @@ use std::sync::Arc;
 use crate::attention::{Accumulation, AttentionMap, MapParams, PointCloud, SLICE_LEVELS, Slice, gradient_slices};
 use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose};
-use crate::gmm::{Components, GaussianMixture, GmmParams, fit_gmm, refit_gmm};
-use crate::targets::{NamedTarget, name_components, validate_targets};
+use crate::gmm::{Components, GaussianMixture, GmmParams, fit_gmm, map_change, refit_gmm};
+use crate::targets::{NamedTarget, label_points, name_components_labelled, validate_targets};
 use crate::tracker::{LedgerSummary, TrackFrame, Tracker, TrackerParams};
 
 mod shaping;
@@ -21,7 +21,8 @@ use shaping::{Shaped, Shaper};
 pub enum Refit {
     /// Fit once on the training window (the paper).
     Once,
-    /// After the training window, refit every `seconds` on the cumulative map so far, warm-started
+    /// After the training window, every `seconds`, refit on the cumulative map so far when it
+    /// has changed since the last fit ([`crate::gmm::MapChange::calls_for_refit`]): warm-started
     /// from the current model (components keep their identity) and, when K is chosen by BIC,
     /// trying one more component seeded where attention is worst explained.
     Every {
@@ -257,10 +258,11 @@ pub fn run_protocol_with_progress(
     let training_leaf = map.values_leaf_order();
     let training_map = map.values();
     let points: Vec<[f32; 3]> = cloud.points().map(|p| p.to_array()).collect();
+    let labels = label_points(&cloud, targets);
     let mut model = match &params.start {
         Start::Train => {
             let mut m = fit_gmm(&points, &training_leaf, &params.gmm)?;
-            name_components(&mut m, &cloud, &training_leaf, targets)?;
+            name_components_labelled(&mut m, &cloud, &training_leaf, targets, &labels)?;
             Some(m)
         }
         Start::Model { model } => {
@@ -270,13 +272,16 @@ pub fn run_protocol_with_progress(
         Start::NamedTargets => None,
     };
     let initial_model = model.clone();
+    // the map the current model was fitted to (none for a model given from elsewhere)
+    let mut fitted_values =
+        if matches!(params.start, Start::Train) { training_leaf.clone() } else { vec![0.0; points.len()] };
     let new_tracker = |model: Option<&GaussianMixture>| -> Result<Tracker> {
         let Some(model) = model else {
             return Tracker::named(cloud.clone(), fov, targets, params.tracker);
         };
         let mut t = Tracker::new(cloud.clone(), fov, model, params.tracker)?;
         if !targets.is_empty() {
-            t.set_regions(targets)?;
+            t.set_regions_labelled(targets, Some(&labels))?;
         }
         Ok(t)
     };
@@ -329,10 +334,13 @@ pub fn run_protocol_with_progress(
             let clock = std::time::Instant::now();
             next_refit = pose.timestamp_ns.saturating_add((seconds * 1e9) as u64);
             let values = map.values_leaf_order();
+            // refit only when the map has moved, or attention has gone where the model has no
+            // component, since the last fit (gmm::map_change)
             if let Some(current) = &model
+                && map_change(current, &points, &fitted_values, &values)?.calls_for_refit()
                 && let Some(mut refitted) = refit_gmm(&points, &values, current, &params.gmm)?
             {
-                name_components(&mut refitted, &cloud, &values, targets)?;
+                name_components_labelled(&mut refitted, &cloud, &values, targets, &labels)?;
                 shaped.register(Some(&refitted));
                 let mut rebuilt = new_tracker(Some(&refitted))?;
                 rebuilt.carry_over(&tracker);
@@ -340,6 +348,7 @@ pub fn run_protocol_with_progress(
                 tracker.set_head_eye(head_eye);
                 refits.push(RefitRecord { timestamp_ns: pose.timestamp_ns, k: refitted.k() });
                 model = Some(refitted);
+                fitted_values = values;
             }
             since(&mut times.refits_s, clock);
         }

@@ -403,6 +403,12 @@ impl Tracker {
     /// # Errors
     /// [`Error::InvalidParameter`] for invalid targets or more than [`MAX_TRACKED_TARGETS`].
     pub fn set_regions(&mut self, targets: &[NamedTarget]) -> Result<()> {
+        self.set_regions_labelled(targets, None)
+    }
+
+    /// [`set_regions`](Self::set_regions) with the cloud's [`label_points`] already computed
+    /// (a refit rebuilds the tracker over the same cloud and targets).
+    pub(crate) fn set_regions_labelled(&mut self, targets: &[NamedTarget], labels: Option<&[u16]>) -> Result<()> {
         validate_targets(targets)?;
         if targets.len() > MAX_TRACKED_TARGETS {
             return Err(Error::InvalidParameter {
@@ -414,7 +420,14 @@ impl Tracker {
         if let Source::Named { .. } = self.source {
             return Ok(());
         }
-        self.view_labels = Some((label_points(&self.cloud, targets), targets.len()));
+        let labels = match labels {
+            Some(l) => {
+                crate::attention::check_len(self.cloud.len(), l.len())?;
+                l.to_vec()
+            }
+            None => label_points(&self.cloud, targets),
+        };
+        self.view_labels = Some((labels, targets.len()));
         self.region_names = targets.iter().map(|t| t.name.clone()).collect();
         self.in_view = vec![false; targets.len()];
         self.targets = targets.to_vec();
