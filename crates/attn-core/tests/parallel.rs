@@ -41,3 +41,42 @@ fn serial_and_parallel_agree_in_every_mode() {
         }
     }
 }
+
+#[test]
+fn a_batch_of_frames_gives_the_map_of_its_frames_one_by_one_to_the_bit() {
+    use attn_core::{Error, HeadPose};
+    let cloud = Arc::new(PointCloud::new(&uniform_box(30_000, 8)).unwrap());
+    let fov = FovParams::new(Envelope::default()).kernel(Kernel::Gaussian { tau: 4.0 }).check().unwrap();
+    let mut rng = Pcg64::seed_from_u64(9);
+    // 75 frames: two full batches and part of a third, with frames without a pose among them
+    let poses: Vec<HeadPose> =
+        (0..75)
+            .map(|f| {
+                if f % 11 == 5 { HeadPose::no_pose(f * 50_000_000) } else { at(f as f64 * 0.05, random_pose(&mut rng)) }
+            })
+            .collect();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    for (occlusion, parallel) in [(false, true), (false, false), (true, true)] {
+        let mut params = MapParams::new(Accumulation::Cumulative).parallel(parallel);
+        if occlusion {
+            params = params.occlusion(OcclusionParams::default());
+        }
+        let mut one_by_one = AttentionMap::new(cloud.clone(), fov, params).unwrap();
+        for p in &poses {
+            one_by_one.update(p).unwrap();
+        }
+        let mut batched = AttentionMap::new(cloud.clone(), fov, params).unwrap();
+        pool.install(|| batched.update_many(&poses[..40]).unwrap());
+        pool.install(|| batched.update_many(&poses[40..]).unwrap());
+        let (a, b) = (one_by_one.values(), batched.values());
+        assert!(a.iter().any(|&v| v > 0.0));
+        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "occlusion {occlusion}");
+        assert_eq!(one_by_one.totals(), batched.totals());
+        assert_eq!(one_by_one.last_timestamp_ns(), batched.last_timestamp_ns());
+        // a frame older than the last: an error, and the map is unchanged
+        let late = [at(10.0, random_pose(&mut rng)), at(1.0, random_pose(&mut rng))];
+        assert!(matches!(batched.update_many(&late), Err(Error::TimeWentBackwards { .. })));
+        assert!(batched.values().iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert_eq!(batched.totals(), one_by_one.totals());
+    }
+}

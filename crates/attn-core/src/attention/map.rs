@@ -91,6 +91,9 @@ enum Store {
 /// Poses the window ring holds before it has to grow (30 Hz for 10 s).
 const WINDOW_RING_CAPACITY: usize = 300;
 
+/// Frames of one pass of [`AttentionMap::update_many`].
+pub const BATCH_FRAMES: usize = 32;
+
 /// An attention map over a static point cloud, updated frame by frame from head poses.
 ///
 /// # Example
@@ -123,6 +126,8 @@ pub struct AttentionMap {
     params: MapParams,
     store: Store,
     ws: FrameWorkspace,
+    /// One workspace per frame of a batch ([`AttentionMap::update_many`]), made on first use.
+    batch: Vec<FrameWorkspace>,
     last_ns: Option<u64>,
     totals: MapTotals,
 }
@@ -149,7 +154,16 @@ impl AttentionMap {
             },
         };
         let ws = FrameWorkspace::new(&cloud, params.occlusion.as_ref())?;
-        Ok(AttentionMap { cloud, fov, params, store, ws, last_ns: None, totals: MapTotals::default() })
+        Ok(AttentionMap {
+            cloud,
+            fov,
+            params,
+            store,
+            ws,
+            batch: Vec::new(),
+            last_ns: None,
+            totals: MapTotals::default(),
+        })
     }
 
     /// The cloud.
@@ -281,6 +295,88 @@ impl AttentionMap {
         })
     }
 
+    /// Adds several frames, in order: the same map, to the bit, as [`update`](Self::update) on
+    /// each frame in turn.
+    ///
+    /// In cumulative mode the frames are taken [`BATCH_FRAMES`] at a time: each frame's cull on
+    /// its own thread, then one pass over the leaves, in parallel, that adds every frame's
+    /// attention to each point in frame order: two fork-joins per batch instead of one per
+    /// frame, each task a batch's worth of work. Other modes update frame by frame.
+    ///
+    /// # Errors
+    /// [`Error::TimeWentBackwards`] when a frame is older than the one before it; the map is then
+    /// unchanged.
+    ///
+    /// # Performance
+    /// The first call allocates a workspace per frame of a batch (a byte per leaf, and the
+    /// depth buffer with occlusion); later calls allocate nothing.
+    pub fn update_many(&mut self, poses: &[HeadPose]) -> Result<()> {
+        let mut prev = self.last_ns;
+        for p in poses {
+            if let Some(prev) = prev
+                && p.timestamp_ns < prev
+            {
+                return Err(Error::TimeWentBackwards { timestamp_ns: p.timestamp_ns, previous_ns: prev });
+            }
+            prev = Some(p.timestamp_ns);
+        }
+        if !matches!(self.store, Store::Cumulative(_)) {
+            for p in poses {
+                self.update(p)?;
+            }
+            return Ok(());
+        }
+        while self.batch.len() < BATCH_FRAMES.min(poses.len()) {
+            self.batch.push(FrameWorkspace::new(&self.cloud, self.params.occlusion.as_ref())?);
+        }
+        let parallel = self.params.parallel;
+        for frames in poses.chunks(BATCH_FRAMES) {
+            let (cloud, fov) = (&*self.cloud, &self.fov);
+            let workspaces = &mut self.batch[..frames.len()];
+            let mut views = [None; BATCH_FRAMES];
+            let cull = |(ws, pose): (&mut FrameWorkspace, &HeadPose)| match &pose.world_from_head {
+                Some(w) => Some(ws.prepare(cloud, fov, w, false)),
+                None => {
+                    ws.clear();
+                    None
+                }
+            };
+            #[cfg(feature = "rayon")]
+            if parallel {
+                use rayon::prelude::*;
+                let views = &mut views[..frames.len()];
+                views.par_iter_mut().zip(workspaces.par_iter_mut().zip(frames)).for_each(|(v, item)| *v = cull(item));
+            }
+            if !parallel || cfg!(not(feature = "rayon")) {
+                for (k, item) in workspaces.iter_mut().zip(frames).enumerate() {
+                    views[k] = cull(item);
+                }
+            }
+            let workspaces = &*workspaces;
+            let Store::Cumulative(values) = &mut self.store else { unreachable!("checked above") };
+            let stats = batch_leaf_chunks(values, parallel, |leaf, chunk, stats| {
+                for (k, (view, ws)) in views.iter().zip(workspaces).enumerate() {
+                    if let Some(view) = view {
+                        stats[k] = stats[k] + with_leaf_values(cloud, fov, view, ws, leaf, chunk, |cell, v| *cell += v);
+                    }
+                }
+            });
+            for (pose, s) in frames.iter().zip(&stats) {
+                let status = match (&pose.world_from_head, s.in_view) {
+                    (None, _) => FrameStatus::NoPose,
+                    (Some(_), 0) => FrameStatus::EmptyView,
+                    _ if s.mass <= 0.0 => FrameStatus::EmptyView,
+                    _ => FrameStatus::Ok,
+                };
+                self.totals.frames += 1;
+                self.totals.no_pose += u64::from(status == FrameStatus::NoPose);
+                self.totals.empty_view += u64::from(status == FrameStatus::EmptyView);
+                self.last_ns = Some(pose.timestamp_ns);
+            }
+        }
+        Ok(())
+    }
+
     /// Writes `V` for every point in leaf order ([`PointCloud::points`]) into `out`.
     ///
     /// In decay mode the values are decayed to the time of the last frame.
@@ -366,6 +462,40 @@ impl AttentionMap {
 
 /// Scores a leaf into a stack buffer and applies `op(cell, v)` to each of its points.
 #[inline]
+/// [`map_leaf_chunks`] with one [`LeafStats`] per frame of a batch: `f(leaf, chunk, stats)`.
+fn batch_leaf_chunks<F>(cells: &mut [Real], parallel: bool, f: F) -> [LeafStats; BATCH_FRAMES]
+where
+    F: Fn(usize, &mut [Real], &mut [LeafStats; BATCH_FRAMES]) + Sync + Send,
+{
+    let add = |mut a: [LeafStats; BATCH_FRAMES], b: [LeafStats; BATCH_FRAMES]| {
+        for (x, y) in a.iter_mut().zip(b) {
+            *x = *x + y;
+        }
+        a
+    };
+    #[cfg(feature = "rayon")]
+    if parallel {
+        use rayon::prelude::*;
+        return cells
+            .par_chunks_mut(LEAF_SIZE)
+            .enumerate()
+            .fold(
+                || [LeafStats::default(); BATCH_FRAMES],
+                |mut s, (k, c)| {
+                    f(k, c, &mut s);
+                    s
+                },
+            )
+            .reduce(|| [LeafStats::default(); BATCH_FRAMES], add);
+    }
+    let _ = (parallel, add);
+    let mut s = [LeafStats::default(); BATCH_FRAMES];
+    for (k, c) in cells.chunks_mut(LEAF_SIZE).enumerate() {
+        f(k, c, &mut s);
+    }
+    s
+}
+
 fn with_leaf_values<C>(
     cloud: &PointCloud,
     fov: &FieldOfView,

@@ -11,7 +11,7 @@ mod slicing;
 pub(crate) use frame::fold_maybe_parallel;
 pub(crate) use frame::leaf_moments;
 pub use frame::{FrameWorkspace, LeafStats, score_leaf};
-pub use map::{AttentionMap, FrameStats, FrameStatus, MapTotals};
+pub use map::{AttentionMap, BATCH_FRAMES, FrameStats, FrameStatus, MapTotals};
 pub use occlusion::OcclusionParams;
 pub use params::{Accumulation, MapParams};
 pub(crate) use point_cloud::check_len;

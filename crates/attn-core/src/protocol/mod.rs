@@ -242,15 +242,19 @@ pub fn run_protocol_with_progress(
     let mut map_snapshots: Vec<(u64, Vec<f32>)> = Vec::with_capacity(snapshots);
     let clock = std::time::Instant::now();
     if matches!(params.start, Start::Train) {
-        for pose in &poses[..training] {
-            map.update(pose)?;
-            if map_snapshots.len() < snapshots && pose.timestamp_ns >= snapshot_at(map_snapshots.len() + 1) {
-                map_snapshots.push((pose.timestamp_ns, map.values()));
+        // a batch of frames at a time (AttentionMap::update_many), each batch ending at the
+        // first frame whose map is a snapshot
+        while trained < training {
+            let batch = &poses[trained..training.min(trained + crate::attention::BATCH_FRAMES)];
+            let due = |t: u64| map_snapshots.len() < snapshots && t >= snapshot_at(map_snapshots.len() + 1);
+            let batch = &batch[..batch.iter().position(|p| due(p.timestamp_ns)).map_or(batch.len(), |k| k + 1)];
+            map.update_many(batch)?;
+            let last = batch[batch.len() - 1].timestamp_ns;
+            if due(last) {
+                map_snapshots.push((last, map.values()));
             }
-            trained += 1;
-            if trained.is_multiple_of(256) {
-                progress(trained, work);
-            }
+            trained += batch.len();
+            progress(trained, work);
         }
     }
     since(&mut times.training_map_s, clock);
@@ -314,9 +318,23 @@ pub fn run_protocol_with_progress(
         _ => u64::MAX,
     };
     let (loop_clock, calibration_before) = (std::time::Instant::now(), times.calibration_s);
+    // the map is updated a batch of frames ahead of the tracker (AttentionMap::update_many),
+    // each batch ending at the first frame whose map is read: a refit or a snapshot
+    let mut mapped_to = 0;
     for (i, pose) in poses.iter().enumerate() {
         if i >= trained || !matches!(params.start, Start::Train) {
-            map.update(pose)?;
+            if i >= mapped_to {
+                let snapshot_due =
+                    |t: u64| map_snapshots.len() < snapshots && t >= snapshot_at(map_snapshots.len() + 1);
+                let reads_map = |p: &HeadPose| p.timestamp_ns >= next_refit || snapshot_due(p.timestamp_ns);
+                let end = poses[i..]
+                    .iter()
+                    .take(crate::attention::BATCH_FRAMES)
+                    .position(reads_map)
+                    .map_or((i + crate::attention::BATCH_FRAMES).min(poses.len()), |k| i + k + 1);
+                map.update_many(&poses[i..end])?;
+                mapped_to = end;
+            }
             if map_snapshots.len() < snapshots && pose.timestamp_ns >= snapshot_at(map_snapshots.len() + 1) {
                 map_snapshots.push((pose.timestamp_ns, map.values()));
             }
