@@ -88,6 +88,23 @@ pub fn run_args(session: &Session, config: &BatchConfig) -> Result<RunArgs> {
     }
 }
 
+/// Checks the batch's options for every session once, before any runs (a typo would otherwise
+/// fail every session).
+///
+/// # Errors
+/// As [`run_args`].
+pub fn check_options(config: &BatchConfig) -> Result<()> {
+    let probe = Session {
+        id: "probe".into(),
+        poses: "poses".into(),
+        scene: "scene".into(),
+        targets: None,
+        labels: None,
+        options: Vec::new(),
+    };
+    run_args(&probe, config).map(|_| ())
+}
+
 /// The files a run reads, for the fingerprint.
 fn input_files(session: &Session, request: &RunRequest) -> Vec<PathBuf> {
     let mut files = vec![session.poses.clone(), session.scene.clone()];
@@ -194,16 +211,7 @@ pub fn run_batch(
     done: &(dyn Fn(usize, &[SessionRow]) + Sync),
 ) -> Result<Vec<SessionRow>> {
     use rayon::prelude::*;
-    // the batch's own options, checked once (a typo would otherwise fail every session)
-    let probe = Session {
-        id: "probe".into(),
-        poses: "poses".into(),
-        scene: "scene".into(),
-        targets: None,
-        labels: None,
-        options: Vec::new(),
-    };
-    run_args(&probe, config).context("the options for every session")?;
+    check_options(config).context("the options for every session")?;
     std::fs::create_dir_all(&config.out).with_context(|| format!("creating {}", config.out.display()))?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build()?;
     let rows: Vec<Vec<SessionRow>> = pool.install(|| {

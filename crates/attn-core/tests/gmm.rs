@@ -169,9 +169,23 @@ fn a_fit_on_a_weighted_subsample_matches_the_fit_on_every_point() {
 
 #[test]
 fn a_prepared_mixture_gives_the_models_responsibilities() {
+    // against the textbook density: log N = −½ dᵀ Σ⁻¹ d − ½ ln((2π)³ |Σ|), and p(j | x) the
+    // normalised π_j N_j (nalgebra's inverse and determinant, not the Cholesky form attn uses)
     let (pts, w) = three_blobs(4);
     let model = fit_gmm(&pts, &w, &GmmParams::new(Components::Fixed(3))).unwrap();
     let prepared = model.prepared().unwrap();
+    let textbook = |x: [f64; 3]| -> ([f64; 3], [f64; 3]) {
+        let mut log_n = [0.0; 3];
+        for (l, c) in log_n.iter_mut().zip(&model.components) {
+            let cov = nalgebra::Matrix3::from_fn(|r, k| c.covariance[r][k]);
+            let d = nalgebra::Vector3::from_fn(|r, _| x[r] - c.mean[r]);
+            let m = (d.transpose() * cov.try_inverse().unwrap() * d)[(0, 0)];
+            *l = -0.5 * m - 0.5 * ((2.0 * std::f64::consts::PI).powi(3) * cov.determinant()).ln();
+        }
+        let joint: Vec<f64> = log_n.iter().zip(&model.components).map(|(l, c)| (l + c.weight.ln()).exp()).collect();
+        let total: f64 = joint.iter().sum();
+        (log_n, [joint[0] / total, joint[1] / total, joint[2] / total])
+    };
     let (mut a, mut b, mut la, mut lb) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
     for p in pts.iter().step_by(37) {
         let x = p.map(f64::from);
@@ -181,6 +195,11 @@ fn a_prepared_mixture_gives_the_models_responsibilities() {
         prepared.log_densities_into(x, &mut lb).unwrap();
         assert_eq!((a, la), (b, lb));
         assert!((a.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        let (log_n, proba) = textbook(x);
+        for j in 0..3 {
+            assert!(close(lb[j], log_n[j], 1e-9, 1e-9), "log N_{j}: {} vs {}", lb[j], log_n[j]);
+            assert!(close(b[j], proba[j], 1e-9, 1e-12), "p({j} | x): {} vs {}", b[j], proba[j]);
+        }
     }
 }
 

@@ -395,16 +395,25 @@ pub const SESSION_COLUMNS: [&str; 21] = [
     "run_s",
 ];
 
-/// Writes sessions.csv (through a temporary file renamed into place): one row per
-/// [`SessionRow`], the columns of [`SESSION_COLUMNS`], empty cells where a value does not apply,
+/// Writes sessions.csv (through a staging file renamed into place,
+/// [`crate::pipeline::write_staged`]): one row per [`SessionRow`], the columns of [`SESSION_COLUMNS`], empty cells where a value does not apply,
 /// floats in their shortest round-trip form.
 ///
 /// # Errors
 /// [`Error::Write`].
 pub fn write_sessions_csv(path: &Path, rows: &[SessionRow]) -> Result<()> {
-    let staging = path.with_extension(format!("csv.writing-{}", std::process::id()));
-    let err = |e: csv::Error| Error::write(&staging, std::io::Error::other(e));
-    let mut w = csv::Writer::from_path(&staging).map_err(err)?;
+    let (dir, name) = (path.parent().unwrap_or(Path::new(".")), path.file_name().unwrap_or_default());
+    crate::pipeline::write_staged(dir, |staging| {
+        let staged = staging.join(name);
+        write_sessions_into(&staged, rows)?;
+        Ok(vec![staged])
+    })
+    .map(|_| ())
+}
+
+fn write_sessions_into(path: &Path, rows: &[SessionRow]) -> Result<()> {
+    let err = |e: csv::Error| Error::write(path, std::io::Error::other(e));
+    let mut w = csv::Writer::from_path(path).map_err(err)?;
     w.write_record(SESSION_COLUMNS).map_err(err)?;
     let f = |v: Option<f64>| v.map(crate::write::number).unwrap_or_default();
     let u = |v: Option<u64>| v.map(|v| v.to_string()).unwrap_or_default();
@@ -439,9 +448,7 @@ pub fn write_sessions_csv(path: &Path, rows: &[SessionRow]) -> Result<()> {
         ])
         .map_err(err)?;
     }
-    w.flush().map_err(|e| Error::write(&staging, e))?;
-    drop(w);
-    std::fs::rename(&staging, path).map_err(|e| Error::write(path, e))
+    w.flush().map_err(|e| Error::write(path, e))
 }
 
 /// What `batch.json` records in a session's folder: the fingerprints its outputs were made
@@ -477,12 +484,18 @@ impl BatchRecord {
             && self.rows.iter().all(|r| r.status == Status::Done)
     }
 
-    /// Writes it as `dir/batch.json` (last, once the outputs are in place).
+    /// Writes it as `dir/batch.json` (last, once the outputs are in place; through a staging
+    /// file renamed into place, so that a stopped write leaves no half a record).
     ///
     /// # Errors
     /// [`Error::Write`].
     pub fn write(&self, dir: &Path) -> Result<()> {
-        crate::write::write_json(&dir.join("batch.json"), self)
+        crate::pipeline::write_staged(dir, |staging| {
+            let staged = staging.join("batch.json");
+            crate::write::write_json(&staged, self)?;
+            Ok(vec![staged])
+        })
+        .map(|_| ())
     }
 }
 

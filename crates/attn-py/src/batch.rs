@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use attn_cli::batch::{BatchConfig, run_args, run_batch, run_session};
+use attn_cli::batch::{BatchConfig, check_options, run_batch, run_session};
 use attn_io::batch::{Session, SessionRow, read_manifest as read, write_sessions_csv};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -33,17 +33,7 @@ pub fn read_manifest<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py,
 /// Checks ``attn run`` options for every session of a batch; raises ``ValueError`` naming a bad one.
 #[pyfunction]
 pub fn check_batch_options(options: Vec<String>) -> PyResult<()> {
-    let probe = Session {
-        id: "probe".into(),
-        poses: "poses".into(),
-        scene: "scene".into(),
-        targets: None,
-        labels: None,
-        options: Vec::new(),
-    };
-    run_args(&probe, &config(PathBuf::new(), options, None, false))
-        .map(|_| ())
-        .map_err(|e| PyValueError::new_err(format!("{e:#}")))
+    check_options(&config(PathBuf::new(), options, None, false)).map_err(|e| PyValueError::new_err(format!("{e:#}")))
 }
 
 /// Runs one session of a batch (a dict of :func:`read_manifest`) into ``out/<id>/``, or finds

@@ -275,16 +275,7 @@ impl AttentionMap {
                 }
             }
         };
-        let status = match (&pose.world_from_head, stats.in_view) {
-            (None, _) => FrameStatus::NoPose,
-            (Some(_), 0) => FrameStatus::EmptyView,
-            _ if stats.mass <= 0.0 => FrameStatus::EmptyView,
-            _ => FrameStatus::Ok,
-        };
-        self.totals.frames += 1;
-        self.totals.no_pose += u64::from(status == FrameStatus::NoPose);
-        self.totals.empty_view += u64::from(status == FrameStatus::EmptyView);
-        self.last_ns = Some(t);
+        let status = self.count_frame(pose, &stats);
         Ok(FrameStats {
             timestamp_ns: t,
             status,
@@ -362,19 +353,25 @@ impl AttentionMap {
                 }
             });
             for (pose, s) in frames.iter().zip(&stats) {
-                let status = match (&pose.world_from_head, s.in_view) {
-                    (None, _) => FrameStatus::NoPose,
-                    (Some(_), 0) => FrameStatus::EmptyView,
-                    _ if s.mass <= 0.0 => FrameStatus::EmptyView,
-                    _ => FrameStatus::Ok,
-                };
-                self.totals.frames += 1;
-                self.totals.no_pose += u64::from(status == FrameStatus::NoPose);
-                self.totals.empty_view += u64::from(status == FrameStatus::EmptyView);
-                self.last_ns = Some(pose.timestamp_ns);
+                self.count_frame(pose, s);
             }
         }
         Ok(())
+    }
+
+    /// The frame's status from what it added; counted in the totals, and the last frame's time.
+    fn count_frame(&mut self, pose: &HeadPose, stats: &LeafStats) -> FrameStatus {
+        let status = match (&pose.world_from_head, stats.in_view) {
+            (None, _) => FrameStatus::NoPose,
+            (Some(_), 0) => FrameStatus::EmptyView,
+            _ if stats.mass <= 0.0 => FrameStatus::EmptyView,
+            _ => FrameStatus::Ok,
+        };
+        self.totals.frames += 1;
+        self.totals.no_pose += u64::from(status == FrameStatus::NoPose);
+        self.totals.empty_view += u64::from(status == FrameStatus::EmptyView);
+        self.last_ns = Some(pose.timestamp_ns);
+        status
     }
 
     /// Writes `V` for every point in leaf order ([`PointCloud::points`]) into `out`.

@@ -239,6 +239,8 @@ pub fn run_protocol_with_progress(
     let last = poses.last().map_or(first, |p| p.timestamp_ns);
     let snapshots = if cloud.len() <= MAX_SNAPSHOT_POINTS { params.map_snapshots } else { 0 };
     let snapshot_at = |k: usize| first + ((last - first) as f64 * k as f64 / (snapshots + 1) as f64) as u64;
+    // whether the map at time t is the next snapshot, `taken` of them taken so far
+    let snapshot_due = |taken: usize, t: u64| taken < snapshots && t >= snapshot_at(taken + 1);
     let mut map_snapshots: Vec<(u64, Vec<f32>)> = Vec::with_capacity(snapshots);
     let clock = std::time::Instant::now();
     if matches!(params.start, Start::Train) {
@@ -246,11 +248,12 @@ pub fn run_protocol_with_progress(
         // first frame whose map is a snapshot
         while trained < training {
             let batch = &poses[trained..training.min(trained + crate::attention::BATCH_FRAMES)];
-            let due = |t: u64| map_snapshots.len() < snapshots && t >= snapshot_at(map_snapshots.len() + 1);
-            let batch = &batch[..batch.iter().position(|p| due(p.timestamp_ns)).map_or(batch.len(), |k| k + 1)];
+            let taken = map_snapshots.len();
+            let batch =
+                &batch[..batch.iter().position(|p| snapshot_due(taken, p.timestamp_ns)).map_or(batch.len(), |k| k + 1)];
             map.update_many(batch)?;
             let last = batch[batch.len() - 1].timestamp_ns;
-            if due(last) {
+            if snapshot_due(taken, last) {
                 map_snapshots.push((last, map.values()));
             }
             trained += batch.len();
@@ -324,9 +327,8 @@ pub fn run_protocol_with_progress(
     for (i, pose) in poses.iter().enumerate() {
         if i >= trained || !matches!(params.start, Start::Train) {
             if i >= mapped_to {
-                let snapshot_due =
-                    |t: u64| map_snapshots.len() < snapshots && t >= snapshot_at(map_snapshots.len() + 1);
-                let reads_map = |p: &HeadPose| p.timestamp_ns >= next_refit || snapshot_due(p.timestamp_ns);
+                let taken = map_snapshots.len();
+                let reads_map = |p: &HeadPose| p.timestamp_ns >= next_refit || snapshot_due(taken, p.timestamp_ns);
                 let end = poses[i..]
                     .iter()
                     .take(crate::attention::BATCH_FRAMES)
@@ -335,7 +337,7 @@ pub fn run_protocol_with_progress(
                 map.update_many(&poses[i..end])?;
                 mapped_to = end;
             }
-            if map_snapshots.len() < snapshots && pose.timestamp_ns >= snapshot_at(map_snapshots.len() + 1) {
+            if snapshot_due(map_snapshots.len(), pose.timestamp_ns) {
                 map_snapshots.push((pose.timestamp_ns, map.values()));
             }
         }
