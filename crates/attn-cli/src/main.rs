@@ -21,7 +21,7 @@ fn main() -> ExitCode {
         Ok(commands::Outcome::Warnings) => ExitCode::from(3),
         Err(err) if context::is_broken_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("{} {err:#}", ctx.error_prefix());
+            eprintln!("{} {}", ctx.error_prefix(), context::one_line(&err));
             ExitCode::FAILURE
         }
     }

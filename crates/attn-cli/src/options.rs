@@ -170,6 +170,17 @@ pub fn number_in(
     }
 }
 
+/// The shortest refit period: a refit is an EM over the map, not a per-frame step.
+pub const MIN_REFIT_SECONDS: f64 = 1.0;
+
+/// `--refit-every`: 0 (fit once), or a finite period of at least [`MIN_REFIT_SECONDS`].
+fn refit_period(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (v == 0.0 || v >= MIN_REFIT_SECONDS) => Ok(v),
+        _ => Err(format!("`{text}`: expected 0 (fit once) or a period of at least {MIN_REFIT_SECONDS} s")),
+    }
+}
+
 /// `--k-range MIN-MAX`: two component counts, MIN ≤ MAX.
 fn parse_k_range(text: &str) -> Result<(usize, usize), String> {
     let bad = || format!("`{text}`: expected MIN-MAX with 1 ≤ MIN ≤ MAX ≤ 32, for example 2-8");
@@ -188,25 +199,30 @@ pub struct FovArgs {
     #[arg(long, value_enum, default_value_t = EnvelopeArg::Pyramid)]
     pub envelope: EnvelopeArg,
     /// Full aperture in degrees (horizontal for the pyramid).
-    #[arg(long, default_value_t = defaults::APERTURE_DEG, value_name = "DEG")]
+    #[arg(long, default_value_t = defaults::APERTURE_DEG, value_name = "DEG",
+          value_parser = number_in(0.1..=179.0, "an aperture in degrees between 0.1 and 179"))]
     pub aperture_deg: f64,
     /// Pyramid: vertical aperture in degrees [default: --aperture-deg].
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG",
+          value_parser = number_in(0.1..=179.0, "an aperture in degrees between 0.1 and 179"))]
     pub aperture_v_deg: Option<f64>,
     /// Cylinder radius, metres.
-    #[arg(long, default_value_t = defaults::RADIUS, value_name = "M")]
+    #[arg(long, default_value_t = defaults::RADIUS, value_name = "M",
+          value_parser = number_in(1e-4..=1e3, "a radius in metres between 0.0001 and 1000"))]
     pub radius: f64,
     /// How attention spreads over the envelope.
     #[arg(long, value_enum, default_value_t = KernelArg::Gaussian)]
     pub kernel: KernelArg,
     /// Gaussian kernel: τ, the envelope's aperture over the Gaussian's (Veronese's τ) [default: 3; 8 with --paper].
-    #[arg(long)]
+    #[arg(long, value_parser = number_in(0.1..=100.0, "a τ between 0.1 and 100"))]
     pub tau: Option<f64>,
     /// Near plane, metres.
-    #[arg(long, default_value_t = FovParams::DEFAULT_NEAR, value_name = "M")]
+    #[arg(long, default_value_t = FovParams::DEFAULT_NEAR, value_name = "M",
+          value_parser = number_in(0.0..=1e4, "a distance in metres between 0 and 10 km"))]
     pub near: f64,
     /// Far plane, metres.
-    #[arg(long, default_value_t = FovParams::DEFAULT_FAR, value_name = "M")]
+    #[arg(long, default_value_t = FovParams::DEFAULT_FAR, value_name = "M",
+          value_parser = number_in(1e-3..=1e7, "a distance in metres between 1 mm and 10,000 km"))]
     pub far: f64,
     /// Points hidden behind a nearer surface get no attention (a depth buffer; about twice the cost).
     #[arg(long)]
@@ -259,6 +275,9 @@ pub enum ModeArg {
     Window,
 }
 
+/// The longest half-life or window (10⁷ s, four months): beyond it a map is cumulative.
+const MAX_MAP_SECONDS: f64 = 1e7;
+
 /// How the attention map accumulates.
 #[derive(Debug, Clone, Args)]
 pub struct MapArgs {
@@ -266,10 +285,12 @@ pub struct MapArgs {
     #[arg(long, value_enum, default_value_t = ModeArg::Cumulative)]
     pub mode: ModeArg,
     /// Decay mode: half-life, seconds.
-    #[arg(long, default_value_t = 2.0, value_name = "S")]
+    #[arg(long, default_value_t = 2.0, value_name = "S",
+          value_parser = number_in(1e-3..=MAX_MAP_SECONDS, "a half-life in seconds between 0.001 and 10⁷"))]
     pub half_life: f64,
     /// Window mode: width, seconds.
-    #[arg(long, default_value_t = 1.0, value_name = "S")]
+    #[arg(long, default_value_t = 1.0, value_name = "S",
+          value_parser = number_in(1e-3..=MAX_MAP_SECONDS, "a window in seconds between 0.001 and 10⁷"))]
     pub window: f64,
 }
 
@@ -450,8 +471,7 @@ pub struct ProtocolArgs {
     /// Every SECONDS after the training window, refit the GMM, warm-started, if the normalised
     /// map has moved by 5 % since the last fit or 5 % more of the new attention lies outside
     /// every component (0: fit once, as the paper).
-    #[arg(long, default_value_t = defaults::REFIT_EVERY, value_name = "SECONDS",
-          value_parser = number_in(0.0..=f64::MAX, "0 (fit once) or a period in seconds"))]
+    #[arg(long, default_value_t = defaults::REFIT_EVERY, value_name = "SECONDS", value_parser = refit_period)]
     pub refit_every: f64,
 }
 
@@ -535,6 +555,11 @@ mod tests {
             "--gaze-sd-deg=0",
             "--settle-speed-deg-s=-1",
             "--refit-every=inf",
+            "--refit-every=0.001",
+            "--refit-every=-5",
+            "--tau=1e308",
+            "--aperture-deg=1e-6",
+            "--far=-1",
         ] {
             let e = run_options_from_args(&[bad], false).unwrap_err().to_string();
             assert!(e.contains("invalid value"), "{bad}: {e}");

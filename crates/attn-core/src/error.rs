@@ -66,7 +66,10 @@ pub enum Error {
     #[error("all attention weights are zero: nothing to fit (was anything in view?)")]
     ZeroWeights,
     /// A covariance could not be factored even after regularisation.
-    #[error("covariance of component {component} is not positive definite; increase `reg_covar` or decrease `k`")]
+    #[error(
+        "covariance of component {component} is not positive definite (a degenerate component): fit with fewer \
+         components (attn fit --k; Python k=) or a larger covariance floor (Python reg_covar=)"
+    )]
     NotPositiveDefinite {
         /// The component's index.
         component: usize,

@@ -229,3 +229,12 @@ impl Error {
         Error::Write { path: path.to_path_buf(), source }
     }
 }
+
+/// serde_json's message without its " at line L column C" (the error's [`Place`] says where).
+pub(crate) fn serde_message(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    match text.rfind(" at line ") {
+        Some(i) => text[..i].to_owned(),
+        None => text,
+    }
+}

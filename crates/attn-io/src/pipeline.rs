@@ -159,6 +159,37 @@ impl FaceRun {
     }
 }
 
+/// A run needs poses, and a training window with some: an error that says so, instead of the
+/// map's "all attention weights are zero".
+fn check_poses_to_train(path: &Path, log: &PoseLog, protocol: &attn_core::ProtocolParams) -> Result<()> {
+    let who = log.face_id.map(|f| format!(" (face {f})")).or_else(|| log.person.as_ref().map(|p| format!(" ({p})")));
+    let who = who.unwrap_or_default();
+    let Some(first_pose) = log.poses.iter().find(|p| p.has_pose()) else {
+        let lost = if log.report.lost_data() { format!(": {}", log.report) } else { String::new() };
+        return Err(Error::Empty {
+            path: path.to_path_buf(),
+            what: format!("none of the {} frames{who} has a usable pose{lost}", log.poses.len()),
+        });
+    };
+    if matches!(protocol.start, Start::Train) {
+        let first = log.poses[0].timestamp_ns;
+        let end = first.saturating_add((protocol.train_seconds * 1e9) as u64);
+        if first_pose.timestamp_ns >= end {
+            return Err(Error::Empty {
+                path: path.to_path_buf(),
+                what: format!(
+                    "no frame{who} of the training window (the first {} s) has a pose; the first pose comes {:.3} s \
+                     after the first frame: lengthen --train-seconds, or start from a model (--model) or the named \
+                     targets",
+                    protocol.train_seconds,
+                    (first_pose.timestamp_ns - first) as f64 * 1e-9
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Reads the inputs, runs the protocol on each person's poses and, with `outputs`, writes
 /// track, model, summary, attention map and (unless turned off) viz.mcap.
 ///
@@ -198,6 +229,9 @@ pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn O
     };
     let fov = fov_params.check().map_err(|source| Error::Options { source })?;
     let config = RunConfig::new(&request.options, &fov_params, &protocol);
+    for log in &logs {
+        check_poses_to_train(&request.poses, log, &protocol)?;
+    }
     let several = logs.len() > 1;
     let mut runs = Vec::with_capacity(logs.len());
     for log in &logs {
@@ -311,8 +345,13 @@ pub fn read_scene(path: &Path, points_per_m2: f64, observer: &mut dyn Observer) 
 /// [`Error::Read`], or [`Error::Parse`] naming the line for a file that is not an attn model.
 pub fn read_model(path: &Path) -> Result<GaussianMixture> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
-    serde_json::from_str(&text)
-        .map_err(|e| Error::parse(path, Place::Line(e.line() as u64), format!("not an attn model (model.json): {e}")))
+    serde_json::from_str(&text).map_err(|e| {
+        Error::parse(
+            path,
+            Place::Line(e.line() as u64),
+            format!("not an attn model (model.json): {}", crate::error::serde_message(&e)),
+        )
+    })
 }
 
 /// The per-frame track of a protocol run.

@@ -39,6 +39,20 @@ impl Report {
         log::debug!("skipped {kind}");
     }
 
+    /// Records `n` skipped records of `kind` at once (a block the file could not give record by
+    /// record: a corrupt chunk's messages, data past a header's count), with one example.
+    pub fn skip_many(&mut self, kind: &str, n: u64, example: impl FnOnce() -> String) {
+        if n == 0 {
+            return;
+        }
+        let entry = self.skipped.entry(kind.to_owned()).or_default();
+        entry.count += n;
+        if entry.examples.len() < EXAMPLES {
+            entry.examples.push(example());
+        }
+        log::debug!("skipped {n} {kind}");
+    }
+
     /// Counts a note that is not data loss.
     pub fn note(&mut self, kind: &str) {
         *self.notes.entry(kind.to_owned()).or_default() += 1;

@@ -77,11 +77,11 @@ pub struct Targets {
 /// duplicate names.
 pub fn read_targets(path: &Path) -> Result<Targets> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
-    let file: TargetsFile =
-        serde_json::from_str(&text).map_err(|e| Error::parse(path, Place::Line(e.line() as u64), e.to_string()))?;
+    let file: TargetsFile = serde_json::from_str(&text)
+        .map_err(|e| Error::parse(path, Place::Line(e.line() as u64), crate::error::serde_message(&e)))?;
     let mut targets = Vec::with_capacity(file.targets.len());
     for (i, t) in file.targets.into_iter().enumerate() {
-        let bad = |m: &str| Error::parse(path, Place::Record(i as u64), format!("target `{}`: {m}", t.name));
+        let bad = |m: &str| Error::parse(path, Place::Record(i as u64 + 1), format!("target `{}`: {m}", t.name));
         let shape = match (&t.box_, &t.sphere) {
             (Some(b), None) => match (b.yaw_deg, b.rotation_xyzw) {
                 (Some(_), Some(_)) => return Err(bad("give `yaw_deg` or `rotation_xyzw`, not both")),
@@ -92,7 +92,24 @@ pub fn read_targets(path: &Path) -> Result<Targets> {
             (None, Some(s)) => TargetShape::Sphere { center: s.center, radius: s.radius },
             _ => return Err(bad("needs exactly one of `box` and `sphere`")),
         };
+        if t.name.trim().is_empty() || t.name == "none" {
+            return Err(bad("a target needs a name, and `none` is the name of looking at no target"));
+        }
+        if let Some(j) = targets.iter().position(|o: &NamedTarget| o.name == t.name) {
+            return Err(bad(&format!("target {} has the same name (names must be unique)", j + 1)));
+        }
         targets.push(NamedTarget { name: t.name, shape, action: t.action });
+    }
+    if targets.len() > attn_core::tracker::MAX_TRACKED_TARGETS {
+        return Err(Error::parse(
+            path,
+            Place::Record(attn_core::tracker::MAX_TRACKED_TARGETS as u64 + 1),
+            format!(
+                "{} targets: attn tracks at most {} named targets",
+                targets.len(),
+                attn_core::tracker::MAX_TRACKED_TARGETS
+            ),
+        ));
     }
     attn_core::targets::validate_targets(&targets)
         .map_err(|source| Error::Core { path: path.to_path_buf(), source })?;

@@ -45,6 +45,28 @@ fn check_matched(
             clocks()
         );
     }
+    // labels past the track's end (or before its start): a track cut short, scored as misses
+    if let (Some(first), Some(last)) = (track.rows.first(), track.rows.last()) {
+        let tolerance = attn_core::eval::matching_tolerance(labels);
+        let from = labels.iter().map(|l| l.timestamp_ns).min().unwrap_or(0);
+        let skip_ns = (skip_seconds.max(0.0) * 1e9).min(u64::MAX as f64) as u64;
+        let scored = labels.iter().filter(|l| l.timestamp_ns >= from.saturating_add(skip_ns));
+        let outside = scored
+            .filter(|l| {
+                l.timestamp_ns.saturating_add(tolerance) < first.timestamp_ns
+                    || l.timestamp_ns > last.timestamp_ns.saturating_add(tolerance)
+            })
+            .count();
+        if outside > 0 && 2 * e.matched >= e.frames {
+            log::warn!(
+                "{outside} of {} labelled frames lie outside the track's time span (was the track cut short?): they \
+                 are scored as misses; {}",
+                e.frames,
+                clocks()
+            );
+            return Ok(Outcome::Warnings);
+        }
+    }
     if 2 * e.matched < e.frames {
         log::warn!(
             "only {} of {} labelled frames have a track row at their time ({:.0} %): the rest are scored as \

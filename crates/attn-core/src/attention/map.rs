@@ -216,7 +216,7 @@ impl AttentionMap {
         // Frames leaving the window first: recompute their attention and subtract it.
         if let Store::Window { values, width_ns, frames } = &mut self.store {
             while let Some(&(tk, pk)) = frames.front() {
-                if tk + *width_ns > t {
+                if tk.saturating_add(*width_ns) > t {
                     break;
                 }
                 frames.pop_front();

@@ -62,6 +62,26 @@ pub fn read_cloud(path: &Path) -> Result<Cloud> {
     read_cloud_with(path, mesh::DEFAULT_POINTS_PER_M2)
 }
 
+/// Counts the points with a non-finite coordinate in the cloud's report. A point whose three
+/// coordinates are all NaN is how PCD and `PointCloud2` mark a pixel without depth (an organised
+/// cloud): a note. Any other (an infinity, a coordinate too large for `f32`, one NaN among
+/// numbers) is a point the file gave and attn cannot use: skipped and counted as loss.
+fn count_non_finite(path: &Path, cloud: &mut Cloud) {
+    let missing_depth_convention = cloud.format.starts_with("pcd") || cloud.format.contains("PointCloud");
+    for (i, p) in cloud.points.iter().enumerate() {
+        if p.iter().all(|c| c.is_finite()) {
+            continue;
+        }
+        if missing_depth_convention && p.iter().all(|c| c.is_nan()) {
+            cloud.report.note("points without depth (NaN, kept out of the scene)");
+        } else {
+            cloud.report.skip("scene points with a non-finite coordinate", || {
+                format!("point {i} of {}: {p:?}", path.display())
+            });
+        }
+    }
+}
+
 /// [`read_cloud`], sampling a mesh (OBJ, glTF / GLB, PLY with faces) at `points_per_m2`.
 ///
 /// # Errors
@@ -85,6 +105,8 @@ pub fn read_cloud_with(path: &Path, points_per_m2: f64) -> Result<Cloud> {
             });
         }
     };
+    let mut cloud = cloud;
+    count_non_finite(path, &mut cloud);
     if cloud.finite_count() == 0 {
         return Err(Error::Empty {
             path: path.to_path_buf(),

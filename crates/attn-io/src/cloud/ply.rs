@@ -130,11 +130,25 @@ pub(crate) fn read_ply(path: &Path, points_per_m2: f64) -> Result<Cloud> {
     let mut vertices = Vec::new();
     let has_faces = header.elements.contains_key("face");
     let mut faces: Vec<Vec<usize>> = Vec::new();
+    let mut report = Report::default();
+    let vertex_is_last = header.elements.keys().last().is_some_and(|k| k == "vertex");
     for (name, element) in &header.elements {
         if name == "vertex" {
             vertices = vertex_parser.read_payload_for_element(&mut reader, element, &header).map_err(|e| {
-                Error::parse(path, Place::Line(e.line().unwrap_or(0) as u64), format!("vertex data: {e}"))
+                let message = e.to_string();
+                let message =
+                    first_line(message.split_once(": ").filter(|_| e.line().is_some()).map_or(&message, |m| m.1));
+                match header.encoding {
+                    Encoding::Ascii => {
+                        Error::parse(path, Place::Line(e.line().unwrap_or(0) as u64), format!("vertex data: {message}"))
+                    }
+                    _ => binary_short(path, def)
+                        .unwrap_or_else(|| Error::parse(path, Place::Header, format!("binary vertex data: {message}"))),
+                }
             })?;
+            if vertex_is_last {
+                count_trailing(path, reader.get_mut(), def, header.encoding, &mut report)?;
+            }
             if !has_faces {
                 break;
             }
@@ -168,8 +182,89 @@ pub(crate) fn read_ply(path: &Path, points_per_m2: f64) -> Result<Cloud> {
         attention: fields.iter().any(|f| f == "attention").then(|| vertices.iter().map(|v| v.attention).collect()),
         fields,
         format: format!("ply {encoding}"),
-        report: Report::default(),
+        report,
     })
+}
+
+/// The first line of a parser's message (ply-rs-bw's can run to several, with Debug dumps).
+fn first_line(message: &str) -> &str {
+    message.lines().next().unwrap_or(message).trim()
+}
+
+/// For binary vertex data that ends early: the error at the byte where the data ends, saying how
+/// many of the declared vertices it holds (`None` when the sizes do not tell).
+fn binary_short(path: &Path, def: &ElementDef) -> Option<Error> {
+    let bytes = std::fs::read(path).ok()?;
+    let end = bytes.windows(10).position(|w| w == b"end_header")?;
+    let start = end + bytes[end..].iter().position(|&b| b == b'\n')? + 1;
+    let record = record_size(def).filter(|&r| r > 0)?;
+    let data = bytes.len() - start;
+    (data < def.count * record).then(|| {
+        Error::parse(
+            path,
+            Place::Offset(bytes.len() as u64),
+            format!(
+                "the file ends after {} of the {} vertices the header declares ({record} bytes each)",
+                data / record,
+                def.count
+            ),
+        )
+    })
+}
+
+/// The bytes of one record of `def` when every property is a scalar.
+fn record_size(def: &ElementDef) -> Option<usize> {
+    def.properties
+        .values()
+        .map(|p| match &p.data_type {
+            PropertyType::Scalar(t) => Some(scalar_size(t)),
+            PropertyType::List(..) => None,
+        })
+        .sum()
+}
+
+/// Data after the header's count of vertices (the last element): a header that declares fewer
+/// points than the file holds. The extra vertices are counted as skipped, with the count the
+/// data implies (whole records for binary, non-blank lines for ascii).
+fn count_trailing(
+    path: &Path,
+    rest: &mut impl std::io::BufRead,
+    def: &ElementDef,
+    encoding: Encoding,
+    report: &mut Report,
+) -> Result<()> {
+    let mut tail = Vec::new();
+    std::io::Read::read_to_end(rest, &mut tail).map_err(|e| Error::read(path, e))?;
+    let kind = "scene points after the header's vertex count (ignored)";
+    let declared = def.count;
+    if encoding == Encoding::Ascii {
+        let extra = tail.split(|&b| b == b'\n').filter(|l| l.iter().any(|b| !b.is_ascii_whitespace())).count();
+        report.skip_many(kind, extra as u64, || {
+            format!("{}: the header declares {declared} vertices, {extra} more lines follow them", path.display())
+        });
+        return Ok(());
+    }
+    let extra = match record_size(def) {
+        Some(r) if r > 0 => tail.len().div_ceil(r),
+        _ => usize::from(!tail.is_empty()),
+    };
+    report.skip_many(kind, extra as u64, || {
+        format!(
+            "{}: the header declares {declared} vertices, {} bytes (about {extra} vertices) follow them",
+            path.display(),
+            tail.len()
+        )
+    });
+    Ok(())
+}
+
+fn scalar_size(t: &ScalarType) -> usize {
+    match t {
+        ScalarType::Char | ScalarType::UChar => 1,
+        ScalarType::Short | ScalarType::UShort => 2,
+        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
+        ScalarType::Double => 8,
+    }
 }
 
 /// A face's vertex indices (`vertex_indices` or `vertex_index`, any integer list type).

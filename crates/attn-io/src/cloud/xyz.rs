@@ -1,5 +1,6 @@
 //! XYZ text: one point per line, `x y z` (spaces, tabs or commas), optionally `r g b` (0–255);
-//! `#` starts a comment.
+//! `#` starts a comment. A point with a coordinate that is not a finite `f32` (nan, inf, 1e300)
+//! is skipped and counted.
 
 use std::io::BufRead;
 use std::path::Path;
@@ -25,6 +26,9 @@ pub(crate) fn read_xyz(path: &Path) -> Result<Cloud> {
             .map(str::parse::<f64>)
             .collect();
         match values {
+            Ok(v) if v.len() >= 3 && !v[..3].iter().all(|c| (*c as f32).is_finite()) => {
+                report.skip("scene points with a non-finite coordinate", || format!("line {}: `{text}`", i + 1));
+            }
             Ok(v) if v.len() >= 3 => {
                 points.push([v[0] as f32, v[1] as f32, v[2] as f32]);
                 if v.len() >= 6 {

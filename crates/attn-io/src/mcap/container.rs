@@ -51,7 +51,9 @@ fn check_magic(path: &Path) -> Result<()> {
 /// Calls `f` on every message, in file order.
 ///
 /// A file that breaks off (truncated, a bad chunk) stops the pass: what was read is kept and the
-/// loss is recorded in `report`. A file that is not MCAP at all is an error.
+/// loss is recorded in `report`, with the number of messages not read when the file's summary
+/// counts them. A chunk's CRC is checked before any of its messages is handed on, so a corrupt
+/// chunk gives none. A file that is not MCAP at all is an error.
 ///
 /// # Errors
 /// [`Error::Read`], or [`Error::Mcap`] when not even the start of the file is valid.
@@ -61,6 +63,7 @@ pub fn for_each_message(path: &Path, report: &mut Report, mut f: impl FnMut(&mca
     let options = LinearReaderOptions {
         record_length_limit: Some(RECORD_LIMIT),
         validate_chunk_crcs: true,
+        prevalidate_chunk_crcs: true,
         ..LinearReaderOptions::default()
     };
     let mut count = 0u64;
@@ -71,9 +74,20 @@ pub fn for_each_message(path: &Path, report: &mut Report, mut f: impl FnMut(&mca
                 f(&m);
             }
             Err(e) => {
-                report.skip("MCAP records after a corrupt or truncated part", || {
-                    format!("after {count} messages: {e} ({})", path.display())
-                });
+                // the summary (when the file's end is whole) says how many messages there were
+                let total = read_summary(path).ok().flatten().and_then(|s| s.stats.map(|s| s.message_count));
+                let kind = "MCAP messages in or after a corrupt or truncated part (not read)";
+                let example = || match total {
+                    Some(t) => format!("{}: {e} after {count} of its {t} messages", path.display()),
+                    None => format!(
+                        "{}: {e} after {count} messages (the file has no summary to count the rest)",
+                        path.display()
+                    ),
+                };
+                match total {
+                    Some(t) if t > count => report.skip_many(kind, t - count, example),
+                    _ => report.skip(kind, example),
+                }
                 break;
             }
         }

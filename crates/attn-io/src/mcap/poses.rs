@@ -43,6 +43,15 @@ fn read_log_poses(source: Source<'_>, options: &PoseOptions) -> Result<PoseLog> 
     let path = source.path();
     let mut report = Report::default();
     let info: McapContents = source.contents(&mut report)?;
+    if info.topics.0.is_empty() && report.lost_data() {
+        // not "no topics": the file breaks off before its first channel
+        let len = std::fs::metadata(path).map_or(0, |m| m.len());
+        return Err(Error::parse(
+            path,
+            crate::error::Place::Offset(len),
+            "the file breaks off before its first message: it is truncated or corrupt",
+        ));
+    }
     let readable = readable_topics(&info.topics);
     let listing = info.topics.clone();
     if let Some(frame) = &options.frame {

@@ -126,8 +126,10 @@ pub(crate) struct RawFrame {
     pub(crate) pose: Option<([f64; 3], [f64; 4])>,
 }
 
-/// Converts raw frames to head poses: sorts by time, turns NaN and non-unit orientations into
-/// "no pose" frames (noted, not loss: trackers report failure this way).
+/// Converts raw frames to head poses: sorts by time, turns NaN poses into "no pose" frames
+/// (noted, not loss: trackers report failure this way), and orientations off unit norm by more
+/// than [`attn_core::fov::QUATERNION_NORM_TOLERANCE`] (a zero quaternion, a scaled or garbled one)
+/// into "no pose" frames counted as skipped: the source gave a pose that cannot be used.
 pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut Report) -> Vec<HeadPose> {
     raw.sort_by_key(|f| f.t_ns);
     raw.into_iter()
@@ -141,7 +143,10 @@ pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut
                     pose
                 }
                 Err(_) => {
-                    report.note("frames with a non-unit orientation (kept as no pose)");
+                    report.skip("frames whose orientation is not a unit quaternion (kept as no pose)", || {
+                        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+                        format!("at {} ns: [x, y, z, w] = {q:?}, norm {norm}", f.t_ns)
+                    });
                     HeadPose::no_pose(f.t_ns)
                 }
             },
@@ -165,7 +170,16 @@ pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     }
     let mut logs = if path.is_dir() { vec![read_bag_folder(path, options)?] } else { read_file(path, options)? };
     if logs.iter().all(|l| l.poses.is_empty()) {
-        return Err(Error::Empty { path: path.to_path_buf(), what: "no frame could be read".into() });
+        // say why: the first thing skipped
+        let why = logs
+            .iter()
+            .flat_map(|l| l.report.skipped.values())
+            .find_map(|s| s.examples.first())
+            .map_or_else(String::new, |e| format!(" (every record was skipped; the first: {e})"));
+        return Err(Error::Empty { path: path.to_path_buf(), what: format!("no frame could be read{why}") });
+    }
+    for log in &logs {
+        check_time_scale(path, &log.poses)?;
     }
     if let Some(id) = options.face_id {
         let faces: Vec<String> = logs.iter().filter_map(|l| l.face_id.map(|f| f.to_string())).collect();
@@ -180,6 +194,35 @@ pub fn read_poses(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
         Some(gaze) => pupil::apply_gaze(logs, gaze),
         None => Ok(logs),
     }
+}
+
+/// The shortest median step between frames that is taken for nanoseconds: 1 µs (a 1 MHz
+/// tracker). Stamps written in seconds or milliseconds step by 1–100 "ns" at head-tracking rates.
+const MIN_MEDIAN_STEP_NS: u64 = 1_000;
+
+/// Refuses stamps that cannot be nanoseconds: a log of more than ten frames whose median step
+/// between distinct stamps is under [`MIN_MEDIAN_STEP_NS`] (stamps in seconds or milliseconds
+/// would otherwise squeeze a session into a few hundred nanoseconds without a word).
+fn check_time_scale(path: &Path, poses: &[HeadPose]) -> Result<()> {
+    let mut steps: Vec<u64> =
+        poses.windows(2).map(|w| w[1].timestamp_ns - w[0].timestamp_ns).filter(|&d| d > 0).collect();
+    if steps.len() < 10 {
+        return Ok(());
+    }
+    let mid = steps.len() / 2;
+    let median = *steps.select_nth_unstable(mid).1;
+    if median >= MIN_MEDIAN_STEP_NS {
+        return Ok(());
+    }
+    let span = poses.last().map_or(0, |p| p.timestamp_ns) - poses.first().map_or(0, |p| p.timestamp_ns);
+    Err(Error::Unsupported {
+        path: path.to_path_buf(),
+        reason: format!(
+            "its timestamps step by a median of {median} ns ({} frames in {span} ns): they are not nanoseconds. \
+             Times in seconds or milliseconds must be converted (× 10⁹ or × 10⁶)",
+            poses.len()
+        ),
+    })
 }
 
 /// `-`: standard input, read whole into a temporary file and read by its content (an MCAP, a

@@ -30,7 +30,12 @@ fn frame(t_ns: u64, values: &[f64; 7]) -> RawFrame {
 /// `timestamp_ns` as an integer: read through `f64`, a time at epoch scale (1.7e18 ns) would
 /// be rounded to a multiple of 256 ns.
 fn parse_time(text: &str) -> std::result::Result<u64, String> {
-    text.parse::<u64>().map_err(|_| format!("timestamp_ns `{text}` is not a time (a whole number of nanoseconds)"))
+    text.parse::<u64>().map_err(|_| match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => {
+            format!("timestamp_ns `{text}` is not a whole number of nanoseconds (if it is seconds, multiply by 10⁹)")
+        }
+        _ => format!("timestamp_ns `{text}` is not a time (a whole number of nanoseconds)"),
+    })
 }
 
 /// The frames of each person (one unnamed person for a table without a `person` column).
