@@ -4,7 +4,7 @@
 //! `../shared/data/vr_cafe` is there (reported, never used to choose).
 //!
 //! ```text
-//! cargo run --release -p attn-cli --example evaluate -- [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only]
+//! cargo run --release -p attn-cli --example evaluate -- [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only] [--vr-only]
 //! python3 scripts/plot_evaluation.py DIR/runs.csv docs/img
 //! ```
 //!
@@ -34,7 +34,7 @@ use attn_sim::{Conditions, Preset, SimParams, simulate};
 use rayon::prelude::*;
 
 const USAGE: &str =
-    "evaluate [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only]
+    "evaluate [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only] [--vr-only]
 
   --select N         family draws to choose the defaults on (default 16)
   --select-from SEED the first of them (default 1; the report uses 1001 on)
@@ -43,6 +43,7 @@ const USAGE: &str =
   --out DIR          where runs.csv goes (default target/evaluation)
   --no-vr            leave out the VR café sessions
   --select-only      stop after the selection
+  --vr-only          only the VR café sessions, with the selection's configurations
   ATTN_EVAL_CONFIGS  ';'-separated flag sets to select among instead of the grid";
 
 /// A configuration: `attn run`'s options, exactly as a user would type them.
@@ -273,6 +274,19 @@ fn arg(name: &str) -> Option<String> {
 fn main() {
     if std::env::args().any(|a| a == "--help" || a == "-h") {
         println!("{}", USAGE);
+        return;
+    }
+    if std::env::args().any(|a| a == "--vr-only") {
+        // a check on the real sessions alone, with the selection's configurations
+        let vr = vr_cases(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/vr_cafe"));
+        let configs = selection_configs();
+        let scores = run_all(&vr, &configs, true);
+        println!("| configuration | mean κ | worst decile κ | per session |\n|---|---|---|---|");
+        for (k, c) in configs.iter().enumerate() {
+            let kappas: Vec<f64> = scores.iter().filter_map(|per| per[k].as_ref().map(|s| s.kappa)).collect();
+            let each: Vec<String> = kappas.iter().map(|k| format!("{k:.3}")).collect();
+            println!("| {} | {:.3} | {:.3} | {} |", c.name, mean(&kappas), worst_decile(&kappas), each.join(" "));
+        }
         return;
     }
     let n_select: u64 = arg("--select").and_then(|s| s.parse().ok()).unwrap_or(16);

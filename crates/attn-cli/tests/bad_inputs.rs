@@ -63,6 +63,12 @@ fn the_good_session_runs_clean() {
         let o = run_with(&corpus(poses), &scene, &targets, &out, &[]);
         expect(&o, 0, &[], poses);
         assert_eq!(data_loss(&out), 0, "{poses}");
+        // the head aims at each box's centre: all but the frames of the turns are right
+        let e =
+            attn(&["eval", "--track", s(&out.join("track.csv")), "--labels", s(&corpus("good/labels.csv")), "--json"]);
+        let e: serde_json::Value = serde_json::from_slice(&e.stdout).expect("eval --json");
+        let accuracy = e["accuracy"].as_f64().expect("accuracy");
+        assert!(accuracy > 0.95, "{poses}: accuracy {accuracy}");
     }
 }
 

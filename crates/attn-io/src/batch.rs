@@ -482,6 +482,17 @@ impl BatchRecord {
             && !self.written.is_empty()
             && self.written.iter().all(|f| dir.join(f).exists())
             && self.rows.iter().all(|r| r.status == Status::Done)
+            && self.sets(dir).iter().all(|set| crate::manifest::verify(set).is_ok())
+    }
+
+    /// The folders of outputs this record lists (the session's, or one per face or person),
+    /// each with its own manifest.json.
+    fn sets(&self, dir: &Path) -> Vec<PathBuf> {
+        let mut sets: Vec<PathBuf> =
+            self.written.iter().map(|f| dir.join(f).parent().unwrap_or(dir).to_path_buf()).collect();
+        sets.sort();
+        sets.dedup();
+        sets
     }
 
     /// Writes it as `dir/batch.json` (last, once the outputs are in place; through a staging

@@ -19,6 +19,7 @@ pub mod batch;
 pub mod cloud;
 mod error;
 pub mod inspect;
+pub mod manifest;
 pub mod mcap;
 pub mod meeting;
 pub mod pipeline;

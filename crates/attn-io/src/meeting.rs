@@ -275,6 +275,9 @@ pub fn run_meeting(
     outputs: Option<&MeetingOutputs>,
     observer: &mut dyn Observer,
 ) -> Result<MeetingRun> {
+    if let Some(o) = outputs {
+        crate::pipeline::check_writable(&o.dir)?;
+    }
     let targets = match &request.targets {
         Some(p) => crate::targets::read_targets(p)?.targets,
         None => Vec::new(),
@@ -414,7 +417,7 @@ pub fn write_meeting(
     run: &MeetingRun,
     o: &MeetingOutputs,
 ) -> Result<Vec<PathBuf>> {
-    crate::pipeline::write_staged(dir, |staging| {
+    crate::pipeline::write_set(dir, |staging| {
         let r = &run.result;
         let mut names = vec!["track.csv", "visits.csv", "summary.json"];
         write_meeting_track(&staging.join("track.csv"), r)?;

@@ -197,6 +197,9 @@ fn check_poses_to_train(path: &Path, log: &PoseLog, protocol: &attn_core::Protoc
 /// A file that cannot be read (the readers' errors), [`Error::Options`] for an option out of
 /// range, [`Error::Core`] when the protocol cannot run on these inputs, or a write error.
 pub fn run(request: &RunRequest, outputs: Option<&Outputs>, observer: &mut dyn Observer) -> Result<Vec<FaceRun>> {
+    if let Some(o) = outputs {
+        check_writable(&o.dir)?;
+    }
     let clock = std::time::Instant::now();
     let (targets, targets_frame) = match &request.targets {
         Some(p) => {
@@ -412,7 +415,39 @@ pub struct Inputs<'a> {
 /// # Errors
 /// [`Error::Write`].
 pub fn write_outputs(dir: &Path, inputs: &Inputs<'_>, r: &ProtocolResult, outputs: &Outputs) -> Result<Vec<PathBuf>> {
-    write_staged(dir, |staging| write_outputs_into(staging, inputs, r, outputs))
+    write_set(dir, |staging| write_outputs_into(staging, inputs, r, outputs))
+}
+
+/// Checks, before any work, that the outputs can be written into `dir`: a file is created there
+/// and removed (and the folder, when this made it, so that a run that fails later leaves
+/// nothing behind).
+///
+/// # Errors
+/// [`Error::Write`] naming the folder.
+pub fn check_writable(dir: &Path) -> Result<()> {
+    let existed = dir.is_dir();
+    std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
+    let probe = dir.join(format!(".attn-probe-{}", std::process::id()));
+    let written = std::fs::write(&probe, b"").map_err(|e| Error::write(dir, e));
+    let _ = std::fs::remove_file(&probe);
+    if !existed {
+        let _ = std::fs::remove_dir(dir);
+    }
+    written
+}
+
+/// [`write_staged`], then `manifest.json` listing the files with their sizes and hashes
+/// ([`crate::manifest`]), written last: a folder whose manifest checks out holds a whole set.
+/// Returns the files, the manifest last.
+///
+/// # Errors
+/// As [`write_staged`].
+pub fn write_set(dir: &Path, write: impl FnOnce(&Path) -> Result<Vec<PathBuf>>) -> Result<Vec<PathBuf>> {
+    // the previous set's manifest goes first: while the files are replaced, the folder is not whole
+    let _ = std::fs::remove_file(dir.join(crate::manifest::MANIFEST));
+    let mut files = write_staged(dir, write)?;
+    files.push(crate::manifest::write(dir, &files)?);
+    Ok(files)
 }
 
 /// Runs `write` on a staging folder inside `dir`, then renames each file it returns into

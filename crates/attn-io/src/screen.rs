@@ -638,6 +638,9 @@ fn heat_times(samples: &[ScreenSample], every_s: f64) -> Vec<u64> {
 /// # Errors
 /// Reading errors, [`Error::Screen`] when the calibration cannot be fitted, [`Error::Write`].
 pub fn run_screen(request: &ScreenRequest, out: Option<&Path>, observer: &mut dyn Observer) -> Result<ScreenRun> {
+    if let Some(dir) = out {
+        crate::pipeline::check_writable(dir)?;
+    }
     let log = read_gaze(&request.gaze, &request.gaze_options)?;
     observer.note(&format!("{}: {} frames ({})", request.gaze.display(), log.frames.len(), log.source));
     let points = read_calibration(&request.calibration)?;
@@ -679,7 +682,7 @@ pub fn run_screen(request: &ScreenRequest, out: Option<&Path>, observer: &mut dy
     };
     let mut written = Vec::new();
     if let Some(dir) = out {
-        written = crate::pipeline::write_staged(dir, |staging| {
+        written = crate::pipeline::write_set(dir, |staging| {
             write_screen_outputs(staging, request, &result, &summary, &times, observer)
         })?;
     }

@@ -1,6 +1,7 @@
 """Files and the pipeline from Python: read_poses, read_cloud, run, against the CLI itself."""
 
 import ast
+import json
 import subprocess
 from pathlib import Path
 
@@ -36,7 +37,12 @@ def test_run_equals_the_cli(office: Path, attn_bin: Path, tmp_path: Path):
     assert r.model is not None
     np.testing.assert_array_equal(cli_model.means, r.model.means)
     assert set(r.names) - {"none"} <= {"screen", "sheet", "blocks", "keyboard", "mouse"}
-    assert len(r.written) == 10 and not r.lost_data
+    # ten outputs and manifest.json, written last, listing them with their sizes and hashes
+    assert len(r.written) == 11 and not r.lost_data
+    manifest = json.loads((tmp_path / "py" / "manifest.json").read_text())
+    assert Path(r.written[-1]).name == "manifest.json"
+    assert sorted(f["file"] for f in manifest["files"]) == sorted(Path(p).name for p in r.written[:-1])
+    assert all(f["bytes"] == (tmp_path / "py" / f["file"]).stat().st_size for f in manifest["files"])
     np.testing.assert_allclose(track["time_s"], [float(x["time_s"]) for x in rows], atol=1e-9)
     visits = r.visits
     assert visits and {"target", "start_s", "end_s", "duration_s", "frames", "mean_confidence"} == set(visits[0])
@@ -58,7 +64,7 @@ def test_run_writes_the_cli_outputs_and_passes_options(office: Path, tmp_path: P
     r = attn.run(office / "poses.mcap", office / "scene.ply", targets=office / "targets.json",
                  out=tmp_path / "o", viz=False, pictures=False, no_gmm=True)
     names = sorted(Path(p).name for p in r.written)
-    assert names == ["attention_map.ply", "summary.json", "track.csv", "visits.csv"]
+    assert names == ["attention_map.ply", "manifest.json", "summary.json", "track.csv", "visits.csv"]
     assert r.model is None
     dwell = {t["name"]: t["dwell_s"] for t in r.targets}
     assert set(dwell) == {"screen", "sheet", "blocks", "keyboard", "mouse"}

@@ -57,7 +57,7 @@ def test_meeting_options_and_errors(meeting_sim: Path, tmp_path: Path):
     r = attn.meeting(meeting_sim / "poses.mcap", person={"anna": "/ana/head_pose", "bo": "/ben/head_pose"},
                      method="cone", out=tmp_path / "o", viz=False, pictures=False)
     assert sorted(r.people) == ["anna", "bo"]
-    assert sorted(p.name for p in map(Path, r.written)) == ["summary.json", "track.csv", "visits.csv"]
+    assert sorted(p.name for p in map(Path, r.written)) == ["manifest.json", "summary.json", "track.csv", "visits.csv"]
     with pytest.raises(ValueError, match="method"):
         attn.meeting(meeting_sim / "poses.csv", method="bogus")
     one = tmp_path / "one.csv"

@@ -15,6 +15,14 @@ pub fn run(_ctx: &Ctx, args: RenderArgs) -> Result<Outcome> {
     if !dir.is_dir() {
         bail!("{} is not a folder: give the folder `attn run --out` wrote", dir.display());
     }
+    // a folder whose manifest does not check out is drawn, with a warning (exit 3)
+    let whole = match attn_io::manifest::verify(dir) {
+        Ok(m) => Some(m),
+        Err(e) => {
+            log::warn!("{e}: drawing it anyway");
+            None
+        }
+    };
     let map = attn_io::cloud::read_cloud(&dir.join("attention_map.ply"))?;
     let Some(attention) = &map.attention else {
         bail!("{} has no `attention` property: not an attn attention map", dir.join("attention_map.ply").display());
@@ -42,8 +50,22 @@ pub fn run(_ctx: &Ctx, args: RenderArgs) -> Result<Outcome> {
         view: summary.view,
         labels: labels.as_deref(),
     };
-    let written = render(args.out.as_deref().unwrap_or(dir), &pictures)?;
+    // the pictures go through a staging folder, renamed into place; into the run's own folder,
+    // the manifest is rewritten to list them when the set was whole before
+    let written = match args.out.as_deref().filter(|o| *o != dir.as_path()) {
+        Some(out) => attn_io::pipeline::write_set(out, |staging| render(staging, &pictures))?,
+        None => {
+            let pictures = attn_io::pipeline::write_staged(dir, |staging| render(staging, &pictures))?;
+            if let Some(m) = &whole {
+                let mut files: Vec<std::path::PathBuf> = m.files.iter().map(|f| dir.join(&f.file)).collect();
+                files.retain(|f| !pictures.contains(f));
+                files.extend(pictures.iter().cloned());
+                attn_io::manifest::write(dir, &files)?;
+            }
+            pictures
+        }
+    };
     let mut out = std::io::stdout().lock();
     writeln!(out, "wrote {}", written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))?;
-    Ok(Outcome::Success)
+    Ok(if whole.is_some() { Outcome::Success } else { Outcome::Warnings })
 }

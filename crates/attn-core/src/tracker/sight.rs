@@ -229,7 +229,21 @@ impl HeadEyeModel {
                 })
             })
             .collect();
-        let background = head_spread(&heads, &model);
+        // `none` cannot be sharper than a fixation: its variance per axis is at least that of
+        // a fixation on a target of the median angular size with the least head scatter (else
+        // a head held level, as when every target is at eye height and the poses are clean, is
+        // explained best by `none` and the offsets are left to chance)
+        let mut radii: Vec<f64> = seen.iter().map(|t| t.radius).collect();
+        let mid = radii.len() / 2;
+        let median_radius = if radii.is_empty() { 0.0 } else { *radii.select_nth_unstable_by(mid, f64::total_cmp).1 };
+        let floor = MIN_HEAD_SD_DEG.to_radians().powi(2) + median_radius.powi(2) / 4.0;
+        let background = head_spread(&heads, &model, floor);
+        // a gain can only be told from the data along an axis on which the targets lie apart
+        // (further than they are wide): with every target at one pitch, a pitch gain and a pitch
+        // offset predict the same head, and a low gain would only amplify the head's noise
+        let (free_yaw, free_pitch) = identifiable_axes(&seen, regions.len(), median_radius);
+        let gains_yaw: &[f64] = if free_yaw { &GAINS_YAW } else { &[1.0] };
+        let gains_pitch: &[f64] = if free_pitch { &GAINS_PITCH } else { &[1.0] };
         let objective = |m: &HeadEyeModel, scratch: &mut Scratch| {
             fixation_likelihood(m, &heads, &seen, &background, scratch)
                 - PRIOR_PER_GAIN * ((1.0 - m.gain_yaw) + (1.0 - m.gain_pitch))
@@ -238,8 +252,8 @@ impl HeadEyeModel {
         // the grid, in parallel (one scratch per worker); the first best in grid order wins,
         // so the fit does not depend on the number of threads
         let grid: Vec<HeadEyeModel> = std::iter::once(model)
-            .chain(GAINS_YAW.iter().flat_map(|&gain_yaw| {
-                GAINS_PITCH.iter().flat_map(move |&gain_pitch| {
+            .chain(gains_yaw.iter().flat_map(|&gain_yaw| {
+                gains_pitch.iter().flat_map(move |&gain_pitch| {
                     PITCH_OFFSETS_DEG.iter().flat_map(move |&pitch_offset_deg| {
                         YAW_OFFSETS_DEG.iter().map(move |&yaw_offset_deg| HeadEyeModel {
                             gain_yaw,
@@ -296,6 +310,9 @@ impl HeadEyeModel {
                     HeadEyeModel { yaw_offset_deg: (m.yaw_offset_deg - degree_step).max(-MAX_YAW_OFFSET_DEG), ..m },
                 ];
                 for m in moves {
+                    if (!free_yaw && m.gain_yaw != 1.0) || (!free_pitch && m.gain_pitch != 1.0) {
+                        continue;
+                    }
                     let o = score(&m);
                     if o > best.0 + 1e-9 {
                         best = (o, m);
@@ -337,6 +354,31 @@ pub(crate) fn estimate_up(frames: &[(Vector3<f64>, Vector3<f64>, Vector3<f64>)])
     up
 }
 
+/// Whether the targets lie apart in yaw and in pitch as seen from the eye: the median over
+/// frames of the targets' spread (standard deviation of their directions' angles) exceeds
+/// `radius`, the median angular radius of a target. One target is apart on neither axis.
+fn identifiable_axes(seen: &[Seen], targets: usize, radius: f64) -> (bool, bool) {
+    if targets < 2 || seen.is_empty() {
+        return (false, false);
+    }
+    let spread = |angle: &dyn Fn(&Seen) -> f64| {
+        let mut per_frame: Vec<f64> = seen
+            .chunks_exact(targets)
+            .map(|frame| {
+                // yaw about the frame's first target, so that ±π does not split a cluster
+                let a: Vec<f64> = frame.iter().map(|t| wrap_pi(angle(t) - angle(&frame[0]))).collect();
+                let m = a.iter().sum::<f64>() / a.len() as f64;
+                (a.iter().map(|x| (x - m).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
+            })
+            .collect();
+        let mid = per_frame.len() / 2;
+        *per_frame.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    let yaw = spread(&|t: &Seen| t.yaw);
+    let pitch = spread(&|t: &Seen| t.pitch);
+    (yaw > radius, pitch > radius)
+}
+
 /// A target as seen from one frame's eye: the yaw and pitch of the direction to its centre and
 /// its angular radius, radians.
 #[derive(Debug, Clone, Copy)]
@@ -347,12 +389,14 @@ struct Seen {
 }
 
 /// The head's own spread, the background of [`fixation_likelihood`]: per frame, the density of
-/// its angles under a Gaussian with the angles' mean (the rest direction) and variances.
-fn head_spread(heads: &[(f64, f64)], rest: &HeadEyeModel) -> Vec<f64> {
+/// its angles under a Gaussian with the angles' mean (the rest direction) and variances, each
+/// at least `floor` (rad²).
+fn head_spread(heads: &[(f64, f64)], rest: &HeadEyeModel, floor: f64) -> Vec<f64> {
     let offset = |&(yaw, pitch): &(f64, f64)| (wrap_pi(yaw - rest.rest_yaw) * pitch.cos(), pitch - rest.rest_pitch);
     let n = heads.len().max(1) as f64;
     let (vy, vp) = heads.iter().map(offset).fold((0.0, 0.0), |(a, b), (dy, dp)| (a + dy * dy, b + dp * dp));
-    let (vy, vp) = (vy / n + 1e-6, vp / n + 1e-6);
+    let floor = floor.max(1e-6);
+    let (vy, vp) = ((vy / n).max(floor), (vp / n).max(floor));
     heads.iter().map(offset).map(|(dy, dp)| gaussian_2d(dy, dp, vy, vp)).collect()
 }
 
@@ -561,6 +605,33 @@ mod tests {
             })
             .count();
         assert!(hits as f64 > 0.9 * poses.len() as f64, "{hits} of {} ({m:?})", poses.len());
+    }
+
+    #[test]
+    fn a_head_that_aims_at_targets_level_with_the_eyes_keeps_the_identity() {
+        // two 30 cm targets 2 m away, at eye height, the head turning fully onto each with no
+        // noise (a clean generator, a VR headset): the head's pitch never moves, so `none`
+        // must not win by being sharper than a fixation, and the pitch gain, which nothing
+        // here can tell, stays 1 (a low one would amplify any pitch the head makes later)
+        let fixations = [(-14.0, 0.0), (14.0, 0.0)];
+        let targets: Vec<NamedTarget> =
+            fixations.iter().enumerate().map(|(j, &a)| sphere(format!("t{j}"), a, 2.0, 0.15)).collect();
+        let (poses, truth) = fixating(&fixations, 600, (60, 1), (1.0, 1.0));
+        let m = HeadEyeModel::calibrate(&poses, &targets);
+        assert_eq!(m.gain_pitch, 1.0, "{m:?}");
+        assert!(m.pitch_offset_deg.abs() < 2.0 && m.yaw_offset_deg.abs() < 2.0, "{m:?}");
+        assert!(m.gain_yaw > 0.9, "{m:?}");
+        for (p, t) in poses.iter().zip(&truth) {
+            let head = (p.world_from_head.unwrap().rotation * crate::math::Vec3::z()).cast::<f64>();
+            assert!(m.gaze(&head).angle(t).to_degrees() < 2.0, "{m:?}");
+        }
+        // the same targets spread in pitch: the pitch gain is free again and recovered
+        let fixations = [(-14.0, -12.0), (14.0, 10.0), (0.0, 0.0)];
+        let targets: Vec<NamedTarget> =
+            fixations.iter().enumerate().map(|(j, &a)| sphere(format!("t{j}"), a, 2.0, 0.05)).collect();
+        let (poses, _) = fixating(&fixations, 600, (40, 1), (0.8, 0.6));
+        let m = HeadEyeModel::calibrate(&poses, &targets);
+        assert!((m.gain_pitch - 0.6).abs() <= 0.15, "{m:?}");
     }
 
     #[test]
