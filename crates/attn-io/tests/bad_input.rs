@@ -259,3 +259,26 @@ fn bad_targets_files() {
         assert!(err.contains(expected) && err.contains("t.json"), "{err}");
     }
 }
+
+#[test]
+fn a_line_that_is_not_utf8_is_a_skipped_line_not_an_unreadable_file() {
+    // found by the mutation fuzzer (tests/fuzz.rs): one byte 0xff made the whole file
+    // "cannot read"
+    let dir = tempfile::tempdir().unwrap();
+    let xyz = dir.path().join("one_bad_line.xyz");
+    std::fs::write(&xyz, b"0 0 1\n1 0 1\n\xff\xfe 2 1\n0 1 1\n").unwrap();
+    let cloud = read_cloud(&xyz).unwrap();
+    assert_eq!(cloud.points.len(), 3);
+    assert_eq!(cloud.report.skipped_count(), 1, "{}", cloud.report);
+    assert!(cloud.report.to_string().contains("line 3: not UTF-8"), "{}", cloud.report);
+    let jsonl = dir.path().join("one_bad_line.jsonl");
+    let good = |t: u64| {
+        format!("{{\"timestamp_ns\": {t}, \"x\": 0, \"y\": 0, \"z\": 1, \"qx\": 0, \"qy\": 0, \"qz\": 0, \"qw\": 1}}\n")
+    };
+    let mut body = (0..20).map(|k| good(1_000_000_000 + k * 33_333_333)).collect::<String>().into_bytes();
+    body.extend(b"{\"timestamp_ns\": \xff}\n");
+    std::fs::write(&jsonl, body).unwrap();
+    let log = read_poses(&jsonl, &PoseOptions::default()).unwrap().remove(0);
+    assert_eq!(log.poses.len(), 20);
+    assert!(log.report.to_string().contains("line 21: not UTF-8"), "{}", log.report);
+}

@@ -5,9 +5,11 @@
 //! - `round_trip`: every writer read back by its reader.
 //! - `screen`: screen mode's files (OpenFace gaze, calib.csv, heat-map PNGs).
 //! - `bad_input`: corrupt, truncated, lying and empty files give one clear error or a report.
+//! - `fuzz`: every reader on randomly mutated files: an answer or an error, never a panic or a hang.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod bad_input;
+mod fuzz;
 mod pictures;
 mod real_data;
 mod reference;

@@ -14,8 +14,13 @@ pub(crate) fn read_xyz(path: &Path) -> Result<Cloud> {
     let mut points = Vec::new();
     let mut colors: Vec<[u8; 3]> = Vec::new();
     let mut report = Report::default();
-    for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
+    // lines as bytes: one line that is not UTF-8 is a bad line, not an unreadable file
+    for (i, line) in std::io::BufReader::new(file).split(b'\n').enumerate() {
         let line = line.map_err(|e| Error::read(path, e))?;
+        let Ok(line) = std::str::from_utf8(&line) else {
+            report.skip("lines that are not `x y z [r g b]`", || format!("line {}: not UTF-8 text", i + 1));
+            continue;
+        };
         let text = line.split('#').next().unwrap_or("").trim();
         if text.is_empty() {
             continue;

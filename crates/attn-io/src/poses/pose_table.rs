@@ -147,9 +147,14 @@ pub(crate) fn read_pose_jsonl(path: &Path, options: &PoseOptions) -> Result<Vec<
     let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
     let mut raw = ByPerson::default();
     let mut report = Report::default();
-    for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
+    for (i, line) in std::io::BufReader::new(file).split(b'\n').enumerate() {
         let line_no = i as u64 + 1;
         let line = line.map_err(|e| Error::read(path, e))?;
+        // a line that is not UTF-8 is a bad line, not an unreadable file
+        let Ok(line) = String::from_utf8(line) else {
+            report.skip("unparsable JSON lines", || format!("line {line_no}: not UTF-8 text"));
+            continue;
+        };
         if line.trim().is_empty() {
             continue;
         }

@@ -159,8 +159,10 @@ fn read_track_jsonl(path: &Path) -> Result<TrackTable> {
     }
     let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
     let mut table = TrackTable::default();
-    for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
+    for (i, line) in std::io::BufReader::new(file).split(b'\n').enumerate() {
         let line = line.map_err(|e| Error::read(path, e))?;
+        let line = String::from_utf8(line)
+            .map_err(|_| Error::parse(path, Place::Line(i as u64 + 1), "not UTF-8 text: not a track attn wrote"))?;
         if line.trim().is_empty() {
             continue;
         }
