@@ -218,7 +218,7 @@ impl Sight {
         params: &TrackerParams,
         log_evidence: &mut [f64],
     ) {
-        let sigma = params.gaze_sd_deg.to_radians();
+        let sigma = head_eye.gaze_sd_deg(params.gaze_sd_deg).to_radians();
         let sight = head_eye.gaze(head);
         self.scores.fill(0.0);
         self.depth.fill(f64::INFINITY);

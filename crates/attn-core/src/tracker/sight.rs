@@ -90,7 +90,20 @@ pub struct HeadEyeModel {
     /// The eyes' azimuth about the head's axis, degrees, counter-clockwise about `up`.
     #[serde(default)]
     pub yaw_offset_deg: f64,
+    /// The head's fitted scatter about where it points while the eyes fixate a target
+    /// (σ_h, degrees; tracker noise included), when the model was calibrated. The eyes'
+    /// spread about the model's line is then at most [`SCATTER_TO_SPREAD`] · σ_h / gain
+    /// ([`HeadEyeModel::gaze_sd_deg`]).
+    #[serde(default)]
+    pub head_sd_deg: Option<f64>,
 }
+
+/// The eyes' spread about the model's line of sight, in units of the head's fitted scatter
+/// over the gain: with `none` at 2 σ, a fixation is scored a fixation out to 4 σ_h / gain
+/// from the target's outline, about 99.97 % of a Gaussian scatter.
+pub const SCATTER_TO_SPREAD: f64 = 2.0;
+/// The least spread the fitted scatter may set, degrees.
+pub const MIN_GAZE_SD_DEG: f64 = 3.0;
 
 impl Default for HeadEyeModel {
     fn default() -> Self {
@@ -130,6 +143,20 @@ impl HeadEyeModel {
             gain_pitch: 1.0,
             pitch_offset_deg: 0.0,
             yaw_offset_deg: 0.0,
+            head_sd_deg: None,
+        }
+    }
+
+    /// The eyes' spread about the model's line for a configured spread of `configured`
+    /// degrees: a calibrated model that knows the head points precisely narrows it to
+    /// `max(MIN_GAZE_SD_DEG, SCATTER_TO_SPREAD · σ_h / min(gains))`; it never widens it.
+    pub fn gaze_sd_deg(&self, configured: f64) -> f64 {
+        match self.head_sd_deg {
+            Some(h) => {
+                let gain = self.gain_yaw.min(self.gain_pitch).max(MIN_GAIN);
+                configured.min((SCATTER_TO_SPREAD * h / gain).max(MIN_GAZE_SD_DEG))
+            }
+            None => configured,
         }
     }
 
@@ -323,7 +350,11 @@ impl HeadEyeModel {
             gain_step /= 2.0;
             degree_step /= 2.0;
         }
-        best.1
+        let mut fitted = best.1;
+        let mut scratch = new_scratch();
+        fixation_likelihood(&fitted, &heads, &seen, &background, &mut scratch);
+        fitted.head_sd_deg = Some(scratch.head_var.sqrt().to_degrees());
+        fitted
     }
 }
 
@@ -412,6 +443,8 @@ struct Scratch {
     posterior: Vec<f64>,
     weights: Vec<f64>,
     totals: Vec<f64>,
+    /// σ_h² of the last [`fixation_likelihood`], rad².
+    head_var: f64,
 }
 
 impl Scratch {
@@ -421,6 +454,7 @@ impl Scratch {
             posterior: vec![0.0; targets + 1],
             weights: vec![0.0; targets + 1],
             totals: vec![0.0; targets + 1],
+            head_var: 0.0,
         }
     }
 }
@@ -451,7 +485,7 @@ fn fixation_likelihood(
             *r = (wrap_pi(yaw - py) * pitch.cos(), pitch - pp);
         }
     }
-    let Scratch { residuals, posterior, weights, totals } = scratch;
+    let Scratch { residuals, posterior, weights, totals, head_var } = scratch;
     let (gy2, gp2) = (m.gain_yaw.powi(2), m.gain_pitch.powi(2));
     weights.fill(1.0 / (n + 1) as f64);
     let mut s2 = 3f64.to_radians().powi(2);
@@ -486,6 +520,7 @@ fn fixation_likelihood(
         }
         s2 = (squares / count.max(1e-12)).max(MIN_HEAD_SD_DEG.to_radians().powi(2));
     }
+    *head_var = s2;
     log_likelihood / heads.len() as f64
 }
 
@@ -632,6 +667,31 @@ mod tests {
         let (poses, _) = fixating(&fixations, 600, (40, 1), (0.8, 0.6));
         let m = HeadEyeModel::calibrate(&poses, &targets);
         assert!((m.gain_pitch - 0.6).abs() <= 0.15, "{m:?}");
+    }
+
+    #[test]
+    fn a_precise_head_narrows_the_eyes_spread_and_never_widens_it() {
+        let m = |h: Option<f64>, g: f64| HeadEyeModel {
+            head_sd_deg: h,
+            gain_yaw: g,
+            gain_pitch: 1.0,
+            ..HeadEyeModel::identity()
+        };
+        assert_eq!(m(None, 1.0).gaze_sd_deg(6.0), 6.0);
+        // 2 · 1° / 0.5
+        assert!((m(Some(1.0), 0.5).gaze_sd_deg(6.0) - 4.0).abs() < 1e-12);
+        // 2 · 0.5° / 1 = 1°, floored at 2°
+        assert_eq!(m(Some(0.5), 1.0).gaze_sd_deg(6.0), MIN_GAZE_SD_DEG);
+        // a scattered head: the configured spread stands
+        assert_eq!(m(Some(5.0), 1.0).gaze_sd_deg(6.0), 6.0);
+        // a clean head's calibration reports its small scatter
+        let fixations = [(-20.0, -10.0), (15.0, 5.0), (0.0, -25.0)];
+        let targets: Vec<NamedTarget> =
+            fixations.iter().enumerate().map(|(j, &a)| sphere(format!("t{j}"), a, 1.5, 0.04)).collect();
+        let (poses, _) = fixating(&fixations, 600, (40, 1), (0.8, 0.7));
+        let c = HeadEyeModel::calibrate(&poses, &targets);
+        let h = c.head_sd_deg.unwrap();
+        assert!((MIN_HEAD_SD_DEG..1.5).contains(&h), "{c:?}");
     }
 
     #[test]
