@@ -73,15 +73,18 @@ pub fn lead_poses(poses: &[HeadPose], lead_s: f64) -> Result<Vec<HeadPose>> {
     Ok(out)
 }
 
-/// Frames on each side over which [`settle_poses`] measures the head's angular speed.
-const SPEED_WINDOW: usize = 3;
+/// The time on each side over which [`settle_poses`] measures the head's angular speed, ns:
+/// 0.1 s, three frames at 30 Hz (where it was chosen), and the same time at any rate, so that
+/// a 10 Hz log does not blur a turn over 0.6 s nor a 90 Hz log read tracker noise as one.
+const SPEED_WINDOW_NS: u64 = 100_000_000;
 
 /// The eyes arrive at the end of a head turn: each frame taken while the head turns faster than
 /// `speed_deg_s` is tracked from the pose where the turn ends (the first later frame slower than
 /// that, within `max_s`), when that lies beyond `lead_s`; every other frame as [`lead_poses`]
-/// does. The speed of a frame is the angle between the lines of sight `SPEED_WINDOW` frames
-/// before and after it over the time between them (so that tracker noise of a few degrees
-/// does not read as a turn). `speed_deg_s = 0` is [`lead_poses`].
+/// does. The speed of a frame is the angle between the lines of sight of the furthest frames
+/// within 0.1 s before and after it (at least the neighbours) over the time between them (so
+/// that tracker noise of a few degrees does not read as a turn). `speed_deg_s = 0` is
+/// [`lead_poses`].
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] for a negative or non-finite parameter.
@@ -96,9 +99,19 @@ pub fn settle_poses(poses: &[HeadPose], lead_s: f64, speed_deg_s: f64, max_s: f6
         return Ok(out);
     }
     let sight = |p: &HeadPose| p.world_from_head.map(|iso| iso.rotation * crate::math::Vec3::z());
+    let (mut a, mut b) = (0usize, 0usize);
     let speed: Vec<f64> = (0..poses.len())
         .map(|i| {
-            let (a, b) = (i.saturating_sub(SPEED_WINDOW), (i + SPEED_WINDOW).min(poses.len() - 1));
+            // the window: the furthest frames within SPEED_WINDOW_NS, at least one on each side
+            let t = poses[i].timestamp_ns;
+            while a < i && t - poses[a].timestamp_ns > SPEED_WINDOW_NS {
+                a += 1;
+            }
+            b = b.max(i);
+            while b + 1 < poses.len() && poses[b + 1].timestamp_ns - t <= SPEED_WINDOW_NS {
+                b += 1;
+            }
+            let (a, b) = (a.min(i.saturating_sub(1)), b.max((i + 1).min(poses.len() - 1)));
             match (sight(&poses[a]), sight(&poses[b])) {
                 (Some(da), Some(db)) if b > a => {
                     let dt = poses[b].timestamp_ns.saturating_sub(poses[a].timestamp_ns) as f64 * 1e-9;
@@ -215,5 +228,23 @@ mod tests {
             }
         }
         assert_eq!(settle_poses(&poses, 0.0, 0.0, 0.6).unwrap(), poses);
+    }
+
+    #[test]
+    fn a_turn_is_found_over_the_same_time_at_any_rate() {
+        // the head holds 0°, turns to 40° between two frames at 1 s, and holds: at 10 Hz and at
+        // 30 Hz alike, the frames of the 0.1 s before the turn's end are tracked from the pose
+        // after it, and none before (a window in frames would reach 0.3 s back at 10 Hz)
+        for rate in [10u64, 30] {
+            let period = 1000 / rate;
+            let poses: Vec<HeadPose> =
+                (0..2 * rate).map(|k| yaw_pose(k * period, if k * period < 1000 { 0.0 } else { 40.0 })).collect();
+            let settled = settle_poses(&poses, 0.0, 60.0, 0.6).unwrap();
+            for (p, q) in poses.iter().zip(&settled) {
+                let t_ms = p.timestamp_ns / 1_000_000;
+                let expected = if (899..1000).contains(&t_ms) || t_ms >= 1000 { 40.0 } else { 0.0 };
+                assert!((yaw_of(q) - expected).abs() < 1e-3, "{rate} Hz, {t_ms} ms: {}", yaw_of(q));
+            }
+        }
     }
 }
