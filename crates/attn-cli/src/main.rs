@@ -9,6 +9,14 @@ fn main() -> ExitCode {
     let args = cli::Args::parse();
     context::init_logging(&args.global);
     let ctx = context::Ctx::new(&args.global);
+    // Ctrl-C: no half-written output is left behind (the staging folders go; a folder without
+    // manifest.json is not a whole set), and the exit code says so (130, as a shell would)
+    let _ = ctrlc::set_handler(|| {
+        let removed = attn_io::pipeline::remove_staging();
+        let what = if removed.is_empty() { "" } else { "; the outputs being written were removed" };
+        eprintln!("attn: interrupted{what}");
+        std::process::exit(130);
+    });
     let result = match args.global.threads {
         Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(usize::from(n)).build() {
             Ok(pool) => pool.install(|| commands::dispatch(&ctx, args.command)),

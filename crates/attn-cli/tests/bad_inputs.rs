@@ -251,3 +251,40 @@ fn absurd_option_values_are_usage_errors() {
     let o = attn(&["simulate", "--minutes", "1e7", "--out", s(&dir.path().join("sim"))]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
 }
+
+#[test]
+fn ctrl_c_leaves_no_half_written_outputs_and_exits_130() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sim = dir.path().join("sim");
+    let o = attn(&["-q", "simulate", "--preset", "office", "--minutes", "6", "--out", s(&sim)]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = dir.path().join("out");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_attn"))
+        .args(["run", "--poses", s(&sim.join("poses.mcap")), "--scene", s(&sim.join("scene.ply"))])
+        .args(["--targets", s(&sim.join("targets.json")), "--out", s(&out)])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("attn starts");
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let kill = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().expect("kill");
+    assert!(kill.success());
+    let done = child.wait_with_output().expect("attn ends");
+    let err = text(&done.stderr);
+    if done.status.code() == Some(0) {
+        // it finished before the signal: a whole set, with its manifest
+        assert!(out.join("manifest.json").exists());
+        return;
+    }
+    assert_eq!(done.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    // nothing half-written: no staging folder, and no manifest (not a whole set)
+    if out.exists() {
+        let names: Vec<String> = std::fs::read_dir(&out)
+            .expect("read out")
+            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+            .collect();
+        assert!(!names.iter().any(|n| n.starts_with(".attn-writing")), "{names:?}");
+        assert!(!names.iter().any(|n| n == "manifest.json"), "{names:?}");
+    }
+}

@@ -418,6 +418,42 @@ pub fn write_outputs(dir: &Path, inputs: &Inputs<'_>, r: &ProtocolResult, output
     write_set(dir, |staging| write_outputs_into(staging, inputs, r, outputs))
 }
 
+/// The staging folders being written, so that an interrupted process can remove them
+/// ([`remove_staging`]).
+static STAGING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// A staging folder registered in [`STAGING`] while it lives.
+struct Staging(PathBuf);
+
+impl Staging {
+    fn register(path: &Path) -> Staging {
+        if let Ok(mut s) = STAGING.lock() {
+            s.push(path.to_path_buf());
+        }
+        Staging(path.to_path_buf())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if let Ok(mut s) = STAGING.lock() {
+            s.retain(|p| p != &self.0);
+        }
+    }
+}
+
+/// Removes the staging folders of writes in progress: what a process that is stopped (Ctrl-C)
+/// calls before it exits, so that it leaves no half-written files. Outputs already renamed into
+/// place stay; their folder has no manifest.json ([`write_set`] removes it first), so it reads
+/// as not whole. Returns the folders removed.
+pub fn remove_staging() -> Vec<PathBuf> {
+    let folders = STAGING.lock().map(|mut s| std::mem::take(&mut *s)).unwrap_or_default();
+    for f in &folders {
+        let _ = std::fs::remove_dir_all(f);
+    }
+    folders
+}
+
 /// Checks, before any work, that the outputs can be written into `dir`: a file is created there
 /// and removed (and the folder, when this made it, so that a run that fails later leaves
 /// nothing behind).
@@ -460,6 +496,7 @@ pub fn write_staged(dir: &Path, write: impl FnOnce(&Path) -> Result<Vec<PathBuf>
     std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
     let staging = dir.join(format!(".attn-writing-{}", std::process::id()));
     std::fs::create_dir_all(&staging).map_err(|e| Error::write(&staging, e))?;
+    let _registered = Staging::register(&staging);
     let staged = write(&staging);
     let result = staged.and_then(|files| {
         files
