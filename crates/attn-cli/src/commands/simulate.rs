@@ -10,6 +10,24 @@ use crate::cli::{PoseFormat, SimulateArgs};
 use crate::commands::Outcome;
 use crate::context::Ctx;
 
+/// Runs `write` on a staging folder inside `dir` and renames what it wrote into `dir`
+/// ([`attn_io::pipeline::write_staged`]): a simulation stopped mid-write leaves the previous
+/// files or the new ones, never a half-written one. Returns `write`'s value.
+fn staged<T>(dir: &Path, write: impl FnOnce(&Path) -> Result<T>) -> Result<T> {
+    let mut value = None;
+    attn_io::pipeline::write_staged(dir, |staging| {
+        let v = write(staging).map_err(|e| attn_io::Error::Write {
+            path: dir.to_path_buf(),
+            source: std::io::Error::other(format!("{e:#}")),
+        })?;
+        value = Some(v);
+        let entries =
+            std::fs::read_dir(staging).map_err(|e| attn_io::Error::Write { path: staging.to_path_buf(), source: e })?;
+        Ok(entries.filter_map(|e| e.ok().map(|e| e.path())).collect())
+    })?;
+    value.context("the simulation wrote nothing")
+}
+
 /// Writes a scenario into `dir`: poses (mcap PoseStamped, TF or OpenFace CSV), scene.ply,
 /// targets.json, labels.csv. Returns the pose file. The labels are on the pose file's clock: an
 /// OpenFace CSV's `timestamp` starts at 0 with the first frame, and so do its labels.
@@ -86,7 +104,7 @@ fn run_meeting(args: &SimulateArgs) -> Result<Outcome> {
     let start = std::time::Instant::now();
     let s = attn_sim::meeting::simulate_meeting(args.seed, args.minutes, 1_700_000_000_000_000_000);
     let took = start.elapsed();
-    write_meeting(&args.out, &s)?;
+    staged(&args.out, |dir| write_meeting(dir, &s))?;
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
@@ -227,7 +245,7 @@ fn run_screen(args: &SimulateArgs) -> Result<Outcome> {
     let noise = if args.ideal { 0.0 } else { args.noise };
     let s = attn_sim::screen::simulate_screen(args.seed, args.minutes, noise);
     let took = start.elapsed();
-    write_screen(&args.out, &s)?;
+    staged(&args.out, |dir| write_screen(dir, &s))?;
     let c = &s.conditions;
     let mut out = std::io::stdout().lock();
     writeln!(
@@ -278,7 +296,8 @@ pub fn run(_ctx: &Ctx, args: SimulateArgs) -> Result<Outcome> {
     let start = std::time::Instant::now();
     let s = simulate(&params).map_err(|e| anyhow::anyhow!("{e}"))?;
     let took = start.elapsed();
-    let pose_file = write_scenario(&args.out, &s, args.tf, openface)?;
+    let pose_file = staged(&args.out, |dir| write_scenario(dir, &s, args.tf, openface))?;
+    let pose_file = args.out.join(pose_file.file_name().unwrap_or_default());
     let valid = s.frames.pose_valid.iter().filter(|v| **v).count();
     let mut out = std::io::stdout().lock();
     writeln!(
