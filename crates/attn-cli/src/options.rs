@@ -472,7 +472,7 @@ pub struct ProtocolArgs {
     pub train_seconds: f64,
     /// Every SECONDS after the training window, refit the GMM, warm-started, if the normalised
     /// map has moved by 5 % since the last fit or 5 % more of the new attention lies outside
-    /// every component (0: fit once, as the paper).
+    /// every component (0: fit once, as the paper; otherwise at least 1 s).
     #[arg(long, default_value_t = defaults::REFIT_EVERY, value_name = "SECONDS", value_parser = refit_period)]
     pub refit_every: f64,
 }

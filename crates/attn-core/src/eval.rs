@@ -289,9 +289,14 @@ pub fn matching_tolerance(labels: &[Label]) -> u64 {
 /// [`evaluate`] as `attn eval` scores: the first `skip_seconds` after the first label left out,
 /// labels matched within [`matching_tolerance`].
 pub fn score(labels: &[Label], predicted: &[Predicted], skip_seconds: f64) -> Evaluation {
+    evaluate(labels, predicted, scored_from(labels, skip_seconds), matching_tolerance(labels))
+}
+
+/// The first time [`score`] scores: `skip_seconds` after the first label (saturating).
+pub fn scored_from(labels: &[Label], skip_seconds: f64) -> u64 {
     let first = labels.iter().map(|l| l.timestamp_ns).min().unwrap_or(0);
     let skip_ns = (skip_seconds.max(0.0) * 1e9).min(u64::MAX as f64) as u64;
-    evaluate(labels, predicted, first.saturating_add(skip_ns), matching_tolerance(labels))
+    first.saturating_add(skip_ns)
 }
 
 /// One person's scores in a meeting.

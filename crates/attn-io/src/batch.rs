@@ -24,7 +24,6 @@
 //! the inputs (their bytes) and of the configuration (attn's version and every option); a
 //! session whose `batch.json` matches and whose outputs are all there is not run again.
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Place, Result};
@@ -216,30 +215,15 @@ pub fn fingerprint_files<'a>(paths: impl IntoIterator<Item = &'a Path>) -> Resul
 }
 
 fn hash_path(hasher: &mut blake3::Hasher, root: &Path, p: &Path) -> Result<()> {
-    if p.is_dir() {
-        let mut entries: Vec<PathBuf> = std::fs::read_dir(p)
-            .map_err(|e| Error::read(p, e))?
-            .map(|e| e.map(|e| e.path()).map_err(|e| Error::read(p, e)))
-            .collect::<Result<_>>()?;
-        entries.sort();
-        for e in entries {
-            hash_path(hasher, root, &e)?;
-        }
-        return Ok(());
-    }
-    let name = p.strip_prefix(root).unwrap_or(p).to_string_lossy().into_owned();
-    hasher.update(&(name.len() as u64).to_le_bytes());
-    hasher.update(name.as_bytes());
-    let mut file = std::fs::File::open(p).map_err(|e| Error::read(p, e))?;
-    let length = file.metadata().map_err(|e| Error::read(p, e))?.len();
-    hasher.update(&length.to_le_bytes());
-    let mut buffer = vec![0u8; 1 << 20];
-    loop {
-        let n = file.read(&mut buffer).map_err(|e| Error::read(p, e))?;
-        if n == 0 {
-            break;
-        }
-        hasher.update(&buffer[..n]);
+    let mut files = Vec::new();
+    crate::manifest::files_of(p, &mut files)?;
+    for f in files {
+        let name = f.strip_prefix(root).unwrap_or(&f).to_string_lossy().into_owned();
+        hasher.update(&(name.len() as u64).to_le_bytes());
+        hasher.update(name.as_bytes());
+        let length = std::fs::metadata(&f).map_err(|e| Error::read(&f, e))?.len();
+        hasher.update(&length.to_le_bytes());
+        crate::manifest::hash_file(hasher, &f)?;
     }
     Ok(())
 }

@@ -32,19 +32,39 @@ pub struct Manifest {
 }
 
 fn entry(dir: &Path, path: &Path) -> Result<ManifestEntry> {
-    let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
+    let mut hasher = blake3::Hasher::new();
+    let bytes = hash_file(&mut hasher, path)?;
     let file = path.strip_prefix(dir).unwrap_or(path).to_string_lossy().replace('\\', "/");
-    Ok(ManifestEntry { file, bytes: bytes.len() as u64, blake3: blake3::hash(&bytes).to_hex().to_string() })
+    Ok(ManifestEntry { file, bytes, blake3: hasher.finalize().to_hex().to_string() })
 }
 
-/// The files of `path`: itself, or a folder's files (sorted, recursively).
-fn files_of(path: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+/// Feeds a file's bytes to `hasher` a megabyte at a time (an output may be hundreds of
+/// megabytes); returns how many there were.
+pub(crate) fn hash_file(hasher: &mut blake3::Hasher, path: &Path) -> Result<u64> {
+    use std::io::Read;
+    let mut file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let mut buffer = vec![0u8; 1 << 20];
+    let mut total = 0u64;
+    loop {
+        let n = file.read(&mut buffer).map_err(|e| Error::read(path, e))?;
+        if n == 0 {
+            return Ok(total);
+        }
+        hasher.update(&buffer[..n]);
+        total += n as u64;
+    }
+}
+
+/// The files of `path`: itself, or a folder's files (sorted by path, recursively).
+pub(crate) fn files_of(path: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
     if !path.is_dir() {
         out.push(path.to_path_buf());
         return Ok(());
     }
-    let mut children: Vec<PathBuf> =
-        std::fs::read_dir(path).map_err(|e| Error::read(path, e))?.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    let mut children: Vec<PathBuf> = std::fs::read_dir(path)
+        .map_err(|e| Error::read(path, e))?
+        .map(|e| e.map(|e| e.path()).map_err(|e| Error::read(path, e)))
+        .collect::<Result<_>>()?;
     children.sort();
     for c in children {
         files_of(&c, out)?;

@@ -48,9 +48,8 @@ fn check_matched(
     // labels past the track's end (or before its start): a track cut short, scored as misses
     if let (Some(first), Some(last)) = (track.rows.first(), track.rows.last()) {
         let tolerance = attn_core::eval::matching_tolerance(labels);
-        let from = labels.iter().map(|l| l.timestamp_ns).min().unwrap_or(0);
-        let skip_ns = (skip_seconds.max(0.0) * 1e9).min(u64::MAX as f64) as u64;
-        let scored = labels.iter().filter(|l| l.timestamp_ns >= from.saturating_add(skip_ns));
+        let from = attn_core::eval::scored_from(labels, skip_seconds);
+        let scored = labels.iter().filter(|l| l.timestamp_ns >= from);
         let outside = scored
             .filter(|l| {
                 l.timestamp_ns.saturating_add(tolerance) < first.timestamp_ns
