@@ -131,6 +131,15 @@ const CALIBRATION_FRAMES: usize = 800;
 const EM_ITERATIONS: usize = 10;
 /// The smallest head scatter about a fixation [`fixation_likelihood`] fits, degrees.
 const MIN_HEAD_SD_DEG: f64 = 0.5;
+/// The largest, degrees: a head scattered wider than this about where it points is not
+/// fixating anything. Without the bound, a noisy, glitchy head (heavy tails the Gaussian
+/// `none` does not fit) is explained best by one wide "fixation" placed anywhere, the
+/// offsets run to their bounds and the tracker follows that model (family draw 1042: σ_h
+/// 11.9°, κ 0.25; bounded at 8°, κ 0.89).
+const MAX_HEAD_SD_DEG: f64 = 8.0;
+/// The least share of the calibration frames the fitted model must explain as fixations on
+/// the targets; below it the calibration keeps the identity.
+const MIN_FIXATION_SHARE: f64 = 0.1;
 
 impl HeadEyeModel {
     /// The eyes look where the head points.
@@ -353,6 +362,18 @@ impl HeadEyeModel {
         let mut fitted = best.1;
         let mut scratch = new_scratch();
         fixation_likelihood(&fitted, &heads, &seen, &background, &mut scratch);
+        // a model under which the eyes fixate the targets in almost no frame has found no
+        // fixations, only a second background: the eyes are then taken to look where the
+        // head points
+        let fixating = 1.0 - scratch.weights[regions.len()];
+        if fixating < MIN_FIXATION_SHARE {
+            return HeadEyeModel {
+                up: model.up,
+                rest_yaw: model.rest_yaw,
+                rest_pitch: model.rest_pitch,
+                ..HeadEyeModel::identity()
+            };
+        }
         fitted.head_sd_deg = Some(scratch.head_var.sqrt().to_degrees());
         fitted
     }
@@ -518,7 +539,8 @@ fn fixation_likelihood(
         for (w, t) in weights.iter_mut().zip(totals.iter()) {
             *w = (t / sum).max(1e-6);
         }
-        s2 = (squares / count.max(1e-12)).max(MIN_HEAD_SD_DEG.to_radians().powi(2));
+        s2 = (squares / count.max(1e-12))
+            .clamp(MIN_HEAD_SD_DEG.to_radians().powi(2), MAX_HEAD_SD_DEG.to_radians().powi(2));
     }
     *head_var = s2;
     log_likelihood / heads.len() as f64
@@ -640,6 +662,75 @@ mod tests {
             })
             .count();
         assert!(hits as f64 > 0.9 * poses.len() as f64, "{hits} of {} ({m:?})", poses.len());
+    }
+
+    #[test]
+    fn a_head_that_looks_away_is_not_explained_by_one_wide_fixation() {
+        // four targets 1 m away in a 55° arc below eye level, the head making 0.77 of each
+        // shift in yaw and 0.61 in pitch, its angles jittered by slowly wandering noise (4° per
+        // axis), and a fifth of the time spent looking at unnamed things up and to the side:
+        // the head's directions are not one Gaussian about its mean, and one wide "fixation"
+        // (σ_h ≈ 12°, the offsets at their bounds) reaching from a target to those looks
+        // explains them better than the true model with its prior cost of the low gains
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let angles = [(-30.0, -33.0), (-12.0, -33.0), (1.0, -24.0), (23.0, -40.0)];
+        let targets: Vec<NamedTarget> =
+            angles.iter().enumerate().map(|(j, &a)| sphere(format!("t{j}"), a, 1.0, 0.06)).collect();
+        let away = [(57.0, -15.0), (12.0, 2.0)];
+        let visits =
+            [angles[0], angles[3], angles[1], away[0], angles[2], angles[0], angles[3], away[1], angles[1], angles[2]];
+        let gains = (0.77, 0.61);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let unit = Normal::new(0.0, 1.0).unwrap();
+        let (rho, sd) = (0.95f64, 4.0);
+        let mut wander = (0.0, 0.0);
+        let e = EYE.cast::<f32>();
+        let poses: Vec<HeadPose> = (0..3600u64)
+            .map(|k| {
+                let (yaw, pitch) = visits[(k as usize / 45) % visits.len()];
+                let innovation = (1.0 - rho * rho).sqrt() * sd;
+                wander.0 = rho * wander.0 + innovation * unit.sample(&mut rng);
+                wander.1 = rho * wander.1 + innovation * unit.sample(&mut rng);
+                let (hy, hp) = (gains.0 * yaw + wander.0, gains.1 * pitch + wander.1);
+                let iso = crate::look_at(e, e + dir(hy, hp).cast::<f32>(), crate::math::Vec3::z()).unwrap();
+                HeadPose::new(k * 33_333_333, iso)
+            })
+            .collect();
+        let m = HeadEyeModel::calibrate(&poses, &targets);
+        assert!(m.head_sd_deg.unwrap() <= MAX_HEAD_SD_DEG, "{m:?}");
+        // where the head rests for each target, the model's line of sight finds the target
+        for &(yaw, pitch) in &angles {
+            let miss = m.gaze(&dir(gains.0 * yaw, gains.1 * pitch)).angle(&dir(yaw, pitch)).to_degrees();
+            assert!(miss < 5.0, "({yaw}, {pitch}): {miss:.1}° ({m:?})");
+        }
+    }
+
+    #[test]
+    fn a_head_that_never_fixates_the_targets_keeps_the_identity() {
+        // the targets ahead, the head only ever turned far to the side (looking at unnamed
+        // things), with a few degrees of noise: no model explains its directions as fixations
+        // on the targets, and a model that explains a handful of frames is no calibration
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let angles = [(-20.0, -10.0), (0.0, -20.0), (20.0, -5.0)];
+        let targets: Vec<NamedTarget> =
+            angles.iter().enumerate().map(|(j, &a)| sphere(format!("t{j}"), a, 1.0, 0.05)).collect();
+        let elsewhere = [(100.0, 10.0), (130.0, -15.0), (160.0, 20.0)];
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let noise = Normal::new(0.0, 3.0).unwrap();
+        let e = EYE.cast::<f32>();
+        let poses: Vec<HeadPose> = (0..1800u64)
+            .map(|k| {
+                let (yaw, pitch) = elsewhere[(k as usize / 60) % elsewhere.len()];
+                let (hy, hp) = (yaw + noise.sample(&mut rng), pitch + noise.sample(&mut rng));
+                let iso = crate::look_at(e, e + dir(hy, hp).cast::<f32>(), crate::math::Vec3::z()).unwrap();
+                HeadPose::new(k * 33_333_333, iso)
+            })
+            .collect();
+        let m = HeadEyeModel::calibrate(&poses, &targets);
+        assert!(m.is_identity(), "{m:?}");
+        assert_eq!(m.head_sd_deg, None, "{m:?}");
     }
 
     #[test]
