@@ -98,6 +98,22 @@ pub enum Command {
         after_help = "Examples:\n  attn track --poses s.mcap --scene room.ply --model model.json --out results/\n  attn track --poses s.mcap --scene room.ply --targets targets.json --out results/   # no GMM"
     )]
     Track(TrackCmdArgs),
+    /// Track attention while it happens: poses in as they arrive, one JSON line out per frame.
+    ///
+    /// Reads a pose table line by line from standard input (`--poses -`) or from a file another
+    /// program is still writing (`--poses FILE --follow`): CSV with the header
+    /// `timestamp_ns,x,y,z,qx,qy,qz,qw` first, or JSON lines with those keys. Writes to standard
+    /// output, flushed, one JSON line per frame with the fields of track.jsonl (timestamp_ns,
+    /// time_s, target, confidence, state, posterior) and latency_ms, the time from reading the
+    /// line that completed the frame's answer to writing it. The answers are those of `attn track
+    /// --targets` on the same poses: a frame is answered once the poses its eye lead and
+    /// head-turn rule look ahead to have arrived (the lag, said on stderr at the start), and,
+    /// with the head–eye calibration, the training window's frames together when it closes.
+    /// Bad lines are counted and skipped; the stream goes on.
+    #[command(
+        after_help = "Examples:\n  my_tracker | attn live --poses - --scene room.ply --targets targets.json\n  attn live --poses openface_poses.csv --follow --scene room.ply --targets targets.json > frames.jsonl\n  attn live --poses - --scene room.ply --targets targets.json --calibrate-head-eye false --eye-lead 0 --settle-speed-deg-s 0   # no lag, no window"
+    )]
+    Live(LiveArgs),
     /// Draw the pictures of a run from its folder: the attention map from above and from the mean
     /// head pose, the timeline of targets with the posterior, the dwell per target.
     ///
@@ -539,6 +555,41 @@ pub struct TrackCmdArgs {
 }
 
 #[derive(Debug, clap::Args)]
+pub struct LiveArgs {
+    /// The poses: `-` (standard input) or a file, a pose table as CSV (header first) or JSON lines.
+    #[arg(long, value_name = "SOURCE")]
+    pub poses: PathBuf,
+    /// Keep reading the file as it grows, as `tail -f` does (a partly written last line waits
+    /// for its end); stop with Ctrl-C or --idle-exit.
+    #[arg(long)]
+    pub follow: bool,
+    /// With --follow: stop after SECONDS with nothing new [default: never].
+    #[arg(long, value_name = "SECONDS", requires = "follow",
+          value_parser = crate::options::number_in(1e-3..=1e9, "seconds, > 0"))]
+    pub idle_exit: Option<f64>,
+    /// The axes of the poses' head frame.
+    #[arg(long, value_enum, default_value_t = crate::options::AxesArg::Optical)]
+    pub head_axes: crate::options::AxesArg,
+    /// The scene (a point cloud, or a mesh sampled at --points-per-m2).
+    #[arg(long, value_name = "FILE")]
+    pub scene: PathBuf,
+    /// A mesh scene is sampled uniformly by area at this density.
+    #[arg(long, value_name = "N", default_value_t = attn_io::cloud::mesh::DEFAULT_POINTS_PER_M2)]
+    pub points_per_m2: f64,
+    /// The named targets to track.
+    #[arg(long, value_name = "FILE")]
+    pub targets: PathBuf,
+    /// The head–eye calibration's training window: its frames are answered when it closes.
+    #[arg(long, default_value_t = attn_core::pipeline::defaults::TRAIN_SECONDS, value_name = "SECONDS",
+          value_parser = crate::options::number_in(1e-3..=1e9, "a training window in seconds, > 0"))]
+    pub train_seconds: f64,
+    #[command(flatten)]
+    pub fov: FovArgs,
+    #[command(flatten)]
+    pub track: TrackArgs,
+}
+
+#[derive(Debug, clap::Args)]
 pub struct RenderArgs {
     /// The folder `attn run` wrote.
     pub run: PathBuf,
@@ -579,7 +630,7 @@ pub struct SimulateArgs {
     /// Write the head as a TF chain (world → base → head on /tf, /tf_static) instead of PoseStamped.
     #[arg(long)]
     pub tf: bool,
-    /// Pose file format: mcap (ROS 2) or openface (CSV as OpenFace writes it, plus camera.json).
+    /// Pose file format: mcap (ROS 2), openface (CSV as OpenFace writes it, plus camera.json) or csv (a pose table).
     #[arg(long, value_enum, default_value_t = PoseFormat::Mcap)]
     pub format: PoseFormat,
     /// A perfect head tracker: no noise, dropouts, glitches or head–eye decoupling (screen:
@@ -624,6 +675,9 @@ impl PresetArg {
 pub enum PoseFormat {
     Mcap,
     Openface,
+    /// A pose table, poses.csv (`timestamp_ns,x,y,z,qx,qy,qz,qw`, optical head axes), as
+    /// `attn live` reads it line by line.
+    Csv,
 }
 
 #[derive(Debug, clap::Args)]

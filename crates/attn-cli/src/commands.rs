@@ -5,6 +5,7 @@ mod demo;
 pub mod eval;
 mod fit;
 mod inspect;
+pub mod live;
 mod map;
 mod meeting;
 mod render;
@@ -40,6 +41,7 @@ pub fn dispatch(ctx: &Ctx, command: Command) -> Result<Outcome> {
         Command::Map(a) => map::run(ctx, a),
         Command::Fit(a) => fit::run(ctx, a),
         Command::Track(a) => track::run(ctx, a),
+        Command::Live(a) => live::run(ctx, a),
         Command::Inspect(a) => inspect::run(ctx, a),
         Command::Render(a) => render::run(ctx, a),
         Command::Simulate(a) => simulate::run(ctx, a),

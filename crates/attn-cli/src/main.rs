@@ -12,6 +12,14 @@ fn main() -> ExitCode {
     // Ctrl-C: no half-written output is left behind (the staging folders go; a folder without
     // manifest.json is not a whole set), and the exit code says so (130, as a shell would)
     let _ = ctrlc::set_handler(|| {
+        // a live stream finishes instead: it answers the frames still waiting and stops (a
+        // second Ctrl-C exits at once)
+        use attn_cli::commands::live::{STOP, STREAMING};
+        use std::sync::atomic::Ordering;
+        if STREAMING.load(Ordering::Relaxed) && !STOP.swap(true, Ordering::Relaxed) {
+            eprintln!("attn: interrupted; answering the frames still waiting");
+            return;
+        }
         let removed = attn_io::pipeline::remove_staging();
         let what = if removed.is_empty() { "" } else { "; the outputs being written were removed" };
         eprintln!("attn: interrupted{what}");

@@ -436,7 +436,7 @@ pub struct TrackArgs {
     pub eye_lead: f64,
     /// The eyes arrive at the end of a head turn: frames taken while the head turns faster than
     /// DEG degrees per second are tracked from the pose where the turn ends (within 0.6 s;
-    /// 0: off). Batch only, like --eye-lead.
+    /// 0: off). Needs the poses up to 0.7 s ahead, so `attn live` answers each frame that late.
     #[arg(long, default_value_t = defaults::SETTLE_SPEED, value_name = "DEG",
           value_parser = number_in(0.0..=f64::MAX, "0 (off) or a speed in degrees per second"))]
     pub settle_speed_deg_s: f64,

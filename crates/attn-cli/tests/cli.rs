@@ -33,10 +33,10 @@ fn help_teaches_every_command() {
     let o = attn(&["--help"]);
     assert_eq!(o.status.code(), Some(0));
     let help = text(&o.stdout);
-    for c in ["demo", "run", "map", "fit", "track", "meeting", "inspect", "simulate", "eval"] {
+    for c in ["demo", "run", "map", "fit", "track", "live", "meeting", "inspect", "simulate", "eval"] {
         assert!(help.contains(c), "{help}");
     }
-    for c in ["run", "map", "fit", "track", "meeting", "render", "inspect", "simulate", "eval", "demo"] {
+    for c in ["run", "map", "fit", "track", "live", "meeting", "render", "inspect", "simulate", "eval", "demo"] {
         let o = attn(&[c, "--help"]);
         assert!(o.status.success());
         assert!(text(&o.stdout).contains("Example"), "{c} --help has examples");

@@ -55,6 +55,8 @@ pub use error::{Error, Result};
 pub use fov::{Envelope, FieldOfView, FovParams, HeadAxes, HeadPose, Kernel, lead_poses, look_at, settle_poses};
 pub use gmm::{Components, GaussianMixture, GmmParams, fit_gmm};
 pub use pipeline::{Pipeline, RunOptions};
-pub use protocol::{ProtocolParams, ProtocolResult, Refit, Start, run_protocol, run_protocol_with_progress};
+pub use protocol::{
+    LiveFrame, LiveTracker, ProtocolParams, ProtocolResult, Refit, Start, run_protocol, run_protocol_with_progress,
+};
 pub use targets::{NamedTarget, TargetShape};
 pub use tracker::{AttentionLedger, Evidence, HeadEyeModel, HmmParams, TrackFrame, Tracker, TrackerParams};

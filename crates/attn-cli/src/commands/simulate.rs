@@ -296,7 +296,16 @@ pub fn run(_ctx: &Ctx, args: SimulateArgs) -> Result<Outcome> {
     let start = std::time::Instant::now();
     let s = simulate(&params).map_err(|e| anyhow::anyhow!("{e}"))?;
     let took = start.elapsed();
-    let pose_file = staged(&args.out, |dir| write_scenario(dir, &s, args.tf, openface))?;
+    let pose_file = staged(&args.out, |dir| {
+        let written = write_scenario(dir, &s, args.tf, openface)?;
+        if args.format != PoseFormat::Csv {
+            return Ok(written);
+        }
+        std::fs::remove_file(&written).with_context(|| format!("removing {}", written.display()))?;
+        let table = dir.join("poses.csv");
+        attn_io::poses::write_pose_csv(&table, &s.frames.measured_poses(), attn_core::HeadAxes::Optical)?;
+        Ok(table)
+    })?;
     let pose_file = args.out.join(pose_file.file_name().unwrap_or_default());
     let valid = s.frames.pose_valid.iter().filter(|v| **v).count();
     let mut out = std::io::stdout().lock();

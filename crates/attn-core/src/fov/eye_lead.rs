@@ -76,7 +76,7 @@ pub fn lead_poses(poses: &[HeadPose], lead_s: f64) -> Result<Vec<HeadPose>> {
 /// The time on each side over which [`settle_poses`] measures the head's angular speed, ns:
 /// 0.1 s, three frames at 30 Hz (where it was chosen), and the same time at any rate, so that
 /// a 10 Hz log does not blur a turn over 0.6 s nor a 90 Hz log read tracker noise as one.
-const SPEED_WINDOW_NS: u64 = 100_000_000;
+pub(crate) const SPEED_WINDOW_NS: u64 = 100_000_000;
 
 /// The eyes arrive at the end of a head turn: each frame taken while the head turns faster than
 /// `speed_deg_s` is tracked from the pose where the turn ends (the first later frame slower than

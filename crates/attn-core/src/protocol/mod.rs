@@ -12,7 +12,9 @@ use crate::gmm::{Components, GaussianMixture, GmmParams, fit_gmm, map_change, re
 use crate::targets::{NamedTarget, label_points, name_components_labelled, validate_targets};
 use crate::tracker::{LedgerSummary, TrackFrame, Tracker, TrackerParams};
 
+mod live;
 mod shaping;
+pub use live::{LiveFrame, LiveTracker};
 use shaping::{Shaped, Shaper};
 
 /// When the model is (re)fitted.

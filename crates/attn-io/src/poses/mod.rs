@@ -18,7 +18,9 @@ use crate::error::{Error, Result};
 use crate::report::Report;
 
 pub use openface::OPENFACE_REQUIRED;
-pub use pose_table::{PEOPLE_CSV_HEADER, POSE_CSV_HEADER, write_people_csv, write_pose_csv, write_pose_jsonl};
+pub use pose_table::{
+    PEOPLE_CSV_HEADER, POSE_CSV_HEADER, PoseLineParser, write_people_csv, write_pose_csv, write_pose_jsonl,
+};
 
 /// Which clock stamps an MCAP frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -132,26 +134,30 @@ pub(crate) struct RawFrame {
 /// into "no pose" frames counted as skipped: the source gave a pose that cannot be used.
 pub(crate) fn to_head_poses(mut raw: Vec<RawFrame>, axes: HeadAxes, report: &mut Report) -> Vec<HeadPose> {
     raw.sort_by_key(|f| f.t_ns);
-    raw.into_iter()
-        .map(|f| match f.pose {
-            None => HeadPose::no_pose(f.t_ns),
-            Some((p, q)) => match HeadPose::from_position_xyzw(f.t_ns, p, q, axes) {
-                Ok(pose) => {
-                    if !pose.has_pose() {
-                        report.note("frames with NaN poses (kept as no pose)");
-                    }
-                    pose
+    raw.into_iter().map(|f| to_head_pose(f, axes, report)).collect()
+}
+
+/// One frame as a head pose: no pose for a missing one, a NaN one (noted) or one whose
+/// orientation is not a unit quaternion (skipped, counted in `report`).
+pub(crate) fn to_head_pose(f: RawFrame, axes: HeadAxes, report: &mut Report) -> HeadPose {
+    match f.pose {
+        None => HeadPose::no_pose(f.t_ns),
+        Some((p, q)) => match HeadPose::from_position_xyzw(f.t_ns, p, q, axes) {
+            Ok(pose) => {
+                if !pose.has_pose() {
+                    report.note("frames with NaN poses (kept as no pose)");
                 }
-                Err(_) => {
-                    report.skip("frames whose orientation is not a unit quaternion (kept as no pose)", || {
-                        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-                        format!("at {} ns: [x, y, z, w] = {q:?}, norm {norm}", f.t_ns)
-                    });
-                    HeadPose::no_pose(f.t_ns)
-                }
-            },
-        })
-        .collect()
+                pose
+            }
+            Err(_) => {
+                report.skip("frames whose orientation is not a unit quaternion (kept as no pose)", || {
+                    let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    format!("at {} ns: [x, y, z, w] = {q:?}, norm {norm}", f.t_ns)
+                });
+                HeadPose::no_pose(f.t_ns)
+            }
+        },
+    }
 }
 
 /// Reads head poses from a file, or from a rosbag2 bag folder (`metadata.yaml` and split MCAP

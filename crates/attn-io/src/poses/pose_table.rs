@@ -80,14 +80,48 @@ fn finish(path: &Path, by_person: ByPerson, options: &PoseOptions, report: Repor
         .collect()
 }
 
-pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
-    let (mut reader, headers) = crate::table::open_csv(path, false)?;
+/// One pose CSV record: the person (with a `person` column at `person`) and the frame.
+fn csv_frame(
+    r: &csv::StringRecord,
+    idx: &[usize; 8],
+    person: Option<usize>,
+) -> std::result::Result<(Option<String>, RawFrame), String> {
+    let who = match person {
+        Some(j) => match r.get(j).filter(|p| !p.is_empty()) {
+            Some(p) => Some(p.to_owned()),
+            None => return Err("the `person` cell is empty".to_owned()),
+        },
+        None => None,
+    };
+    let t = parse_time(r.get(idx[0]).ok_or("missing `timestamp_ns`")?)?;
+    let mut v = [0.0f64; 7];
+    for (k, (&j, key)) in idx.iter().zip(KEYS).skip(1).enumerate() {
+        let text = r.get(j).ok_or_else(|| format!("missing `{key}`"))?;
+        // an empty cell is a missing value, as pandas writes NaN: no pose
+        v[k] = if text.is_empty() {
+            f64::NAN
+        } else {
+            text.parse().map_err(|_| format!("column `{key}`: `{text}` is not a number"))?
+        };
+    }
+    Ok((who, frame(t, &v)))
+}
+
+/// The columns of [`KEYS`] in a header, or the message naming the one missing.
+fn csv_columns(headers: &csv::StringRecord) -> std::result::Result<[usize; 8], String> {
     let mut idx = [0usize; 8];
     for (slot, key) in idx.iter_mut().zip(KEYS) {
-        *slot = headers.iter().position(|h| h == key).ok_or_else(|| {
-            Error::parse(path, Place::Header, format!("missing column `{key}` (expected {POSE_CSV_HEADER})"))
-        })?;
+        *slot = headers
+            .iter()
+            .position(|h| h == key)
+            .ok_or_else(|| format!("missing column `{key}` (expected {POSE_CSV_HEADER})"))?;
     }
+    Ok(idx)
+}
+
+pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
+    let (mut reader, headers) = crate::table::open_csv(path, false)?;
+    let idx = csv_columns(&headers).map_err(|m| Error::parse(path, Place::Header, m))?;
     if headers.iter().any(|h| h == "face_id") {
         return Err(Error::parse(
             path,
@@ -101,27 +135,7 @@ pub(crate) fn read_pose_csv(path: &Path, options: &PoseOptions) -> Result<Vec<Po
     let mut report = Report::default();
     for (i, record) in reader.records().enumerate() {
         let line = i as u64 + 2;
-        let parsed = record.map_err(|e| e.to_string()).and_then(|r| {
-            let who = match person {
-                Some(j) => match r.get(j).filter(|p| !p.is_empty()) {
-                    Some(p) => Some(p.to_owned()),
-                    None => return Err("the `person` cell is empty".to_owned()),
-                },
-                None => None,
-            };
-            let t = parse_time(r.get(idx[0]).ok_or("missing `timestamp_ns`")?)?;
-            let mut v = [0.0f64; 7];
-            for (k, (&j, key)) in idx.iter().zip(KEYS).skip(1).enumerate() {
-                let text = r.get(j).ok_or_else(|| format!("missing `{key}`"))?;
-                // an empty cell is a missing value, as pandas writes NaN: no pose
-                v[k] = if text.is_empty() {
-                    f64::NAN
-                } else {
-                    text.parse().map_err(|_| format!("column `{key}`: `{text}` is not a number"))?
-                };
-            }
-            Ok((who, frame(t, &v)))
-        });
+        let parsed = record.map_err(|e| e.to_string()).and_then(|r| csv_frame(&r, &idx, person));
         match parsed {
             Ok((who, f)) => raw.push(who.as_deref(), f),
             Err(msg) => report.skip("rows with a missing or non-numeric cell", || format!("line {line}: {msg}")),
@@ -143,6 +157,13 @@ struct JsonFrame {
     qw: Option<f64>,
 }
 
+/// A JSON line's frame: null (or a missing key) marks a frame without a pose.
+fn json_frame(j: &JsonFrame) -> RawFrame {
+    let v = [j.x, j.y, j.z, j.qx, j.qy, j.qz, j.qw].map(|v| v.unwrap_or(f64::NAN));
+    let pose = v.iter().all(|c| c.is_finite()).then_some(([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]]));
+    RawFrame { t_ns: j.timestamp_ns, pose }
+}
+
 pub(crate) fn read_pose_jsonl(path: &Path, options: &PoseOptions) -> Result<Vec<PoseLog>> {
     let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
     let mut raw = ByPerson::default();
@@ -159,16 +180,92 @@ pub(crate) fn read_pose_jsonl(path: &Path, options: &PoseOptions) -> Result<Vec<
             continue;
         }
         match serde_json::from_str::<JsonFrame>(&line) {
-            Ok(j) => {
-                // null (or a missing key) marks a frame without a pose
-                let v = [j.x, j.y, j.z, j.qx, j.qy, j.qz, j.qw].map(|v| v.unwrap_or(f64::NAN));
-                let pose = v.iter().all(|c| c.is_finite()).then_some(([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]]));
-                raw.push(j.person.as_deref(), RawFrame { t_ns: j.timestamp_ns, pose });
-            }
+            Ok(j) => raw.push(j.person.as_deref(), json_frame(&j)),
             Err(e) => report.skip("unparsable JSON lines", || format!("line {line_no}: {e}")),
         }
     }
     Ok(finish(path, raw, options, report, "pose JSONL"))
+}
+
+/// Reads a pose table one line at a time, as a live stream delivers it (`attn live`): CSV with
+/// its header first, or JSON lines, told apart by the first line that is not blank. Each line
+/// gives the frame the batch readers give for it (the same columns, units, head axes and
+/// checks); a bad line is counted in the report and the stream goes on.
+#[derive(Debug)]
+pub struct PoseLineParser {
+    axes: HeadAxes,
+    format: Option<LineFormat>,
+    line: u64,
+    /// What was skipped or noted, as the batch readers report it.
+    pub report: Report,
+}
+
+#[derive(Debug)]
+enum LineFormat {
+    Csv { idx: [usize; 8] },
+    Jsonl,
+}
+
+impl PoseLineParser {
+    /// A parser for a stream in the head axes `axes`.
+    pub fn new(axes: HeadAxes) -> Self {
+        PoseLineParser { axes, format: None, line: 0, report: Report::default() }
+    }
+
+    /// The next line (without its line break): `Ok(Some(pose))` for a frame, `Ok(None)` for the
+    /// header, a blank line or a bad line (counted in [`PoseLineParser::report`]).
+    ///
+    /// # Errors
+    /// A message when the first line is neither a JSON object nor a pose CSV header: nothing
+    /// in the stream could be read.
+    pub fn parse(&mut self, line: &str) -> std::result::Result<Option<HeadPose>, String> {
+        self.line += 1;
+        let line_no = self.line;
+        let text = line.trim();
+        if text.is_empty() {
+            return Ok(None);
+        }
+        let format = match &self.format {
+            Some(f) => f,
+            None if text.starts_with('{') => self.format.insert(LineFormat::Jsonl),
+            None => {
+                let mut reader =
+                    csv::ReaderBuilder::new().has_headers(false).trim(csv::Trim::All).from_reader(text.as_bytes());
+                let header = reader.records().next().and_then(|r| r.ok()).unwrap_or_default();
+                if header.iter().any(|h| h == "person") {
+                    return Err("a `person` column: attn live follows one person (attn meeting reads several)".into());
+                }
+                let idx = csv_columns(&header).map_err(|m| format!("line 1 is not a pose CSV header: {m}"))?;
+                self.format = Some(LineFormat::Csv { idx });
+                return Ok(None);
+            }
+        };
+        let parsed = match format {
+            LineFormat::Jsonl => {
+                serde_json::from_str::<JsonFrame>(text).map_err(|e| e.to_string()).map(|j| json_frame(&j))
+            }
+            LineFormat::Csv { idx } => {
+                let mut reader =
+                    csv::ReaderBuilder::new().has_headers(false).trim(csv::Trim::All).from_reader(text.as_bytes());
+                match reader.records().next() {
+                    Some(Ok(r)) => csv_frame(&r, idx, None).map(|(_, f)| f),
+                    Some(Err(e)) => Err(e.to_string()),
+                    None => return Ok(None),
+                }
+            }
+        };
+        match parsed {
+            Ok(frame) => Ok(Some(crate::poses::to_head_pose(frame, self.axes, &mut self.report))),
+            Err(msg) => {
+                let what = match format {
+                    LineFormat::Jsonl => "unparsable JSON lines",
+                    LineFormat::Csv { .. } => "rows with a missing or non-numeric cell",
+                };
+                self.report.skip(what, || format!("line {line_no}: {msg}"));
+                Ok(None)
+            }
+        }
+    }
 }
 
 /// The source-axes pose of a head pose (inverse of the reader's conversion), for writers.

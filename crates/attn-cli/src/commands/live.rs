@@ -1,0 +1,266 @@
+//! `attn live`: poses in line by line, one JSON line out per frame, as the frames complete
+//! ([`attn_core::LiveTracker`]).
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use attn_core::pipeline::RunOptions;
+use attn_core::{FrameStatus, LiveFrame, LiveTracker};
+use attn_io::poses::PoseLineParser;
+
+use crate::cli::LiveArgs;
+use crate::commands::Outcome;
+use crate::context::Ctx;
+
+/// Set while a live stream runs: Ctrl-C then asks the stream to finish (answer the frames still
+/// waiting and stop) instead of exiting at once.
+pub static STREAMING: AtomicBool = AtomicBool::new(false);
+/// Set by Ctrl-C during a live stream.
+pub static STOP: AtomicBool = AtomicBool::new(false);
+
+/// How often a followed file is looked at again when it has nothing new.
+const POLL: Duration = Duration::from_millis(20);
+
+/// The lines of a stream: standard input or a file, followed as it grows.
+struct Lines {
+    reader: BufReader<Box<dyn Read>>,
+    follow: bool,
+    idle_exit: Option<Duration>,
+    /// A line read so far (a followed file's last line may be partly written).
+    partial: Vec<u8>,
+}
+
+impl Lines {
+    /// The next whole line, without its line break, and when it was read; `None` at the end
+    /// (the end of the input, or with --follow Ctrl-C or --idle-exit).
+    fn next(&mut self) -> Result<Option<(String, Instant)>> {
+        let mut idle_since = Instant::now();
+        loop {
+            if STOP.load(Ordering::Relaxed) {
+                return Ok(None);
+            }
+            let n = self.reader.read_until(b'\n', &mut self.partial).context("reading the poses")?;
+            if self.partial.ends_with(b"\n") {
+                let line = String::from_utf8_lossy(&self.partial).trim_end_matches(['\n', '\r']).to_owned();
+                self.partial.clear();
+                return Ok(Some((line, Instant::now())));
+            }
+            // the end of what is there so far
+            if !self.follow {
+                if self.partial.is_empty() {
+                    return Ok(None);
+                }
+                // the input's last line, without a line break
+                let line = String::from_utf8_lossy(&self.partial).into_owned();
+                self.partial.clear();
+                return Ok(Some((line, Instant::now())));
+            }
+            if n > 0 {
+                idle_since = Instant::now();
+            }
+            if self.idle_exit.is_some_and(|d| idle_since.elapsed() >= d) {
+                return Ok(None);
+            }
+            std::thread::sleep(POLL);
+        }
+    }
+}
+
+/// Latencies counted in bins of a microsecond up to 100 ms (the last bin holds the rest): the
+/// quantiles of a stream of any length in a fixed 400 kB.
+struct Latencies {
+    bins: Vec<u32>,
+    count: u64,
+}
+
+impl Latencies {
+    const BINS: usize = 100_000;
+
+    fn new() -> Self {
+        Latencies { bins: vec![0; Self::BINS + 1], count: 0 }
+    }
+
+    fn add(&mut self, ms: f64) {
+        let bin = ((ms * 1e3).max(0.0) as usize).min(Self::BINS);
+        self.bins[bin] = self.bins[bin].saturating_add(1);
+        self.count += 1;
+    }
+
+    /// The `q` quantile, ms (to the microsecond; "≥ 100 ms" as 100).
+    fn quantile(&self, q: f64) -> f64 {
+        let rank = (q * self.count as f64).ceil().max(1.0) as u64;
+        let mut seen = 0u64;
+        for (bin, &n) in self.bins.iter().enumerate() {
+            seen += u64::from(n);
+            if seen >= rank {
+                return (bin as f64 + 1.0) * 1e-3;
+            }
+        }
+        0.0
+    }
+}
+
+/// Where the answers go: standard output, a JSON line per frame, flushed.
+struct Output<W: Write> {
+    out: W,
+    names: Vec<String>,
+    first_ns: Option<u64>,
+    /// When the line that completed the answers being written was read.
+    read_at: Instant,
+    /// Latencies of the frames answered past the training window (those of the window wait
+    /// for it to close).
+    latencies: Latencies,
+    window_ns: u64,
+    answered: u64,
+    /// The reader of the output has gone (a broken pipe): stop.
+    closed: bool,
+    error: Option<std::io::Error>,
+}
+
+impl<W: Write> Output<W> {
+    fn write(&mut self, f: &LiveFrame<'_>) {
+        if self.closed {
+            return;
+        }
+        let first = *self.first_ns.get_or_insert(f.timestamp_ns);
+        let posterior: serde_json::Map<String, serde_json::Value> =
+            self.names.iter().zip(f.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
+        let target = match (f.status, f.target) {
+            (FrameStatus::Ok, Some(k)) => serde_json::json!(self.names[k]),
+            _ => serde_json::Value::Null,
+        };
+        let latency_ms = self.read_at.elapsed().as_secs_f64() * 1e3;
+        let line = serde_json::json!({
+            "timestamp_ns": f.timestamp_ns,
+            "time_s": (f.timestamp_ns - first) as f64 * 1e-9,
+            "target": target,
+            "confidence": f.confidence,
+            "state": f.status.name(),
+            "posterior": posterior,
+            "latency_ms": latency_ms,
+        });
+        if let Err(e) = writeln!(self.out, "{line}").and_then(|()| self.out.flush()) {
+            self.closed = true;
+            if e.kind() != std::io::ErrorKind::BrokenPipe {
+                self.error = Some(e);
+            }
+            return;
+        }
+        self.answered += 1;
+        if f.timestamp_ns >= first.saturating_add(self.window_ns) {
+            self.latencies.add(latency_ms);
+        }
+    }
+}
+
+pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
+    if args.follow && args.poses.as_os_str() == "-" {
+        bail!("--follow reads a file that grows; standard input (`-`) is read to its end anyway");
+    }
+    let targets = attn_io::targets::read_targets(&args.targets)?.targets;
+    let (_, index) = attn_io::pipeline::read_scene(&args.scene, args.points_per_m2, &mut ())?;
+    let mut options = RunOptions { train_seconds: args.train_seconds, refit_every: 0.0, ..RunOptions::default() };
+    args.fov.apply(&mut options);
+    args.track.apply(&mut options);
+    let pipeline = options.build(index.bounds())?;
+    let fov = pipeline.fov.check()?;
+    let points = index.len();
+    let mut live = LiveTracker::named(index, fov, &targets, &pipeline.protocol)?;
+    let source: Box<dyn Read> = if args.poses.as_os_str() == "-" {
+        Box::new(std::io::stdin())
+    } else {
+        Box::new(std::fs::File::open(&args.poses).with_context(|| format!("cannot open {}", args.poses.display()))?)
+    };
+    let mut lines = Lines {
+        reader: BufReader::new(source),
+        follow: args.follow,
+        idle_exit: args.idle_exit.map(Duration::from_secs_f64),
+        partial: Vec::new(),
+    };
+    let calibrating = options.calibrate_head_eye && options.evidence == attn_core::Evidence::Sight;
+    let window = if calibrating {
+        format!("; the first {} s answered together when the head–eye calibration's window closes", args.train_seconds)
+    } else {
+        String::new()
+    };
+    ctx.note(format!(
+        "live: {} targets, {points} scene points; each frame answered {:.2} s after it (eye lead and head-turn rule){window}",
+        targets.len(),
+        live.lag_ns() as f64 * 1e-9,
+    ));
+    let mut parser = PoseLineParser::new(args.head_axes.into());
+    let mut out = Output {
+        out: std::io::stdout().lock(),
+        names: live.names().to_vec(),
+        first_ns: None,
+        read_at: Instant::now(),
+        latencies: Latencies::new(),
+        window_ns: if calibrating { (args.train_seconds * 1e9) as u64 } else { 0 },
+        answered: 0,
+        closed: false,
+        error: None,
+    };
+    let (mut frames, mut out_of_order) = (0u64, 0u64);
+    STOP.store(false, Ordering::Relaxed);
+    STREAMING.store(true, Ordering::Relaxed);
+    let streamed = (|| -> Result<()> {
+        while let Some((line, read_at)) = lines.next()? {
+            let pose = match parser.parse(&line) {
+                Ok(Some(pose)) => pose,
+                Ok(None) => continue,
+                Err(message) => bail!("{}: {message}", args.poses.display()),
+            };
+            frames += 1;
+            out.read_at = read_at;
+            match live.push(pose, &mut |f| out.write(f)) {
+                Ok(()) => {}
+                Err(attn_core::Error::InvalidParameter { name: "timestamp_ns", .. }) => out_of_order += 1,
+                Err(e) => return Err(e.into()),
+            }
+            if out.closed {
+                return Ok(());
+            }
+        }
+        // the end of the stream (or Ctrl-C): the frames still waiting are answered
+        out.read_at = Instant::now();
+        live.finish(&mut |f| out.write(f))?;
+        Ok(())
+    })();
+    STREAMING.store(false, Ordering::Relaxed);
+    streamed?;
+    if let Some(e) = out.error {
+        return Err(anyhow::Error::new(e).context("writing to standard output"));
+    }
+    let mut report = parser.report;
+    if !lines.partial.is_empty() {
+        let torn = String::from_utf8_lossy(&lines.partial).into_owned();
+        report.skip("lines never finished (the last, when the stream stopped)", || format!("`{torn}`"));
+    }
+    if out_of_order > 0 {
+        report.skip_many("frames older than the frame before", out_of_order, || {
+            "a frame's timestamp_ns was below the one before it".to_owned()
+        });
+    }
+    let latencies = &out.latencies;
+    let head_eye = live.head_eye().map_or_else(String::new, |m| {
+        format!(
+            "; head–eye model: yaw share {:.2}, pitch share {:.2}, eyes {:+.1}° in pitch",
+            m.gain_yaw, m.gain_pitch, m.pitch_offset_deg
+        )
+    });
+    ctx.note(format!(
+        "live: {frames} frames read, {} answered{head_eye}; from the line that completes a frame to its answer, past \
+         the training window ({} frames): p50 {:.3} ms, p99 {:.3} ms",
+        out.answered,
+        latencies.count,
+        latencies.quantile(0.5),
+        latencies.quantile(0.99),
+    ));
+    let lost = report.lost_data();
+    if lost || !report.notes.is_empty() {
+        ctx.note(format!("live: {report}"));
+    }
+    Ok(Outcome::from_loss(lost))
+}

@@ -1,0 +1,161 @@
+//! `attn live` as a user runs it: poses piped in or followed in a growing file, one JSON line
+//! out per frame, the answers of `attn track` on the same poses.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+mod common;
+use common::{ok, text};
+
+use attn_sim::{Preset, SimParams, simulate};
+
+/// A simulated office session (scene.ply, targets.json) with its poses as a pose table
+/// (poses.csv: dropouts are rows without a pose).
+fn session(dir: &Path, minutes: f64) {
+    let sc = simulate(&SimParams { minutes, ..SimParams::new(Preset::Office, 2) }).unwrap();
+    attn_cli::commands::simulate::write_scenario(dir, &sc, false, false).unwrap();
+    attn_io::poses::write_pose_csv(&dir.join("poses.csv"), &sc.frames.measured_poses(), attn_core::HeadAxes::Optical)
+        .unwrap();
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The rows of JSON lines: (timestamp_ns, target, confidence, state, posterior by name).
+type Row = (u64, Option<String>, f64, String, Vec<(String, f64)>);
+
+fn rows(jsonl: &str) -> Vec<Row> {
+    jsonl
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}"));
+            let posterior = v["posterior"].as_object().unwrap().iter().map(|(k, p)| (k.clone(), p.as_f64().unwrap()));
+            (
+                v["timestamp_ns"].as_u64().unwrap(),
+                v["target"].as_str().map(str::to_owned),
+                v["confidence"].as_f64().unwrap(),
+                v["state"].as_str().unwrap().to_owned(),
+                posterior.collect(),
+            )
+        })
+        .collect()
+}
+
+/// `attn live` on `input` (standard input), with `extra` options; its stdout and stderr.
+fn live(dir: &Path, input: &[u8], extra: &[&str]) -> (String, String, Option<i32>) {
+    let scene = dir.join("scene.ply");
+    let targets = dir.join("targets.json");
+    let mut args = vec!["live", "--poses", "-", "--scene", s(&scene), "--targets", s(&targets)];
+    args.extend_from_slice(extra);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_attn"))
+        .args(&args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let input = input.to_vec();
+    let writer = std::thread::spawn(move || stdin.write_all(&input));
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap().unwrap();
+    (text(&out.stdout), text(&out.stderr), out.status.code())
+}
+
+#[test]
+fn live_answers_as_attn_track_does() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 1.5);
+    let poses = std::fs::read(dir.join("poses.csv")).unwrap();
+    // the defaults (eye lead, head-turn rule, the head–eye calibration on the first 60 s), and
+    // without any of them: live answers every frame exactly as the batch does
+    for extra in
+        [&[][..], &["--calibrate-head-eye", "false", "--eye-lead", "0", "--settle-speed-deg-s", "0", "--hmm", "false"]]
+    {
+        let (out, table, scene, targets) =
+            (dir.join("track"), dir.join("poses.csv"), dir.join("scene.ply"), dir.join("targets.json"));
+        let mut args = vec!["track", "--poses", s(&table), "--scene", s(&scene), "--targets", s(&targets)];
+        args.extend(["--format", "jsonl", "--out", s(&out)]);
+        args.extend_from_slice(extra);
+        ok(&args);
+        let batch = rows(&std::fs::read_to_string(out.join("track.jsonl")).unwrap());
+        let (stdout, stderr, code) = live(dir, &poses, extra);
+        assert_eq!(code, Some(0), "{stderr}");
+        let streamed = rows(&stdout);
+        assert_eq!(streamed.len(), batch.len(), "{extra:?}: {stderr}");
+        for (a, b) in streamed.iter().zip(&batch) {
+            assert_eq!(a, b, "{extra:?}");
+        }
+        assert!(batch.iter().filter(|r| r.1.as_deref().is_some_and(|t| t != "none")).count() > batch.len() / 2);
+        assert!(stderr.contains("answered"), "{stderr}");
+    }
+}
+
+#[test]
+fn bad_lines_are_counted_and_the_stream_goes_on() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 0.5);
+    let good = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
+    let mut lines: Vec<&str> = good.lines().collect();
+    let n = lines.len() - 1;
+    // a non-numeric cell, a line cut short, an earlier time, a quaternion of norm 2 (1 ns after
+    // the frame before it)
+    let t: u64 = lines[399].split(',').next().unwrap().parse().unwrap();
+    let unnormed = format!("{},0,0,1,0,0,0,2", t + 1);
+    lines.insert(400, &unnormed);
+    lines.insert(300, "5,0,0,1,0,0,0,1");
+    lines.insert(200, "123456");
+    lines.insert(100, "123,abc,0,0,0,0,0,1");
+    let (stdout, stderr, code) = live(dir, lines.join("\n").as_bytes(), &["--train-seconds", "10"]);
+    assert_eq!(code, Some(3), "data skipped exits 3: {stderr}");
+    // every good frame answered, and the unit-norm failure as a frame without a pose
+    let rows = rows(&stdout);
+    assert_eq!(rows.len(), n + 1, "{stderr}");
+    assert_eq!(rows.iter().filter(|r| r.0 == t + 1).map(|r| r.3.as_str()).collect::<Vec<_>>(), ["no_pose"]);
+    for what in ["non-numeric", "older than the frame before", "unit quaternion"] {
+        assert!(stderr.contains(what), "{what}: {stderr}");
+    }
+}
+
+#[test]
+fn follow_reads_a_file_written_in_bursts_with_a_torn_last_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 0.5);
+    let all = std::fs::read(dir.join("poses.csv")).unwrap();
+    let growing = dir.join("growing.csv");
+    std::fs::write(&growing, b"").unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_attn"))
+        .args(["live", "--poses", s(&growing), "--follow", "--idle-exit", "1.5"])
+        .args(["--scene", s(&dir.join("scene.ply")), "--targets", s(&dir.join("targets.json"))])
+        .args(["--calibrate-head-eye", "false", "--eye-lead", "0", "--settle-speed-deg-s", "0"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // bursts of 700 bytes, each cutting a line somewhere, 30 ms apart
+    let mut file = std::fs::OpenOptions::new().append(true).open(&growing).unwrap();
+    for chunk in all.chunks(700) {
+        file.write_all(chunk).unwrap();
+        file.flush().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(30));
+    }
+    // a torn last line that is never finished
+    file.write_all(b"999,0.1,0.2").unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stderr = text(&out.stderr);
+    let rows = rows(&text(&out.stdout));
+    let frames = all.iter().filter(|&&b| b == b'\n').count() - 1;
+    assert_eq!(rows.len(), frames, "{stderr}");
+    // the line never finished is reported, not taken
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("never finished"), "{stderr}");
+    // in time order, as written
+    assert!(rows.windows(2).all(|w| w[0].0 <= w[1].0));
+}

@@ -1,0 +1,359 @@
+//! Tracking while it happens: head poses pushed one at a time, each frame answered as soon as
+//! its answer is known, with the answers of [`run_protocol`](super::run_protocol) for named
+//! targets (`attn track --targets`).
+//!
+//! Two things make a frame's answer wait:
+//! - **the eyes lead the head** ([`settle_poses`]): a frame is tracked from the head pose up to
+//!   [`LiveTracker::lag_ns`] after it (the eye lead, or the end of a head turn within
+//!   `settle_max_s` plus the 0.1 s over which the turn's speed is measured), so it is answered
+//!   once a pose that much later has arrived;
+//! - **the head–eye calibration**: with [`TrackerParams::calibrate_head_eye`](crate::TrackerParams),
+//!   the eyes' model is fitted once to the training window (as `attn track` does, and `attn run
+//!   --refit-every 0`), so the window's frames are answered together when it closes.
+//!
+//! Past both, each pose pushed answers the frames it completes, at once: the tracker's update
+//! is allocation-free, the lag buffer holds a fraction of a second of poses.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+use crate::attention::{FrameStatus, PointCloud};
+use crate::error::{Error, Result};
+use crate::fov::{FieldOfView, HeadPose, SPEED_WINDOW_NS, settle_poses};
+use crate::targets::NamedTarget;
+use crate::tracker::{Evidence, HeadEyeModel, Tracker};
+
+use super::ProtocolParams;
+
+/// One answered frame, borrowed from the [`LiveTracker`] until the next call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveFrame<'a> {
+    /// The frame's own time, ns.
+    pub timestamp_ns: u64,
+    /// `ok`, `no_pose` or `empty_view`.
+    pub status: FrameStatus,
+    /// The tracked name on an `ok` frame (index into [`LiveTracker::names`]; `none` is the
+    /// last), `None` on a frame without evidence (`no_pose`, `empty_view`).
+    pub target: Option<usize>,
+    /// The posterior of the tracked name (0 without evidence).
+    pub confidence: f64,
+    /// The posterior per name, in the order of [`LiveTracker::names`].
+    pub posterior: &'a [f64],
+}
+
+/// Head poses in, settled poses out, a fixed lag later ([`settle_poses`] over a window of the
+/// stream that holds every pose a frame's answer depends on).
+#[derive(Debug)]
+struct Settler {
+    lead_s: f64,
+    speed_deg_s: f64,
+    max_s: f64,
+    /// How far past a frame the window must reach before the frame is settled, ns.
+    horizon_ns: u64,
+    /// The poses kept: the newest, and enough before the next frame to settle.
+    window: VecDeque<HeadPose>,
+    /// The index in `window` of the next frame to settle.
+    next: usize,
+}
+
+impl Settler {
+    fn new(params: &ProtocolParams) -> Result<Settler> {
+        // checks the parameters as the batch run does
+        settle_poses(&[], params.eye_lead_s, params.settle_speed_deg_s, params.settle_max_s)?;
+        let lead_ns = (params.eye_lead_s * 1e9).round() as u64;
+        let horizon_ns = if params.settle_speed_deg_s > 0.0 {
+            lead_ns.max((params.settle_max_s * 1e9) as u64 + SPEED_WINDOW_NS)
+        } else {
+            lead_ns
+        };
+        Ok(Settler {
+            lead_s: params.eye_lead_s,
+            speed_deg_s: params.settle_speed_deg_s,
+            max_s: params.settle_max_s,
+            horizon_ns,
+            window: VecDeque::new(),
+            next: 0,
+        })
+    }
+
+    fn passes_through(&self) -> bool {
+        self.lead_s == 0.0 && self.speed_deg_s == 0.0
+    }
+
+    /// Adds a pose (in time order) and appends to `out` the frames it completes.
+    fn push(&mut self, pose: HeadPose, out: &mut Vec<HeadPose>) -> Result<()> {
+        if self.passes_through() {
+            out.push(pose);
+            return Ok(());
+        }
+        self.window.push_back(pose);
+        let newest = pose.timestamp_ns;
+        let ready =
+            self.window.iter().skip(self.next).take_while(|p| newest > p.timestamp_ns + self.horizon_ns).count();
+        self.settle(ready, out)
+    }
+
+    /// Settles every frame left (the end of the stream: as at the end of a batch log).
+    fn finish(&mut self, out: &mut Vec<HeadPose>) -> Result<()> {
+        let left = self.window.len() - self.next;
+        self.settle(left, out)
+    }
+
+    fn settle(&mut self, count: usize, out: &mut Vec<HeadPose>) -> Result<()> {
+        if count == 0 {
+            return Ok(());
+        }
+        let settled = settle_poses(self.window.make_contiguous(), self.lead_s, self.speed_deg_s, self.max_s)?;
+        out.extend_from_slice(&settled[self.next..self.next + count]);
+        self.next += count;
+        // keep, before the next frame to settle, the poses within the speed window and one more
+        // (settle_poses measures a frame's speed back to there, and always over a neighbour)
+        if let Some(t) = self.window.get(self.next).map(|p| p.timestamp_ns) {
+            let within = self.window.iter().position(|p| t - p.timestamp_ns <= SPEED_WINDOW_NS).unwrap_or(self.next);
+            let drop = within.saturating_sub(1);
+            self.window.drain(..drop);
+            self.next -= drop;
+        } else {
+            let drop = self.window.len().saturating_sub(1);
+            self.window.drain(..drop);
+            self.next -= drop;
+        }
+        Ok(())
+    }
+}
+
+/// Tracks named targets frame by frame as poses arrive (see the [module](self)).
+#[derive(Debug)]
+pub struct LiveTracker {
+    settler: Settler,
+    tracker: Tracker,
+    targets: Vec<NamedTarget>,
+    /// The targets' names, then `none`.
+    names: Vec<String>,
+    /// The name index of each tracker state.
+    state_name: Vec<usize>,
+    row: Vec<f64>,
+    /// Settled poses not yet tracked (the training window, while the calibration waits).
+    backlog: Vec<HeadPose>,
+    settled: Vec<HeadPose>,
+    calibrate: bool,
+    calibrated: bool,
+    train_ns: u64,
+    /// The first frame's time, once a frame has arrived.
+    first_ns: Option<u64>,
+    last_ns: Option<u64>,
+}
+
+impl LiveTracker {
+    /// A tracker of `targets` in `cloud` with a run's `params` (its tracker, eye lead, head-turn
+    /// rule and training window; the GMM and map parameters are not used).
+    ///
+    /// # Errors
+    /// The tracker's and the head-turn rule's parameter errors; no targets, or more than 64.
+    pub fn named(
+        cloud: Arc<PointCloud>,
+        fov: FieldOfView,
+        targets: &[NamedTarget],
+        params: &ProtocolParams,
+    ) -> Result<LiveTracker> {
+        crate::error::check_positive("train_seconds", params.train_seconds)?;
+        let tracker = Tracker::named(cloud, fov, targets, params.tracker)?;
+        let mut names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
+        names.push("none".to_owned());
+        let index = |name: &str| names.iter().position(|n| n == name).unwrap_or(names.len() - 1);
+        let state_name = tracker.state_names().iter().map(|s| index(s)).collect();
+        let calibrate = params.tracker.evidence == Evidence::Sight && params.tracker.calibrate_head_eye;
+        Ok(LiveTracker {
+            settler: Settler::new(params)?,
+            tracker,
+            targets: targets.to_vec(),
+            row: vec![0.0; names.len()],
+            names,
+            state_name,
+            backlog: Vec::new(),
+            settled: Vec::new(),
+            calibrate,
+            calibrated: !calibrate,
+            train_ns: (params.train_seconds * 1e9) as u64,
+            first_ns: None,
+            last_ns: None,
+        })
+    }
+
+    /// The output names: the targets in their file's order, then `none`.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// How long after a frame a pose must have arrived for the frame to be answered (the eye
+    /// lead and the head-turn rule), ns.
+    pub fn lag_ns(&self) -> u64 {
+        if self.settler.passes_through() { 0 } else { self.settler.horizon_ns }
+    }
+
+    /// The head–eye model in use: `None` while the training window is still open (and always
+    /// without the calibration).
+    pub fn head_eye(&self) -> Option<&HeadEyeModel> {
+        (self.calibrate && self.calibrated).then(|| self.tracker.head_eye())
+    }
+
+    /// Adds the next pose and calls `answer` for each frame it completes, in time order.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a pose older than the one before (nothing is changed:
+    /// skip it and go on); the tracker's errors.
+    pub fn push(&mut self, pose: HeadPose, answer: &mut dyn FnMut(&LiveFrame<'_>)) -> Result<()> {
+        if let Some(last) = self.last_ns
+            && pose.timestamp_ns < last
+        {
+            return Err(Error::InvalidParameter {
+                name: "timestamp_ns",
+                value: pose.timestamp_ns as f64,
+                expected: "no earlier than the frame before",
+            });
+        }
+        self.last_ns = Some(pose.timestamp_ns);
+        self.first_ns.get_or_insert(pose.timestamp_ns);
+        let mut settled = std::mem::take(&mut self.settled);
+        settled.clear();
+        let done = self.settler.push(pose, &mut settled).and_then(|()| self.track(&settled, false, answer));
+        self.settled = settled;
+        done
+    }
+
+    /// The end of the stream: answers every frame still waiting (the lag's, the training
+    /// window's when the stream ended inside it).
+    ///
+    /// # Errors
+    /// The tracker's errors.
+    pub fn finish(&mut self, answer: &mut dyn FnMut(&LiveFrame<'_>)) -> Result<()> {
+        let mut settled = std::mem::take(&mut self.settled);
+        settled.clear();
+        let done = self.settler.finish(&mut settled).and_then(|()| self.track(&settled, true, answer));
+        self.settled = settled;
+        done
+    }
+
+    fn track(&mut self, settled: &[HeadPose], end: bool, answer: &mut dyn FnMut(&LiveFrame<'_>)) -> Result<()> {
+        for pose in settled {
+            if self.calibrated {
+                self.answer(pose, answer)?;
+                continue;
+            }
+            let train_end = self.first_ns.unwrap_or(pose.timestamp_ns).saturating_add(self.train_ns);
+            if pose.timestamp_ns < train_end {
+                self.backlog.push(*pose);
+            } else {
+                self.close_training(answer)?;
+                self.answer(pose, answer)?;
+            }
+        }
+        if end && !self.calibrated {
+            self.close_training(answer)?;
+        }
+        Ok(())
+    }
+
+    /// Fits the head–eye model to the training window's frames and answers them.
+    fn close_training(&mut self, answer: &mut dyn FnMut(&LiveFrame<'_>)) -> Result<()> {
+        let window = std::mem::take(&mut self.backlog);
+        self.tracker.set_head_eye(HeadEyeModel::calibrate(&window, &self.targets));
+        self.calibrated = true;
+        for pose in &window {
+            self.answer(pose, answer)?;
+        }
+        Ok(())
+    }
+
+    fn answer(&mut self, pose: &HeadPose, answer: &mut dyn FnMut(&LiveFrame<'_>)) -> Result<()> {
+        let mut frame = self.tracker.update(pose)?;
+        self.row.fill(0.0);
+        // the posterior by name, states of one name summed in state order (as the batch run's
+        // shaping does, so that the numbers agree to the bit)
+        for (p, &k) in self.tracker.posterior().iter().zip(&self.state_name) {
+            self.row[k] += p;
+        }
+        // as the batch run: on an `ok` frame the name with the largest posterior (`none` when
+        // every posterior is 0), its posterior the confidence
+        let best = self.row.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(k, &p)| (k, p));
+        let none = self.names.len() - 1;
+        let target = match best {
+            _ if frame.status != FrameStatus::Ok => None,
+            Some((k, p)) if p > 0.0 => {
+                frame.confidence = p;
+                Some(k)
+            }
+            _ => Some(none),
+        };
+        answer(&LiveFrame {
+            timestamp_ns: frame.timestamp_ns,
+            status: frame.status,
+            target,
+            confidence: frame.confidence,
+            posterior: &self.row,
+        });
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Iso3, UnitQuat, Vec3};
+
+    /// A head turning between two directions with pauses, at an irregular 20–40 Hz, with
+    /// dropouts (no pose) and a gap of 0.7 s.
+    fn turning_head() -> Vec<HeadPose> {
+        let mut t = 0u64;
+        let mut out = Vec::new();
+        for k in 0..600u64 {
+            t += 25_000_000 + (k * 7919 % 25) * 1_000_000 + if k == 300 { 700_000_000 } else { 0 };
+            let phase = (k % 60) as f32;
+            // a turn of 6° a frame (150–240°/s) between rests, and a jitter of up to 2° that
+            // makes every pose distinct
+            let ramp = if phase < 20.0 {
+                0.0
+            } else if phase < 30.0 {
+                (phase - 20.0) * 6.0
+            } else {
+                60.0
+            };
+            let yaw = ramp + (k * 37 % 11) as f32 * 0.2;
+            let pose = if k % 37 == 5 {
+                HeadPose::no_pose(t)
+            } else {
+                let r = UnitQuat::from_axis_angle(&Vec3::y_axis(), yaw.to_radians());
+                HeadPose::new(t, Iso3::from_parts(Vec3::new(0.0, 0.0, 0.0).into(), r))
+            };
+            out.push(pose);
+        }
+        out
+    }
+
+    #[test]
+    fn settling_as_poses_arrive_gives_the_batch_settling() {
+        let poses = turning_head();
+        for (lead, speed) in [(0.1, 60.0), (0.0, 60.0), (0.25, 0.0), (0.8, 30.0), (0.0, 0.0)] {
+            let params = ProtocolParams { eye_lead_s: lead, settle_speed_deg_s: speed, ..ProtocolParams::paper() };
+            let batch = settle_poses(&poses, lead, speed, params.settle_max_s).unwrap();
+            let mut settler = Settler::new(&params).unwrap();
+            let mut live = Vec::new();
+            for (i, p) in poses.iter().enumerate() {
+                let before = live.len();
+                settler.push(*p, &mut live).unwrap();
+                // every frame answered is one whose horizon has passed
+                for q in &live[before..] {
+                    assert!(q.timestamp_ns + settler.horizon_ns < p.timestamp_ns || settler.passes_through());
+                }
+                // the window stays short: the horizon and the speed window, not the stream
+                assert!(settler.window.len() <= 60, "frame {i}: {} poses kept", settler.window.len());
+            }
+            settler.finish(&mut live).unwrap();
+            assert_eq!(live.len(), batch.len());
+            for (a, b) in live.iter().zip(&batch) {
+                assert_eq!(a.timestamp_ns, b.timestamp_ns);
+                assert_eq!(a.world_from_head, b.world_from_head, "lead {lead}, speed {speed} at {} ns", a.timestamp_ns);
+            }
+        }
+    }
+}
