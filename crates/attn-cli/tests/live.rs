@@ -159,3 +159,34 @@ fn follow_reads_a_file_written_in_bursts_with_a_torn_last_line() {
     // in time order, as written
     assert!(rows.windows(2).all(|w| w[0].0 <= w[1].0));
 }
+
+#[test]
+fn ctrl_c_answers_the_frames_waiting_and_leaves_whole_lines() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 0.5);
+    let all = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
+    let lines: Vec<&str> = all.lines().collect();
+    // the header and 300 frames, then the stream stalls (the file is followed)
+    let growing = dir.join("growing.csv");
+    std::fs::write(&growing, lines[..301].join("\n") + "\n").unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_attn"))
+        .args(["live", "--poses", s(&growing), "--follow"])
+        .args(["--scene", s(&dir.join("scene.ply")), "--targets", s(&dir.join("targets.json"))])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the default lag and training window: nothing can be answered yet, all 300 frames wait
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    // every frame read is answered, each on a whole JSON line
+    let stdout = text(&out.stdout);
+    assert!(stdout.ends_with('\n'));
+    assert_eq!(rows(&stdout).len(), 300, "{stderr}");
+}
