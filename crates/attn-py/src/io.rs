@@ -360,7 +360,7 @@ fn json_value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
 
 /// [`RunOptions`] from keyword arguments named as its fields; each is checked on its own, so a
 /// bad one is named.
-fn run_options(options: Option<&Bound<'_, PyDict>>) -> PyResult<RunOptions> {
+pub(crate) fn run_options(options: Option<&Bound<'_, PyDict>>) -> PyResult<RunOptions> {
     let mut all = serde_json::Map::new();
     if let Some(options) = options {
         let known = serde_json::to_value(RunOptions::default()).map_err(|e| PyValueError::new_err(e.to_string()))?;

@@ -10,6 +10,7 @@ mod batch;
 mod errors;
 mod geometry;
 mod io;
+mod live;
 mod map;
 mod meeting;
 mod model;
@@ -38,6 +39,7 @@ fn _attn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<map::PyFrameStats>()?;
     m.add_class::<model::PyGaussianMixture>()?;
     m.add_class::<tracker::PyTracker>()?;
+    m.add_class::<live::PyLive>()?;
     m.add_class::<io::PyRunResult>()?;
     m.add_class::<meeting::PyMeetingResult>()?;
     m.add_class::<screen::PyScreenResult>()?;

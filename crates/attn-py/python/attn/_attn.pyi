@@ -24,6 +24,7 @@ __all__ = [
     "FrameStats",
     "GaussianMixture",
     "Tracker",
+    "Live",
     "RunResult",
     "MeetingResult",
     "ScreenResult",
@@ -270,6 +271,26 @@ def read_poses(
     gaze: Optional[_Path] = None,
 ) -> dict[str, Any]: ...
 def read_cloud(path: _Path, *, points_per_m2: float = 2500.0) -> npt.NDArray[np.float32]: ...
+
+@final
+class Live:
+    def __new__(
+        cls,
+        scene: _Path,
+        targets: _Path,
+        *,
+        head_axes: Literal["rep103", "optical", "openface"] = "optical",
+        points_per_m2: float = 2500.0,
+        **options: Any,
+    ) -> Live: ...
+    @property
+    def names(self) -> list[str]: ...
+    @property
+    def lag_s(self) -> float: ...
+    def push(
+        self, position: Sequence[float], quaternion_xyzw: Sequence[float], timestamp_ns: int
+    ) -> list[dict[str, Any]]: ...
+    def finish(self) -> list[dict[str, Any]]: ...
 
 @final
 class RunResult:

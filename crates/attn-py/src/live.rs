@@ -1,0 +1,146 @@
+//! `Live`: attention tracked while it happens, a pose at a time ([`attn_core::LiveTracker`],
+//! what `attn live` runs).
+
+use std::path::PathBuf;
+
+use attn_core::{FrameStatus, LiveFrame, LiveTracker};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::errors::{core_err, io_err};
+use crate::geometry::one_pose;
+
+/// Tracks named targets as poses arrive, with the answers of ``attn.run(..., no_gmm=True,
+/// refit_every=0)`` on the same poses (what ``attn live`` runs).
+///
+/// ``Live(scene, targets, *, head_axes="optical", points_per_m2=2500.0, **options)`` takes the
+/// options of ``attn.run`` (``attn.default_options()``). ``push`` gives the frames a pose
+/// completes, oldest first: none while the eye lead and the head-turn rule wait for the poses
+/// they look ahead to (``lag_s``, 0.7 s with the defaults), and the whole training window at
+/// once when it closes (``train_seconds``, with the head–eye calibration); ``finish`` gives the
+/// frames still waiting at the end. Each frame is a dict: ``timestamp_ns``, ``target`` (a name,
+/// ``"none"``, or ``None`` for a frame without a pose or with nothing in view),
+/// ``confidence``, ``state`` and ``posterior`` (name → probability). The work runs with the GIL
+/// released.
+#[pyclass(module = "attn._attn", name = "Live")]
+#[derive(Debug)]
+pub struct PyLive {
+    inner: LiveTracker,
+    names: Vec<String>,
+    axes: attn_core::HeadAxes,
+}
+
+/// A frame's answer in Python's terms.
+#[derive(Debug, Clone)]
+struct Answer {
+    timestamp_ns: u64,
+    target: Option<usize>,
+    confidence: f64,
+    status: FrameStatus,
+    posterior: Vec<f64>,
+}
+
+impl Answer {
+    fn of(f: &LiveFrame<'_>) -> Answer {
+        Answer {
+            timestamp_ns: f.timestamp_ns,
+            target: f.target,
+            confidence: f.confidence,
+            status: f.status,
+            posterior: f.posterior.to_vec(),
+        }
+    }
+}
+
+impl PyLive {
+    fn to_python<'py>(&self, py: Python<'py>, answers: &[Answer]) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for a in answers {
+            let d = PyDict::new(py);
+            d.set_item("timestamp_ns", a.timestamp_ns)?;
+            d.set_item("target", a.target.map(|k| self.names[k].as_str()))?;
+            d.set_item("confidence", a.confidence)?;
+            d.set_item("state", a.status.name())?;
+            let p = PyDict::new(py);
+            for (name, v) in self.names.iter().zip(&a.posterior) {
+                p.set_item(name, v)?;
+            }
+            d.set_item("posterior", p)?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+}
+
+#[pymethods]
+impl PyLive {
+    #[new]
+    #[pyo3(signature = (scene, targets, *, head_axes = "optical", points_per_m2 = 2500.0, **options))]
+    fn new(
+        py: Python<'_>,
+        scene: PathBuf,
+        targets: PathBuf,
+        head_axes: &str,
+        points_per_m2: f64,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let axes = crate::geometry::head_axes(head_axes)?;
+        let options = crate::io::run_options(options)?;
+        let targets = attn_io::targets::read_targets(&targets).map_err(io_err)?.targets;
+        let (_, index) = py.detach(|| attn_io::pipeline::read_scene(&scene, points_per_m2, &mut ())).map_err(io_err)?;
+        let options = attn_core::RunOptions { refit_every: 0.0, ..options };
+        let pipeline = options.build(index.bounds()).map_err(core_err)?;
+        let fov = pipeline.fov.check().map_err(core_err)?;
+        let inner = LiveTracker::named(index, fov, &targets, &pipeline.protocol).map_err(core_err)?;
+        Ok(PyLive { names: inner.names().to_vec(), inner, axes })
+    }
+
+    /// The output names: the targets, then ``none``.
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.names.clone()
+    }
+
+    /// How long after a frame a pose must arrive for the frame to be answered, seconds.
+    #[getter]
+    fn lag_s(&self) -> f64 {
+        self.inner.lag_ns() as f64 * 1e-9
+    }
+
+    /// Adds a pose (position in metres, orientation ``[qx, qy, qz, qw]`` in the head axes given
+    /// to the constructor; NaN for a frame without a pose) and returns the frames it completes.
+    /// A pose older than the one before raises ``ValueError`` and changes nothing.
+    fn push<'py>(
+        &mut self,
+        py: Python<'py>,
+        position: [f64; 3],
+        quaternion_xyzw: [f64; 4],
+        timestamp_ns: i64,
+    ) -> PyResult<Bound<'py, PyList>> {
+        let pose = one_pose(position, quaternion_xyzw, timestamp_ns, self.axes)?;
+        let inner = &mut self.inner;
+        let answers = py
+            .detach(|| {
+                let mut answers = Vec::new();
+                inner.push(pose, &mut |f| answers.push(Answer::of(f))).map(|()| answers)
+            })
+            .map_err(core_err)?;
+        self.to_python(py, &answers)
+    }
+
+    /// The end of the stream: the frames still waiting.
+    fn finish<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let inner = &mut self.inner;
+        let answers = py
+            .detach(|| {
+                let mut answers = Vec::new();
+                inner.finish(&mut |f| answers.push(Answer::of(f))).map(|()| answers)
+            })
+            .map_err(core_err)?;
+        self.to_python(py, &answers)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Live({} targets, lag {:.2} s)", self.names.len() - 1, self.lag_s())
+    }
+}

@@ -1,0 +1,67 @@
+"""attn.Live: poses pushed one at a time give the answers of attn.run on the same poses."""
+
+import csv
+import math
+import subprocess
+from pathlib import Path
+
+import pytest
+
+import attn
+
+
+@pytest.fixture(scope="module")
+def table(tmp_path_factory: pytest.TempPathFactory, attn_bin: Path) -> Path:
+    """`attn simulate --preset office --seed 2 --minutes 1.5 --format csv`: poses.csv, scene.ply, targets.json."""
+    out = tmp_path_factory.mktemp("live")
+    subprocess.run(
+        [str(attn_bin), "-q", "simulate", "--preset", "office", "--seed", "2", "--minutes", "1.5", "--format", "csv",
+         "--out", str(out)],
+        check=True,
+    )
+    return out
+
+
+def rows(path: Path):
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            yield ([float(r[k]) for k in "xyz"], [float(r[k]) for k in ("qx", "qy", "qz", "qw")], int(r["timestamp_ns"]))
+
+
+def test_live_answers_as_the_batch_run(table: Path):
+    batch = attn.run(table / "poses.csv", table / "scene.ply", targets=table / "targets.json", no_gmm=True,
+                     refit_every=0).track
+    live = attn.Live(table / "scene.ply", table / "targets.json")
+    assert live.names == [*(n[2:] for n in batch if n.startswith("p_"))]
+    assert live.lag_s == pytest.approx(0.7)
+    frames = []
+    for position, orientation, t in rows(table / "poses.csv"):
+        frames += live.push(position, orientation, t)
+    # the training window (60 s) and the lag: the first answers come after them, all at once
+    assert len(frames) < len(batch["timestamp_ns"])
+    frames += live.finish()
+    assert len(frames) == len(batch["timestamp_ns"])
+    for i, f in enumerate(frames):
+        assert f["timestamp_ns"] == batch["timestamp_ns"][i]
+        assert f["state"] == batch["state"][i]
+        assert (f["target"] or "") == batch["target"][i]
+        assert f["confidence"] == batch["confidence"][i]
+        for name, p in f["posterior"].items():
+            assert p == batch[f"p_{name}"][i]
+    assert sum(1 for f in frames if f["target"] not in (None, "none")) > len(frames) / 2
+
+
+def test_live_without_lag_or_window_answers_each_pose_at_once(table: Path):
+    live = attn.Live(table / "scene.ply", table / "targets.json", calibrate_head_eye=False, eye_lead=0.0,
+                     settle_speed_deg_s=0.0)
+    assert live.lag_s == 0.0
+    for position, orientation, t in list(rows(table / "poses.csv"))[:50]:
+        (frame,) = live.push(position, orientation, t)
+        assert frame["timestamp_ns"] == t
+        assert math.isclose(sum(frame["posterior"].values()), 1.0) or frame["state"] != "ok"
+    assert live.finish() == []
+    # a pose older than the one before is refused, and the stream goes on
+    with pytest.raises(ValueError, match="timestamp_ns"):
+        live.push([0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0], 5)
+    with pytest.raises(TypeError, match="unexpected keyword"):
+        attn.Live(table / "scene.ply", table / "targets.json", no_such_option=1)
