@@ -157,6 +157,42 @@ fn frames_allocate_nothing() {
         }
     }
 
+    // The live tracker with attn run's defaults (the eye lead and the head-turn rule through its
+    // lag buffer, the head–eye calibration on a 2 s window), once the window has closed
+    let targets = [NamedTarget {
+        name: "box".into(),
+        shape: TargetShape::Sphere { center: [0.0, 0.0, 1.0], radius: 0.5 },
+        action: None,
+    }];
+    let mut protocol =
+        attn_core::RunOptions { train_seconds: 2.0, ..Default::default() }.build(cloud.bounds()).unwrap().protocol;
+    protocol.tracker = protocol.tracker.parallel(false);
+    assert!(protocol.eye_lead_s > 0.0 && protocol.settle_speed_deg_s > 0.0);
+    let fov = FovParams::default().check().unwrap();
+    let mut live = attn_core::LiveTracker::named(cloud.clone(), fov, &targets, &protocol).unwrap();
+    let stream = poses(FRAMES + 200, 5);
+    let (warm_up, frames) = stream.split_at(200);
+    let (mut answered, mut confidence) = (0usize, 0.0);
+    for p in warm_up {
+        live.push(*p, &mut |f| {
+            answered += 1;
+            confidence += f.confidence;
+        })
+        .unwrap();
+    }
+    assert!(live.head_eye().is_some() && answered > 100, "the window has closed: {answered} answered");
+    let region = Region::new(GLOBAL);
+    for p in frames {
+        live.push(*p, &mut |f| {
+            answered += 1;
+            confidence += f.confidence;
+        })
+        .unwrap();
+    }
+    let change = region.change();
+    assert!(answered > FRAMES && confidence > 0.0);
+    assert_eq!(change.allocations + change.reallocations, 0, "live tracker");
+
     // Called from a thread outside the pool, each parallel pass injects one job into rayon's
     // global queue (crossbeam's `Injector`), which allocates one block of 63 slots every 63
     // jobs (and frees the old one). This is the documented exception (docs/performance.md).

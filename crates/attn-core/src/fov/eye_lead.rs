@@ -31,15 +31,24 @@ pub const MAX_INTERPOLATION_GAP_S: f64 = 0.5;
 /// # Errors
 /// [`Error::InvalidParameter`] when `lead_s` is negative or not finite.
 pub fn lead_poses(poses: &[HeadPose], lead_s: f64) -> Result<Vec<HeadPose>> {
+    let mut out = Vec::with_capacity(poses.len());
+    lead_poses_into(poses, lead_s, &mut out)?;
+    Ok(out)
+}
+
+/// [`lead_poses`] into `out` (cleared first), which keeps its capacity: no allocation once it
+/// has held as many poses.
+pub(crate) fn lead_poses_into(poses: &[HeadPose], lead_s: f64, out: &mut Vec<HeadPose>) -> Result<()> {
     if !(lead_s.is_finite() && lead_s >= 0.0) {
         return Err(Error::InvalidParameter { name: "eye_lead_s", value: lead_s, expected: "finite and ≥ 0" });
     }
+    out.clear();
     let lead_ns = (lead_s * 1e9).round() as u64;
     if lead_ns == 0 {
-        return Ok(poses.to_vec());
+        out.extend_from_slice(poses);
+        return Ok(());
     }
     let max_gap_ns = (MAX_INTERPOLATION_GAP_S * 1e9) as u64;
-    let mut out = Vec::with_capacity(poses.len());
     // `j`: the first frame later than the current frame's `t + lead` (non-decreasing in `i`)
     let mut j = 0usize;
     for (i, pose) in poses.iter().enumerate() {
@@ -70,7 +79,7 @@ pub fn lead_poses(poses: &[HeadPose], lead_s: f64) -> Result<Vec<HeadPose>> {
         });
         out.push(HeadPose::new(pose.timestamp_ns, led));
     }
-    Ok(out)
+    Ok(())
 }
 
 /// The time on each side over which [`settle_poses`] measures the head's angular speed, ns:
@@ -89,38 +98,53 @@ pub(crate) const SPEED_WINDOW_NS: u64 = 100_000_000;
 /// # Errors
 /// [`Error::InvalidParameter`] for a negative or non-finite parameter.
 pub fn settle_poses(poses: &[HeadPose], lead_s: f64, speed_deg_s: f64, max_s: f64) -> Result<Vec<HeadPose>> {
-    let mut out = lead_poses(poses, lead_s)?;
+    let (mut out, mut speed) = (Vec::with_capacity(poses.len()), Vec::new());
+    settle_poses_into(poses, lead_s, speed_deg_s, max_s, &mut out, &mut speed)?;
+    Ok(out)
+}
+
+/// [`settle_poses`] into `out` (cleared first), with `speed` as scratch: both keep their
+/// capacity, so a caller that reuses them allocates nothing once they have held as many poses
+/// (the live tracker's lag buffer).
+pub(crate) fn settle_poses_into(
+    poses: &[HeadPose],
+    lead_s: f64,
+    speed_deg_s: f64,
+    max_s: f64,
+    out: &mut Vec<HeadPose>,
+    speed: &mut Vec<f64>,
+) -> Result<()> {
+    lead_poses_into(poses, lead_s, out)?;
     for (name, v) in [("settle_speed_deg_s", speed_deg_s), ("settle_max_s", max_s)] {
         if !(v.is_finite() && v >= 0.0) {
             return Err(Error::InvalidParameter { name, value: v, expected: "finite and ≥ 0" });
         }
     }
     if speed_deg_s == 0.0 {
-        return Ok(out);
+        return Ok(());
     }
     let sight = |p: &HeadPose| p.world_from_head.map(|iso| iso.rotation * crate::math::Vec3::z());
     let (mut a, mut b) = (0usize, 0usize);
-    let speed: Vec<f64> = (0..poses.len())
-        .map(|i| {
-            // the window: the furthest frames within SPEED_WINDOW_NS, at least one on each side
-            let t = poses[i].timestamp_ns;
-            while a < i && t - poses[a].timestamp_ns > SPEED_WINDOW_NS {
-                a += 1;
+    speed.clear();
+    speed.extend((0..poses.len()).map(|i| {
+        // the window: the furthest frames within SPEED_WINDOW_NS, at least one on each side
+        let t = poses[i].timestamp_ns;
+        while a < i && t - poses[a].timestamp_ns > SPEED_WINDOW_NS {
+            a += 1;
+        }
+        b = b.max(i);
+        while b + 1 < poses.len() && poses[b + 1].timestamp_ns - t <= SPEED_WINDOW_NS {
+            b += 1;
+        }
+        let (a, b) = (a.min(i.saturating_sub(1)), b.max((i + 1).min(poses.len() - 1)));
+        match (sight(&poses[a]), sight(&poses[b])) {
+            (Some(da), Some(db)) if b > a => {
+                let dt = poses[b].timestamp_ns.saturating_sub(poses[a].timestamp_ns) as f64 * 1e-9;
+                if dt > 0.0 { f64::from(da.angle(&db)).to_degrees() / dt } else { 0.0 }
             }
-            b = b.max(i);
-            while b + 1 < poses.len() && poses[b + 1].timestamp_ns - t <= SPEED_WINDOW_NS {
-                b += 1;
-            }
-            let (a, b) = (a.min(i.saturating_sub(1)), b.max((i + 1).min(poses.len() - 1)));
-            match (sight(&poses[a]), sight(&poses[b])) {
-                (Some(da), Some(db)) if b > a => {
-                    let dt = poses[b].timestamp_ns.saturating_sub(poses[a].timestamp_ns) as f64 * 1e-9;
-                    if dt > 0.0 { f64::from(da.angle(&db)).to_degrees() / dt } else { 0.0 }
-                }
-                _ => 0.0,
-            }
-        })
-        .collect();
+            _ => 0.0,
+        }
+    }));
     let (lead_ns, max_ns) = ((lead_s * 1e9) as u64, (max_s * 1e9) as u64);
     for i in 0..poses.len() {
         if speed[i] <= speed_deg_s || poses[i].world_from_head.is_none() {
@@ -137,7 +161,7 @@ pub fn settle_poses(poses: &[HeadPose], lead_s: f64, speed_deg_s: f64, max_s: f6
             out[i] = HeadPose::new(t, iso);
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -13,8 +13,8 @@ pub(crate) mod pointwise;
 mod view_frame;
 
 pub use envelope::Envelope;
-pub(crate) use eye_lead::SPEED_WINDOW_NS;
 pub use eye_lead::{MAX_INTERPOLATION_GAP_S, lead_poses, settle_poses};
+pub(crate) use eye_lead::{SPEED_WINDOW_NS, settle_poses_into};
 pub use head_pose::{HeadAxes, HeadPose, QUATERNION_NORM_TOLERANCE, UnknownHeadAxes, look_at};
 pub use kernel::Kernel;
 pub use params::{FieldOfView, FovParams};

@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 use crate::attention::{FrameStatus, PointCloud};
 use crate::error::{Error, Result};
-use crate::fov::{FieldOfView, HeadPose, SPEED_WINDOW_NS, settle_poses};
+use crate::fov::{FieldOfView, HeadPose, SPEED_WINDOW_NS, settle_poses, settle_poses_into};
 use crate::targets::NamedTarget;
 use crate::tracker::{Evidence, HeadEyeModel, Tracker};
 
@@ -54,6 +54,9 @@ struct Settler {
     window: VecDeque<HeadPose>,
     /// The index in `window` of the next frame to settle.
     next: usize,
+    /// Scratch of [`settle_poses_into`], kept so that a frame allocates nothing.
+    settled: Vec<HeadPose>,
+    speed: Vec<f64>,
 }
 
 impl Settler {
@@ -73,6 +76,8 @@ impl Settler {
             horizon_ns,
             window: VecDeque::new(),
             next: 0,
+            settled: Vec::new(),
+            speed: Vec::new(),
         })
     }
 
@@ -103,7 +108,8 @@ impl Settler {
         if count == 0 {
             return Ok(());
         }
-        let settled = settle_poses(self.window.make_contiguous(), self.lead_s, self.speed_deg_s, self.max_s)?;
+        let (settled, speed) = (&mut self.settled, &mut self.speed);
+        settle_poses_into(self.window.make_contiguous(), self.lead_s, self.speed_deg_s, self.max_s, settled, speed)?;
         out.extend_from_slice(&settled[self.next..self.next + count]);
         self.next += count;
         // keep, before the next frame to settle, the poses within the speed window and one more
