@@ -111,7 +111,7 @@ pub enum Command {
     /// with the head–eye calibration, the training window's frames together when it closes.
     /// Bad lines are counted and skipped; the stream goes on.
     #[command(
-        after_help = "Examples:\n  my_tracker | attn live --poses - --scene room.ply --targets targets.json\n  attn live --poses openface_poses.csv --follow --scene room.ply --targets targets.json > frames.jsonl\n  attn live --poses - --scene room.ply --targets targets.json --calibrate-head-eye false --eye-lead 0 --settle-speed-deg-s 0   # no lag, no window"
+        after_help = "Examples:\n  my_tracker | attn live --poses - --scene room.ply --targets targets.json\n  attn live --poses poses.csv --follow --scene room.ply --targets targets.json > frames.jsonl\n  attn live --poses session.mcap --replay --speed 5 --scene room.ply --targets targets.json\n  attn live --poses - --scene room.ply --targets targets.json --calibrate-head-eye false --eye-lead 0 --settle-speed-deg-s 0   # no lag, no window"
     )]
     Live(LiveArgs),
     /// Draw the pictures of a run from its folder: the attention map from above and from the mean
@@ -556,7 +556,8 @@ pub struct TrackCmdArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct LiveArgs {
-    /// The poses: `-` (standard input) or a file, a pose table as CSV (header first) or JSON lines.
+    /// The poses: `-` (standard input) or a file, a pose table as CSV (header first) or JSON
+    /// lines; with --replay, any pose log.
     #[arg(long, value_name = "SOURCE")]
     pub poses: PathBuf,
     /// Keep reading the file as it grows, as `tail -f` does (a partly written last line waits
@@ -567,9 +568,21 @@ pub struct LiveArgs {
     #[arg(long, value_name = "SECONDS", requires = "follow",
           value_parser = crate::options::number_in(1e-3..=1e9, "seconds, > 0"))]
     pub idle_exit: Option<f64>,
-    /// The axes of the poses' head frame.
-    #[arg(long, value_enum, default_value_t = crate::options::AxesArg::Optical)]
-    pub head_axes: crate::options::AxesArg,
+    /// Replay a recorded log (any pose file attn reads: MCAP, a rosbag2 bag, OpenFace, a pose
+    /// table) at its recorded rate, for demos and tests.
+    #[arg(long, conflicts_with = "follow")]
+    pub replay: bool,
+    /// With --replay: this many times the recorded rate (0: as fast as attn goes).
+    #[arg(long, default_value_t = 1.0, value_name = "FACTOR", requires = "replay",
+          value_parser = crate::options::number_in(0.0..=1e6, "a rate factor ≥ 0"))]
+    pub speed: f64,
+    /// With --replay, MCAP: the topic with the poses (default: the one pose-like topic).
+    #[arg(long, value_name = "TOPIC", requires = "replay")]
+    pub topic: Option<String>,
+    /// The axes of the poses' head frame [default: optical for pose tables; with --replay, the
+    /// source's own].
+    #[arg(long, value_enum)]
+    pub head_axes: Option<crate::options::AxesArg>,
     /// The scene (a point cloud, or a mesh sampled at --points-per-m2).
     #[arg(long, value_name = "FILE")]
     pub scene: PathBuf,

@@ -190,3 +190,46 @@ fn ctrl_c_answers_the_frames_waiting_and_leaves_whole_lines() {
     assert!(stdout.ends_with('\n'));
     assert_eq!(rows(&stdout).len(), 300, "{stderr}");
 }
+
+#[test]
+fn replay_paces_a_recorded_log_and_answers_as_attn_track() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let o = common::attn(&["simulate", "--preset", "office", "--seed", "3", "--minutes", "0.5", "--out", s(dir)]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (mcap, scene, targets, out) =
+        (dir.join("poses.mcap"), dir.join("scene.ply"), dir.join("targets.json"), dir.join("track"));
+    ok(&[
+        "track",
+        "--poses",
+        s(&mcap),
+        "--scene",
+        s(&scene),
+        "--targets",
+        s(&targets),
+        "--format",
+        "jsonl",
+        "--out",
+        s(&out),
+    ]);
+    let batch = rows(&std::fs::read_to_string(out.join("track.jsonl")).unwrap());
+    // 30 s of poses at 30 times their rate: at least a second
+    let clock = std::time::Instant::now();
+    let o = common::attn(&[
+        "live",
+        "--poses",
+        s(&mcap),
+        "--replay",
+        "--speed",
+        "30",
+        "--scene",
+        s(&scene),
+        "--targets",
+        s(&targets),
+    ]);
+    let took = clock.elapsed().as_secs_f64();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(took >= 0.95, "replayed in {took:.2} s");
+    assert!(text(&o.stderr).contains("replaying"), "{}", text(&o.stderr));
+    assert_eq!(rows(&text(&o.stdout)), batch);
+}

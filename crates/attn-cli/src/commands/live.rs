@@ -6,8 +6,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
+use attn_core::HeadPose;
 use attn_core::pipeline::RunOptions;
 use attn_core::{FrameStatus, LiveFrame, LiveTracker};
+use attn_io::Report;
 use attn_io::poses::PoseLineParser;
 
 use crate::cli::LiveArgs;
@@ -64,6 +66,52 @@ impl Lines {
                 return Ok(None);
             }
             std::thread::sleep(POLL);
+        }
+    }
+}
+
+/// Where the poses come from: lines of a pose table, or a log replayed at its recorded rate.
+enum Source {
+    Lines { lines: Lines, parser: PoseLineParser },
+    Replay { poses: std::vec::IntoIter<HeadPose>, start: Instant, first_ns: Option<u64>, speed: f64, report: Report },
+}
+
+impl Source {
+    /// The next pose and when it was read (a replayed pose: when it was due); `None` at the end.
+    fn next(&mut self, path: &std::path::Path) -> Result<Option<(HeadPose, Instant)>> {
+        match self {
+            Source::Lines { lines, parser } => {
+                while let Some((text, read_at)) = lines.next()? {
+                    match parser.parse(&text) {
+                        Ok(Some(pose)) => return Ok(Some((pose, read_at))),
+                        Ok(None) => {}
+                        Err(message) => bail!("{}: {message}", path.display()),
+                    }
+                }
+                Ok(None)
+            }
+            Source::Replay { poses, start, first_ns, speed, .. } => {
+                if STOP.load(Ordering::Relaxed) {
+                    return Ok(None);
+                }
+                let Some(pose) = poses.next() else { return Ok(None) };
+                let first = *first_ns.get_or_insert(pose.timestamp_ns);
+                if *speed > 0.0 {
+                    let due = Duration::from_secs_f64(pose.timestamp_ns.saturating_sub(first) as f64 * 1e-9 / *speed);
+                    if let Some(wait) = due.checked_sub(start.elapsed()) {
+                        std::thread::sleep(wait);
+                    }
+                }
+                Ok(Some((pose, Instant::now())))
+            }
+        }
+    }
+
+    /// What was skipped or noted reading the poses, and a last line never finished.
+    fn report(self) -> (Report, Vec<u8>) {
+        match self {
+            Source::Lines { lines, parser } => (parser.report, lines.partial),
+            Source::Replay { report, .. } => (report, Vec::new()),
         }
     }
 }
@@ -168,16 +216,43 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     let fov = pipeline.fov.check()?;
     let points = index.len();
     let mut live = LiveTracker::named(index, fov, &targets, &pipeline.protocol)?;
-    let source: Box<dyn Read> = if args.poses.as_os_str() == "-" {
-        Box::new(std::io::stdin())
+    let mut source = if args.replay {
+        let pose_options = attn_io::poses::PoseOptions {
+            topic: args.topic.clone(),
+            head_axes: args.head_axes.map(Into::into),
+            ..Default::default()
+        };
+        let mut logs = attn_io::poses::read_poses(&args.poses, &pose_options)?;
+        if logs.len() > 1 {
+            bail!(
+                "{} holds {} people: attn live follows one (attn meeting reads several)",
+                args.poses.display(),
+                logs.len()
+            );
+        }
+        let log = logs.remove(0);
+        ctx.note(format!("live: replaying {} at {}× its recorded rate", log.source, args.speed));
+        Source::Replay {
+            poses: log.poses.into_iter(),
+            start: Instant::now(),
+            first_ns: None,
+            speed: args.speed,
+            report: log.report,
+        }
     } else {
-        Box::new(std::fs::File::open(&args.poses).with_context(|| format!("cannot open {}", args.poses.display()))?)
-    };
-    let mut lines = Lines {
-        reader: BufReader::new(source),
-        follow: args.follow,
-        idle_exit: args.idle_exit.map(Duration::from_secs_f64),
-        partial: Vec::new(),
+        let reader: Box<dyn Read> = if args.poses.as_os_str() == "-" {
+            Box::new(std::io::stdin())
+        } else {
+            Box::new(std::fs::File::open(&args.poses).with_context(|| format!("cannot open {}", args.poses.display()))?)
+        };
+        let lines = Lines {
+            reader: BufReader::new(reader),
+            follow: args.follow,
+            idle_exit: args.idle_exit.map(Duration::from_secs_f64),
+            partial: Vec::new(),
+        };
+        let axes = args.head_axes.map_or(attn_core::HeadAxes::Optical, Into::into);
+        Source::Lines { lines, parser: PoseLineParser::new(axes) }
     };
     let calibrating = options.calibrate_head_eye && options.evidence == attn_core::Evidence::Sight;
     let window = if calibrating {
@@ -190,7 +265,6 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         targets.len(),
         live.lag_ns() as f64 * 1e-9,
     ));
-    let mut parser = PoseLineParser::new(args.head_axes.into());
     let mut out = Output {
         out: std::io::stdout().lock(),
         names: live.names().to_vec(),
@@ -206,12 +280,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     STOP.store(false, Ordering::Relaxed);
     STREAMING.store(true, Ordering::Relaxed);
     let streamed = (|| -> Result<()> {
-        while let Some((line, read_at)) = lines.next()? {
-            let pose = match parser.parse(&line) {
-                Ok(Some(pose)) => pose,
-                Ok(None) => continue,
-                Err(message) => bail!("{}: {message}", args.poses.display()),
-            };
+        while let Some((pose, read_at)) = source.next(&args.poses)? {
             frames += 1;
             out.read_at = read_at;
             match live.push(pose, &mut |f| out.write(f)) {
@@ -233,9 +302,9 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     if let Some(e) = out.error {
         return Err(anyhow::Error::new(e).context("writing to standard output"));
     }
-    let mut report = parser.report;
-    if !lines.partial.is_empty() {
-        let torn = String::from_utf8_lossy(&lines.partial).into_owned();
+    let (mut report, partial) = source.report();
+    if !partial.is_empty() {
+        let torn = String::from_utf8_lossy(&partial).into_owned();
         report.skip("lines never finished (the last, when the stream stopped)", || format!("`{torn}`"));
     }
     if out_of_order > 0 {
