@@ -592,6 +592,11 @@ pub struct LiveArgs {
     /// The named targets to track.
     #[arg(long, value_name = "FILE")]
     pub targets: PathBuf,
+    /// Also write track.csv here (the columns of `attn track`'s), a row at a time as
+    /// track.csv.partial, renamed to track.csv (with manifest.json) when the stream ends or
+    /// Ctrl-C stops it.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     /// The head–eye calibration's training window: its frames are answered when it closes.
     #[arg(long, default_value_t = attn_core::pipeline::defaults::TRAIN_SECONDS, value_name = "SECONDS",
           value_parser = crate::options::number_in(1e-3..=1e9, "a training window in seconds, > 0"))]

@@ -171,7 +171,7 @@ fn ctrl_c_answers_the_frames_waiting_and_leaves_whole_lines() {
     let growing = dir.join("growing.csv");
     std::fs::write(&growing, lines[..301].join("\n") + "\n").unwrap();
     let child = Command::new(env!("CARGO_BIN_EXE_attn"))
-        .args(["live", "--poses", s(&growing), "--follow"])
+        .args(["live", "--poses", s(&growing), "--follow", "--out", s(&dir.join("out"))])
         .args(["--scene", s(&dir.join("scene.ply")), "--targets", s(&dir.join("targets.json"))])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -189,6 +189,10 @@ fn ctrl_c_answers_the_frames_waiting_and_leaves_whole_lines() {
     let stdout = text(&out.stdout);
     assert!(stdout.ends_with('\n'));
     assert_eq!(rows(&stdout).len(), 300, "{stderr}");
+    // and track.csv is whole: renamed from its .partial, a header and 300 rows
+    let track = std::fs::read_to_string(dir.join("out/track.csv")).unwrap();
+    assert_eq!(track.lines().count(), 301);
+    assert!(!dir.join("out/track.csv.partial").exists());
 }
 
 #[test]
@@ -232,4 +236,21 @@ fn replay_paces_a_recorded_log_and_answers_as_attn_track() {
     assert!(took >= 0.95, "replayed in {took:.2} s");
     assert!(text(&o.stderr).contains("replaying"), "{}", text(&o.stderr));
     assert_eq!(rows(&text(&o.stdout)), batch);
+}
+
+#[test]
+fn out_writes_the_track_csv_of_attn_track_a_row_at_a_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 1.0);
+    let (table, scene, targets) = (dir.join("poses.csv"), dir.join("scene.ply"), dir.join("targets.json"));
+    let (batch, streamed) = (dir.join("batch"), dir.join("live"));
+    ok(&["track", "--poses", s(&table), "--scene", s(&scene), "--targets", s(&targets), "--out", s(&batch)]);
+    let input = std::fs::read(&table).unwrap();
+    let (_, stderr, code) = live(dir, &input, &["--out", s(&streamed)]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let read = |d: &Path| std::fs::read_to_string(d.join("track.csv")).unwrap();
+    assert_eq!(read(&streamed), read(&batch), "the same bytes");
+    assert!(!streamed.join("track.csv.partial").exists());
+    assert!(streamed.join("manifest.json").exists());
 }

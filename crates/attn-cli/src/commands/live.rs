@@ -162,6 +162,8 @@ struct Output<W: Write> {
     latencies: Latencies,
     window_ns: u64,
     answered: u64,
+    /// With --out: track.csv, a row at a time.
+    csv: Option<attn_io::write::TrackCsvStream>,
     /// The reader of the output has gone (a broken pipe): stop.
     closed: bool,
     error: Option<std::io::Error>,
@@ -189,6 +191,23 @@ impl<W: Write> Output<W> {
             "posterior": posterior,
             "latency_ms": latency_ms,
         });
+        if let Some(csv) = &mut self.csv {
+            let row = attn_io::write::TrackRow {
+                timestamp_ns: f.timestamp_ns,
+                target: f
+                    .target
+                    .filter(|_| f.status == FrameStatus::Ok)
+                    .map_or_else(String::new, |k| self.names[k].clone()),
+                confidence: f.confidence,
+                state: f.status.name().to_owned(),
+                posterior: f.posterior.to_vec(),
+            };
+            if let Err(e) = csv.row(&row) {
+                self.closed = true;
+                self.error = Some(std::io::Error::other(e.to_string()));
+                return;
+            }
+        }
         if let Err(e) = writeln!(self.out, "{line}").and_then(|()| self.out.flush()) {
             self.closed = true;
             if e.kind() != std::io::ErrorKind::BrokenPipe {
@@ -206,6 +225,9 @@ impl<W: Write> Output<W> {
 pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     if args.follow && args.poses.as_os_str() == "-" {
         bail!("--follow reads a file that grows; standard input (`-`) is read to its end anyway");
+    }
+    if let Some(dir) = &args.out {
+        attn_io::pipeline::check_writable(dir)?;
     }
     let targets = attn_io::targets::read_targets(&args.targets)?.targets;
     let (_, index) = attn_io::pipeline::read_scene(&args.scene, args.points_per_m2, &mut ())?;
@@ -273,6 +295,13 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         latencies: Latencies::new(),
         window_ns: if calibrating { (args.train_seconds * 1e9) as u64 } else { 0 },
         answered: 0,
+        csv: match &args.out {
+            Some(dir) => {
+                std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+                Some(attn_io::write::TrackCsvStream::create(dir, live.names())?)
+            }
+            None => None,
+        },
         closed: false,
         error: None,
     };
@@ -299,8 +328,13 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     })();
     STREAMING.store(false, Ordering::Relaxed);
     streamed?;
-    if let Some(e) = out.error {
-        return Err(anyhow::Error::new(e).context("writing to standard output"));
+    if let Some(e) = out.error.take() {
+        return Err(anyhow::Error::new(e).context("writing the answers"));
+    }
+    if let (Some(csv), Some(dir)) = (out.csv.take(), &args.out) {
+        let track = csv.finish()?;
+        attn_io::manifest::write(dir, &[track])?;
+        ctx.note(format!("live: wrote track.csv and manifest.json in {}", dir.display()));
     }
     let (mut report, partial) = source.report();
     if !partial.is_empty() {

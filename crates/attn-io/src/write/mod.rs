@@ -22,5 +22,7 @@ pub use summary::{
     Transitions, write_json,
 };
 pub(crate) use track::number;
-pub use track::{TrackRow, TrackTable, read_track, score_track, write_track_csv, write_track_jsonl, write_visits_csv};
+pub use track::{
+    TrackCsvStream, TrackRow, TrackTable, read_track, score_track, write_track_csv, write_track_jsonl, write_visits_csv,
+};
 pub use viz::{VizInput, ellipsoid, write_viz};

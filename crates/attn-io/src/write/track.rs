@@ -72,6 +72,60 @@ pub(crate) fn number(x: f64) -> String {
     }
 }
 
+/// Writes `track.csv` a row at a time, as a live stream answers frames: the rows go to
+/// `track.csv.partial`, flushed one by one, which [`TrackCsvStream::finish`] renames to
+/// `track.csv`. A folder with `track.csv` holds a whole track; one with only the `.partial`
+/// file holds a track cut off (every row in it whole but perhaps the last).
+#[derive(Debug)]
+pub struct TrackCsvStream {
+    w: csv::Writer<std::fs::File>,
+    partial: std::path::PathBuf,
+    path: std::path::PathBuf,
+    first: Option<u64>,
+}
+
+impl TrackCsvStream {
+    /// Starts `dir/track.csv.partial` with the header for `names` (the targets, then `none`).
+    ///
+    /// # Errors
+    /// [`Error::Write`].
+    pub fn create(dir: &Path, names: &[String]) -> Result<TrackCsvStream> {
+        let (path, partial) = (dir.join("track.csv"), dir.join("track.csv.partial"));
+        let err = |e: csv::Error| Error::write(&partial, std::io::Error::other(e));
+        let mut w = csv::Writer::from_path(&partial).map_err(err)?;
+        let mut header =
+            vec!["timestamp_ns".to_owned(), "time_s".into(), "target".into(), "confidence".into(), "state".into()];
+        header.extend(names.iter().map(|n| format!("p_{n}")));
+        w.write_record(&header).map_err(err)?;
+        w.flush().map_err(|e| Error::write(&partial, e))?;
+        Ok(TrackCsvStream { w, partial, path, first: None })
+    }
+
+    /// Appends a row, flushed.
+    ///
+    /// # Errors
+    /// [`Error::Write`].
+    pub fn row(&mut self, r: &TrackRow) -> Result<()> {
+        let first = *self.first.get_or_insert(r.timestamp_ns);
+        let time_s = number(r.timestamp_ns.saturating_sub(first) as f64 * 1e-9);
+        let mut rec = vec![r.timestamp_ns.to_string(), time_s, r.target.clone(), number(r.confidence), r.state.clone()];
+        rec.extend(r.posterior.iter().map(|&p| number(p)));
+        let partial = &self.partial;
+        self.w.write_record(&rec).map_err(|e| Error::write(partial, std::io::Error::other(e)))?;
+        self.w.flush().map_err(|e| Error::write(partial, e))
+    }
+
+    /// Flushes and renames the file to `track.csv`; returns its path.
+    ///
+    /// # Errors
+    /// [`Error::Write`].
+    pub fn finish(mut self) -> Result<std::path::PathBuf> {
+        self.w.flush().map_err(|e| Error::write(&self.partial, e))?;
+        std::fs::rename(&self.partial, &self.path).map_err(|e| Error::write(&self.path, e))?;
+        Ok(self.path)
+    }
+}
+
 /// Writes `track.jsonl`.
 ///
 /// # Errors
