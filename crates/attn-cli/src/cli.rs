@@ -100,9 +100,10 @@ pub enum Command {
     Track(TrackCmdArgs),
     /// Track attention while it happens: poses in as they arrive, one JSON line out per frame.
     ///
-    /// Reads a pose table line by line from standard input (`--poses -`) or from a file another
-    /// program is still writing (`--poses FILE --follow`): CSV with the header
-    /// `timestamp_ns,x,y,z,qx,qy,qz,qw` first, or JSON lines with those keys. Writes to standard
+    /// Reads poses line by line from standard input (`--poses -`) or from a file another program
+    /// is still writing (`--poses FILE --follow`): a pose table, CSV with the header
+    /// `timestamp_ns,x,y,z,qx,qy,qz,qw` first or JSON lines with those keys, or the CSV of
+    /// OpenFace's FeatureExtraction (with --camera-pose). Writes to standard
     /// output, flushed, one JSON line per frame with the fields of track.jsonl (timestamp_ns,
     /// time_s, target, confidence, state, posterior) and latency_ms, the time from reading the
     /// line that completed the frame's answer to writing it. The answers are those of `attn track
@@ -556,8 +557,8 @@ pub struct TrackCmdArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct LiveArgs {
-    /// The poses: `-` (standard input) or a file, a pose table as CSV (header first) or JSON
-    /// lines; with --replay, any pose log.
+    /// The poses: `-` (standard input) or a file: a pose table as CSV (header first) or JSON
+    /// lines, or OpenFace FeatureExtraction's CSV; with --replay, any pose log.
     #[arg(long, value_name = "SOURCE")]
     pub poses: PathBuf,
     /// Keep reading the file as it grows, as `tail -f` does (a partly written last line waits
@@ -579,10 +580,20 @@ pub struct LiveArgs {
     /// With --replay, MCAP: the topic with the poses (default: the one pose-like topic).
     #[arg(long, value_name = "TOPIC", requires = "replay")]
     pub topic: Option<String>,
-    /// The axes of the poses' head frame [default: optical for pose tables; with --replay, the
-    /// source's own].
+    /// The axes of the poses' head frame [default: the source's own: optical for pose tables,
+    /// openface for OpenFace, rep103 for MCAP].
     #[arg(long, value_enum)]
     pub head_axes: Option<crate::options::AxesArg>,
+    /// OpenFace: the camera's pose in the world, `x,y,z,qx,qy,qz,qw` (metres; camera in optical
+    /// axes), or a JSON file.
+    #[arg(long, value_name = "POSE")]
+    pub camera_pose: Option<String>,
+    /// OpenFace: frames with a lower confidence are "no pose".
+    #[arg(long, default_value_t = 0.5, value_name = "C")]
+    pub min_confidence: f64,
+    /// OpenFace with several faces: the face to follow (default: the first seen).
+    #[arg(long, value_name = "ID")]
+    pub face_id: Option<u32>,
     /// The scene (a point cloud, or a mesh sampled at --points-per-m2).
     #[arg(long, value_name = "FILE")]
     pub scene: PathBuf,

@@ -254,3 +254,49 @@ fn out_writes_the_track_csv_of_attn_track_a_row_at_a_time() {
     assert!(!streamed.join("track.csv.partial").exists());
     assert!(streamed.join("manifest.json").exists());
 }
+
+#[test]
+fn an_openface_csv_streams_as_attn_track_reads_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let o = common::attn(&[
+        "simulate",
+        "--preset",
+        "office",
+        "--seed",
+        "5",
+        "--minutes",
+        "1",
+        "--format",
+        "openface",
+        "--out",
+        s(dir),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (openface, camera, scene, targets, out) = (
+        dir.join("poses.csv"),
+        dir.join("camera.json"),
+        dir.join("scene.ply"),
+        dir.join("targets.json"),
+        dir.join("track"),
+    );
+    ok(&[
+        "track",
+        "--poses",
+        s(&openface),
+        "--camera-pose",
+        s(&camera),
+        "--scene",
+        s(&scene),
+        "--targets",
+        s(&targets),
+    ]
+    .iter()
+    .chain(&["--format", "jsonl", "--out", s(&out)])
+    .copied()
+    .collect::<Vec<_>>());
+    let batch = rows(&std::fs::read_to_string(out.join("track.jsonl")).unwrap());
+    let (stdout, stderr, code) = live(dir, &std::fs::read(&openface).unwrap(), &["--camera-pose", s(&camera)]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(rows(&stdout), batch);
+}

@@ -238,12 +238,19 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     let fov = pipeline.fov.check()?;
     let points = index.len();
     let mut live = LiveTracker::named(index, fov, &targets, &pipeline.protocol)?;
+    let camera_pose = match &args.camera_pose {
+        Some(text) => Some(attn_io::targets::parse_camera_pose(text).context("reading --camera-pose")?),
+        None => None,
+    };
+    let pose_options = attn_io::poses::PoseOptions {
+        topic: args.topic.clone(),
+        head_axes: args.head_axes.map(Into::into),
+        camera_pose,
+        min_confidence: args.min_confidence,
+        face_id: args.face_id,
+        ..Default::default()
+    };
     let mut source = if args.replay {
-        let pose_options = attn_io::poses::PoseOptions {
-            topic: args.topic.clone(),
-            head_axes: args.head_axes.map(Into::into),
-            ..Default::default()
-        };
         let mut logs = attn_io::poses::read_poses(&args.poses, &pose_options)?;
         if logs.len() > 1 {
             bail!(
@@ -273,8 +280,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             idle_exit: args.idle_exit.map(Duration::from_secs_f64),
             partial: Vec::new(),
         };
-        let axes = args.head_axes.map_or(attn_core::HeadAxes::Optical, Into::into);
-        Source::Lines { lines, parser: PoseLineParser::new(axes) }
+        Source::Lines { lines, parser: PoseLineParser::new(pose_options) }
     };
     let calibrating = options.calibrate_head_eye && options.evidence == attn_core::Evidence::Sight;
     let window = if calibrating {

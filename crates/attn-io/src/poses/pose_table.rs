@@ -187,15 +187,18 @@ pub(crate) fn read_pose_jsonl(path: &Path, options: &PoseOptions) -> Result<Vec<
     Ok(finish(path, raw, options, report, "pose JSONL"))
 }
 
-/// Reads a pose table one line at a time, as a live stream delivers it (`attn live`): CSV with
-/// its header first, or JSON lines, told apart by the first line that is not blank. Each line
-/// gives the frame the batch readers give for it (the same columns, units, head axes and
-/// checks); a bad line is counted in the report and the stream goes on.
+/// Reads poses one line at a time, as a live stream delivers them (`attn live`): a pose table
+/// (CSV with its header first, or JSON lines) or an OpenFace CSV (FeatureExtraction's, told by
+/// its `pose_Tx` column), recognised by the first line that is not blank. Each line gives the
+/// frame the batch readers give for it (the same columns, units, head axes and checks); a bad
+/// line is counted in the report and the stream goes on. Of an OpenFace CSV that tracks several
+/// faces, one is followed (`face_id` in the options, else the first seen).
 #[derive(Debug)]
 pub struct PoseLineParser {
-    axes: HeadAxes,
+    options: PoseOptions,
     format: Option<LineFormat>,
     line: u64,
+    face: Option<u32>,
     /// What was skipped or noted, as the batch readers report it.
     pub report: Report,
 }
@@ -204,20 +207,22 @@ pub struct PoseLineParser {
 enum LineFormat {
     Csv { idx: [usize; 8] },
     Jsonl,
+    OpenFace(crate::poses::openface::Columns),
 }
 
 impl PoseLineParser {
-    /// A parser for a stream in the head axes `axes`.
-    pub fn new(axes: HeadAxes) -> Self {
-        PoseLineParser { axes, format: None, line: 0, report: Report::default() }
+    /// A parser with the batch readers' options (head axes, OpenFace's camera pose, confidence
+    /// threshold, face and line of sight).
+    pub fn new(options: PoseOptions) -> Self {
+        PoseLineParser { face: options.face_id, options, format: None, line: 0, report: Report::default() }
     }
 
     /// The next line (without its line break): `Ok(Some(pose))` for a frame, `Ok(None)` for the
     /// header, a blank line or a bad line (counted in [`PoseLineParser::report`]).
     ///
     /// # Errors
-    /// A message when the first line is neither a JSON object nor a pose CSV header: nothing
-    /// in the stream could be read.
+    /// A message when the first line is neither a JSON object nor the header of a pose table or
+    /// an OpenFace CSV: nothing in the stream could be read.
     pub fn parse(&mut self, line: &str) -> std::result::Result<Option<HeadPose>, String> {
         self.line += 1;
         let line_no = self.line;
@@ -225,13 +230,26 @@ impl PoseLineParser {
         if text.is_empty() {
             return Ok(None);
         }
+        let record = || {
+            csv::ReaderBuilder::new()
+                .has_headers(false)
+                .flexible(true)
+                .trim(csv::Trim::All)
+                .from_reader(text.as_bytes())
+                .records()
+                .next()
+        };
         let format = match &self.format {
             Some(f) => f,
             None if text.starts_with('{') => self.format.insert(LineFormat::Jsonl),
             None => {
-                let mut reader =
-                    csv::ReaderBuilder::new().has_headers(false).trim(csv::Trim::All).from_reader(text.as_bytes());
-                let header = reader.records().next().and_then(|r| r.ok()).unwrap_or_default();
+                let header = record().and_then(|r| r.ok()).unwrap_or_default();
+                if header.iter().any(|h| h == "pose_Tx") {
+                    let columns = crate::poses::openface::Columns::of(&header, self.options.axis)
+                        .map_err(|m| format!("line 1, an OpenFace header: {m}"))?;
+                    self.format = Some(LineFormat::OpenFace(columns));
+                    return Ok(None);
+                }
                 if header.iter().any(|h| h == "person") {
                     return Err("a `person` column: attn live follows one person (attn meeting reads several)".into());
                 }
@@ -240,26 +258,45 @@ impl PoseLineParser {
                 return Ok(None);
             }
         };
-        let parsed = match format {
-            LineFormat::Jsonl => {
-                serde_json::from_str::<JsonFrame>(text).map_err(|e| e.to_string()).map(|j| json_frame(&j))
-            }
+        let (parsed, default_axes) = match format {
+            LineFormat::Jsonl => (
+                serde_json::from_str::<JsonFrame>(text).map_err(|e| e.to_string()).map(|j| json_frame(&j)),
+                HeadAxes::Optical,
+            ),
             LineFormat::Csv { idx } => {
-                let mut reader =
-                    csv::ReaderBuilder::new().has_headers(false).trim(csv::Trim::All).from_reader(text.as_bytes());
-                match reader.records().next() {
+                let frame = match record() {
                     Some(Ok(r)) => csv_frame(&r, idx, None).map(|(_, f)| f),
                     Some(Err(e)) => Err(e.to_string()),
                     None => return Ok(None),
+                };
+                (frame, HeadAxes::Optical)
+            }
+            LineFormat::OpenFace(columns) => {
+                let r = match record() {
+                    Some(Ok(r)) => r,
+                    Some(Err(e)) => {
+                        self.report.skip("unreadable CSV rows", || format!("line {line_no}: {e}"));
+                        return Ok(None);
+                    }
+                    None => return Ok(None),
+                };
+                if let Ok(Some(face)) = columns.face_of(&r)
+                    && *self.face.get_or_insert(face) != face
+                {
+                    self.report.note("rows of other faces (attn live follows one: --face-id)");
+                    return Ok(None);
                 }
+                let Some(frame) = columns.row(&r, line_no, &self.options, &mut self.report) else { return Ok(None) };
+                (Ok(frame), HeadAxes::OpenFace)
             }
         };
+        let axes = self.options.head_axes.unwrap_or(default_axes);
         match parsed {
-            Ok(frame) => Ok(Some(crate::poses::to_head_pose(frame, self.axes, &mut self.report))),
+            Ok(frame) => Ok(Some(crate::poses::to_head_pose(frame, axes, &mut self.report))),
             Err(msg) => {
                 let what = match format {
                     LineFormat::Jsonl => "unparsable JSON lines",
-                    LineFormat::Csv { .. } => "rows with a missing or non-numeric cell",
+                    _ => "rows with a missing or non-numeric cell",
                 };
                 self.report.skip(what, || format!("line {line_no}: {msg}"));
                 Ok(None)
