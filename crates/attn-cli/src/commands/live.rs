@@ -72,7 +72,7 @@ impl Lines {
 
 /// Where the poses come from: lines of a pose table, or a log replayed at its recorded rate.
 enum Source {
-    Lines { lines: Lines, parser: PoseLineParser },
+    Lines { lines: Lines, parser: Box<PoseLineParser> },
     Replay { poses: std::vec::IntoIter<HeadPose>, start: Instant, first_ns: Option<u64>, speed: f64, report: Report },
 }
 
@@ -280,7 +280,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             idle_exit: args.idle_exit.map(Duration::from_secs_f64),
             partial: Vec::new(),
         };
-        Source::Lines { lines, parser: PoseLineParser::new(pose_options) }
+        Source::Lines { lines, parser: Box::new(PoseLineParser::new(pose_options)) }
     };
     let calibrating = options.calibrate_head_eye && options.evidence == attn_core::Evidence::Sight;
     let window = if calibrating {
