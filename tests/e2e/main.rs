@@ -237,22 +237,22 @@ fn run_and_score_poses(dir: &Path, poses: &Path, extra: &[&str]) -> attn_core::e
     attn_io::write::score_track(&track, &labels, 60.0)
 }
 
-/// Three draws of the family the defaults were not chosen on (the evaluation selects on seeds
+/// Four draws of the family the defaults were not chosen on (the evaluation selects on seeds
 /// 1–24), each with a floor about 0.1 below what the defaults measure (κ on valid poses after
 /// 60 s):
 /// - 2001: a 7 cm object beside a background 3.5× denser than the objects, the head making 42 %
-///   of each vertical gaze shift and pointing 12° above the eyes: 0.473 (the previous defaults,
+///   of each vertical gaze shift and pointing 12° above the eyes: 0.470 (the previous defaults,
 ///   `--evidence vote --hmm false --settle-speed-deg-s 0`: 0.065);
-/// - 2002 with the head turning all the way to each target (head share 1.0): 0.966;
-/// - 2003: 0.453. The calibration fits the head's vertical share at 0.39 where the draw has
-///   0.53 (its reading aims 14 cm above the page, and a 32 cm box 0.4 m away spans 40°); the
-///   calibration before the mixture likelihood scored 0.783 here, and 0.842 against 0.878 on
-///   the held-out draws;
+/// - 2002 with the head turning all the way to each target (head share 1.0): 0.967;
+/// - 2003: 0.546 (0.453 with one spread for both axes). The calibration fits the head's
+///   vertical share at 0.39 where the draw has 0.53 (its reading aims 14 cm above the page, and
+///   a 32 cm box 0.4 m away spans 40°); the calibration before the mixture likelihood scored
+///   0.783 here, and 0.842 against 0.878 on the held-out draws;
 /// - 1042 (a held-out draw of the evaluation, looked at for this diagnosis): 4° of wandering
 ///   pose noise, glitches and looks at unnamed things, where the calibration once explained the
 ///   training window by one "fixation" 12° wide with its offsets at their bounds (σ_h now at
 ///   most 8°, and a model that explains under a tenth of the frames as fixations is no
-///   calibration): κ 0.380 before, 0.888 after.
+///   calibration): κ 0.380 before, 0.886 after.
 ///
 /// docs/evaluation.md has the mean and worst decile over 50 held-out draws.
 #[test]

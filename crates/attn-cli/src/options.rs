@@ -408,8 +408,8 @@ pub struct TrackArgs {
           value_parser = number_in(1e-9..=1e9, "a positive number of nats"))]
     pub max_evidence: f64,
     /// Sight evidence: the standard deviation of the eyes about the head's line of sight, degrees;
-    /// with the head–eye calibration, narrowed to max(3°, 2 σ_h / gain) when the head's fitted
-    /// scatter σ_h says it points more precisely (summary.json: head_eye.head_sd_deg).
+    /// with the head–eye calibration, 2 σ_h / gain on each axis instead (σ_h the head's fitted
+    /// scatter, summary.json: head_eye.head_sd_deg), between 3° and twice DEG.
     #[arg(long, default_value_t = defaults::GAZE_SD_DEG, value_name = "DEG",
           value_parser = number_in(0.01..=59.99, "degrees between 0 and 60"))]
     pub gaze_sd_deg: f64,

@@ -207,7 +207,9 @@ impl Sight {
     ///
     /// A region's score is `exp(−½ (gap / σ)²)`, `gap` the angle between the eyes' line of
     /// sight and the region's outline ([`Region::gap`]; 0 when the line passes through it), σ
-    /// the spread of the eyes about the model's line. When the line passes through several
+    /// the spread of the eyes about the model's line along the way to the region's centre
+    /// (`1/σ² = s_yaw/σ_yaw² + s_pitch/σ_pitch²`, `s` the axes' shares of that way;
+    /// [`HeadEyeModel::gaze_sd_axes_deg`]). When the line passes through several
     /// regions, the nearest scores 1 and the ones behind it [`HIDDEN_SCORE`]. A state scores
     /// its best region, `none` `exp(−½ none_sd²)`.
     fn score(
@@ -218,7 +220,8 @@ impl Sight {
         params: &TrackerParams,
         log_evidence: &mut [f64],
     ) {
-        let sigma = head_eye.gaze_sd_deg(params.gaze_sd_deg).to_radians();
+        let (sigma_yaw, sigma_pitch) = head_eye.gaze_sd_axes_deg(params.gaze_sd_deg);
+        let (sigma_yaw, sigma_pitch) = (sigma_yaw.to_radians(), sigma_pitch.to_radians());
         let sight = head_eye.gaze(head);
         self.scores.fill(0.0);
         self.depth.fill(f64::INFINITY);
@@ -231,6 +234,13 @@ impl Sight {
                     }
                 }
                 Err(gap) => {
+                    // the spread along the way from the line of sight to the region's centre
+                    let sigma = if sigma_yaw == sigma_pitch {
+                        sigma_yaw
+                    } else {
+                        let (fy, fp) = head_eye.axis_shares(&sight, &(r.mean - eye).normalize());
+                        1.0 / (fy / (sigma_yaw * sigma_yaw) + fp / (sigma_pitch * sigma_pitch)).sqrt()
+                    };
                     let score = (-0.5 * (gap / sigma).powi(2)).exp();
                     if score > self.scores[r.state] {
                         self.scores[r.state] = score;

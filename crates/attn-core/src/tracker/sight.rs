@@ -92,8 +92,8 @@ pub struct HeadEyeModel {
     pub yaw_offset_deg: f64,
     /// The head's fitted scatter about where it points while the eyes fixate a target
     /// (σ_h, degrees; tracker noise included), when the model was calibrated. The eyes'
-    /// spread about the model's line is then at most [`SCATTER_TO_SPREAD`] · σ_h / gain
-    /// ([`HeadEyeModel::gaze_sd_deg`]).
+    /// spread about the model's line is then [`SCATTER_TO_SPREAD`] · σ_h / gain on each axis,
+    /// within bounds ([`HeadEyeModel::gaze_sd_axes_deg`]).
     #[serde(default)]
     pub head_sd_deg: Option<f64>,
 }
@@ -104,6 +104,9 @@ pub struct HeadEyeModel {
 pub const SCATTER_TO_SPREAD: f64 = 2.0;
 /// The least spread the fitted scatter may set, degrees.
 pub const MIN_GAZE_SD_DEG: f64 = 3.0;
+/// The most, as a multiple of the configured spread (`--gaze-sd-deg`). Chosen between 1 (the
+/// configured spread a ceiling, on both axes) and 2 on the selection draws (docs/evaluation.md).
+pub const MAX_SPREAD_FACTOR: f64 = 2.0;
 
 impl Default for HeadEyeModel {
     fn default() -> Self {
@@ -156,17 +159,36 @@ impl HeadEyeModel {
         }
     }
 
-    /// The eyes' spread about the model's line for a configured spread of `configured`
-    /// degrees: a calibrated model that knows the head points precisely narrows it to
-    /// `max(MIN_GAZE_SD_DEG, SCATTER_TO_SPREAD · σ_h / min(gains))`; it never widens it.
-    pub fn gaze_sd_deg(&self, configured: f64) -> f64 {
+    /// The eyes' spread about the model's line in yaw and in pitch, degrees, for a configured
+    /// spread of `configured`: a calibrated model propagates the head's fitted scatter through
+    /// each axis' gain, `SCATTER_TO_SPREAD · σ_h / gain`, at least [`MIN_GAZE_SD_DEG`] and at
+    /// most [`MAX_SPREAD_FACTOR`] times `configured` (a head that makes a third of each vertical
+    /// shift triples its noise in the eyes' pitch); without a calibration, `configured` on both.
+    pub fn gaze_sd_axes_deg(&self, configured: f64) -> (f64, f64) {
         match self.head_sd_deg {
             Some(h) => {
-                let gain = self.gain_yaw.min(self.gain_pitch).max(MIN_GAIN);
-                configured.min((SCATTER_TO_SPREAD * h / gain).max(MIN_GAZE_SD_DEG))
+                // (not `clamp`: a configured spread under 1.5° puts the ceiling below the floor)
+                let axis = |gain: f64| {
+                    (SCATTER_TO_SPREAD * h / gain.max(MIN_GAIN))
+                        .max(MIN_GAZE_SD_DEG)
+                        .min(MAX_SPREAD_FACTOR * configured)
+                };
+                (axis(self.gain_yaw), axis(self.gain_pitch))
             }
-            None => configured,
+            None => (configured, configured),
         }
+    }
+
+    /// How much of the way from the line of sight `sight` to the direction `to` (unit
+    /// vectors) lies along yaw and along pitch: the shares of the squared angle, summing to 1.
+    pub(crate) fn axis_shares(&self, sight: &Vector3<f64>, to: &Vector3<f64>) -> (f64, f64) {
+        let basis = self.basis();
+        let (ys, ps) = Self::angles(&basis, sight);
+        let (yt, pt) = Self::angles(&basis, to);
+        let dy = wrap_pi(yt - ys) * ps.cos();
+        let dp = pt - ps;
+        let n = dy * dy + dp * dp;
+        if n <= 1e-18 { (0.5, 0.5) } else { (dy * dy / n, dp * dp / n) }
     }
 
     /// Whether the model is the identity (the eyes look where the head points).
@@ -761,20 +783,18 @@ mod tests {
     }
 
     #[test]
-    fn a_precise_head_narrows_the_eyes_spread_and_never_widens_it() {
+    fn the_eyes_spread_follows_the_heads_scatter_through_each_gain() {
         let m = |h: Option<f64>, g: f64| HeadEyeModel {
             head_sd_deg: h,
             gain_yaw: g,
             gain_pitch: 1.0,
             ..HeadEyeModel::identity()
         };
-        assert_eq!(m(None, 1.0).gaze_sd_deg(6.0), 6.0);
-        // 2 · 1° / 0.5
-        assert!((m(Some(1.0), 0.5).gaze_sd_deg(6.0) - 4.0).abs() < 1e-12);
-        // 2 · 0.5° / 1 = 1°, floored at 2°
-        assert_eq!(m(Some(0.5), 1.0).gaze_sd_deg(6.0), MIN_GAZE_SD_DEG);
-        // a scattered head: the configured spread stands
-        assert_eq!(m(Some(5.0), 1.0).gaze_sd_deg(6.0), 6.0);
+        assert_eq!(m(None, 1.0).gaze_sd_axes_deg(6.0), (6.0, 6.0));
+        // 2 · 1° / 0.5 in yaw, 2 · 1° / 1 floored at 3° in pitch
+        assert_eq!(m(Some(1.0), 0.5).gaze_sd_axes_deg(6.0), (4.0, MIN_GAZE_SD_DEG));
+        // 2 · 4° / 0.4 = 20° in yaw, at most twice the configured 6°; 8° in pitch
+        assert_eq!(m(Some(4.0), 0.4).gaze_sd_axes_deg(6.0), (12.0, 8.0));
         // a clean head's calibration reports its small scatter
         let fixations = [(-20.0, -10.0), (15.0, 5.0), (0.0, -25.0)];
         let targets: Vec<NamedTarget> =
