@@ -175,38 +175,26 @@ impl<W: Write> Output<W> {
             return;
         }
         let first = *self.first_ns.get_or_insert(f.timestamp_ns);
-        let posterior: serde_json::Map<String, serde_json::Value> =
-            self.names.iter().zip(f.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
-        let target = match (f.status, f.target) {
-            (FrameStatus::Ok, Some(k)) => serde_json::json!(self.names[k]),
-            _ => serde_json::Value::Null,
+        // the row of track.csv and track.jsonl: no target on a frame without evidence
+        let row = attn_io::write::TrackRow {
+            timestamp_ns: f.timestamp_ns,
+            target: f
+                .target
+                .filter(|_| f.status == FrameStatus::Ok)
+                .map_or_else(String::new, |k| self.names[k].clone()),
+            confidence: f.confidence,
+            state: f.status.name().to_owned(),
+            posterior: f.posterior.to_vec(),
         };
+        let mut line = attn_io::write::track_json(&self.names, &row, first);
         let latency_ms = self.read_at.elapsed().as_secs_f64() * 1e3;
-        let line = serde_json::json!({
-            "timestamp_ns": f.timestamp_ns,
-            "time_s": (f.timestamp_ns - first) as f64 * 1e-9,
-            "target": target,
-            "confidence": f.confidence,
-            "state": f.status.name(),
-            "posterior": posterior,
-            "latency_ms": latency_ms,
-        });
-        if let Some(csv) = &mut self.csv {
-            let row = attn_io::write::TrackRow {
-                timestamp_ns: f.timestamp_ns,
-                target: f
-                    .target
-                    .filter(|_| f.status == FrameStatus::Ok)
-                    .map_or_else(String::new, |k| self.names[k].clone()),
-                confidence: f.confidence,
-                state: f.status.name().to_owned(),
-                posterior: f.posterior.to_vec(),
-            };
-            if let Err(e) = csv.row(&row) {
-                self.closed = true;
-                self.error = Some(std::io::Error::other(e.to_string()));
-                return;
-            }
+        line["latency_ms"] = serde_json::json!(latency_ms);
+        if let Some(csv) = &mut self.csv
+            && let Err(e) = csv.row(&row)
+        {
+            self.closed = true;
+            self.error = Some(std::io::Error::other(e.to_string()));
+            return;
         }
         if let Err(e) = writeln!(self.out, "{line}").and_then(|()| self.out.flush()) {
             self.closed = true;

@@ -281,15 +281,12 @@ impl LiveTracker {
         }
         // as the batch run: on an `ok` frame the name with the largest posterior (`none` when
         // every posterior is 0), its posterior the confidence
-        let best = self.row.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(k, &p)| (k, p));
-        let none = self.names.len() - 1;
-        let target = match best {
-            _ if frame.status != FrameStatus::Ok => None,
-            Some((k, p)) if p > 0.0 => {
+        let target = match super::shaping::tracked(&self.row, frame.status) {
+            Some((k, p)) => {
                 frame.confidence = p;
                 Some(k)
             }
-            _ => Some(none),
+            None => (frame.status == FrameStatus::Ok).then_some(self.names.len() - 1),
         };
         answer(&LiveFrame {
             timestamp_ns: frame.timestamp_ns,

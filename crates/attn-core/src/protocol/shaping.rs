@@ -7,6 +7,15 @@ use crate::gmm::GaussianMixture;
 use crate::targets::NamedTarget;
 use crate::tracker::{AttentionLedger, LedgerSummary, TrackFrame, Tracker};
 
+/// The tracked name of a frame from its posterior by name (`row`): the name with the largest
+/// posterior (states of one name summed) and that posterior, the confidence, so that
+/// track.csv agrees with itself; `None` on a frame without evidence (not `ok`) or whose every
+/// posterior is 0. The batch run's shaping and the live tracker both decide by it.
+pub(super) fn tracked(row: &[f64], status: FrameStatus) -> Option<(usize, f64)> {
+    let best = row.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(k, &p)| (k, p));
+    best.filter(|&(_, p)| p > 0.0 && status == FrameStatus::Ok)
+}
+
 /// Collects the frames of a run as the output names see them.
 pub(super) struct Shaper {
     /// Named targets first (in the file's order), then discovered components; `none` is kept
@@ -70,15 +79,12 @@ impl Shaper {
                 seen[k] = true;
             }
         }
-        // the target is the name with the largest posterior (states of one name summed), and
-        // the confidence its posterior, so that track.csv agrees with itself
-        let best = row.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(k, &p)| (k, p));
-        match best {
-            Some((k, p)) if p > 0.0 && frame.status == FrameStatus::Ok => {
+        match tracked(&row, frame.status) {
+            Some((k, p)) => {
                 frame.confidence = p;
                 self.chosen.push((k < names.len()).then_some(k));
             }
-            _ => self.chosen.push(None),
+            None => self.chosen.push(None),
         }
         self.rows.push(row);
         self.in_view.push(seen);

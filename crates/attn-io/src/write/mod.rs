@@ -23,6 +23,7 @@ pub use summary::{
 };
 pub(crate) use track::number;
 pub use track::{
-    TrackCsvStream, TrackRow, TrackTable, read_track, score_track, write_track_csv, write_track_jsonl, write_visits_csv,
+    TrackCsvStream, TrackRow, TrackTable, read_track, score_track, track_json, write_track_csv, write_track_jsonl,
+    write_visits_csv,
 };
 pub use viz::{VizInput, ellipsoid, write_viz};

@@ -134,17 +134,21 @@ pub fn write_track_jsonl(path: &Path, track: &TrackTable) -> Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| Error::write(path, e))?);
     let first = track.rows.first().map_or(0, |r| r.timestamp_ns);
     for r in &track.rows {
-        let posterior: serde_json::Map<String, serde_json::Value> =
-            track.names.iter().zip(&r.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
-        let v = serde_json::json!({
-            "timestamp_ns": r.timestamp_ns,
-            "time_s": (r.timestamp_ns - first) as f64 * 1e-9,
-            "target": if r.target.is_empty() { serde_json::Value::Null } else { serde_json::json!(r.target) },
-            "confidence": r.confidence, "state": r.state, "posterior": posterior,
-        });
-        writeln!(out, "{v}").map_err(|e| Error::write(path, e))?;
+        writeln!(out, "{}", track_json(&track.names, r, first)).map_err(|e| Error::write(path, e))?;
     }
     out.flush().map_err(|e| Error::write(path, e))
+}
+
+/// A row as a line of `track.jsonl` (`first_ns`: the first frame's time, for `time_s`).
+pub fn track_json(names: &[String], r: &TrackRow, first_ns: u64) -> serde_json::Value {
+    let posterior: serde_json::Map<String, serde_json::Value> =
+        names.iter().zip(&r.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
+    serde_json::json!({
+        "timestamp_ns": r.timestamp_ns,
+        "time_s": r.timestamp_ns.saturating_sub(first_ns) as f64 * 1e-9,
+        "target": if r.target.is_empty() { serde_json::Value::Null } else { serde_json::json!(r.target) },
+        "confidence": r.confidence, "state": r.state, "posterior": posterior,
+    })
 }
 
 /// Reads a `track.csv` or `track.jsonl` (by extension).
