@@ -3,10 +3,12 @@
 # its poses as a pose table, 100,800 frames (56 min at 30 Hz) and 1,008,000 (9 h 20 min),
 # piped in as fast as attn reads them. Prints the p50/p99 latency attn live measures (from
 # reading the line that completes a frame to writing its answer, past the training window) and
-# the peak resident memory of each run. Needs /usr/bin/time. Takes about two minutes.
+# the peak resident memory of each run. Then `--serve` (the Foxglove server): 90 s of the same
+# scene replayed at its recorded 30 Hz, without a viewer and with one connected (the
+# foxglove_watch example, on the same two cores). Needs /usr/bin/time. Takes about six minutes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q -p attn-cli --bin attn
+cargo build --release -q -p attn-cli --bin attn --example foxglove_watch
 attn=target/release/attn
 dir=target/bench_live
 rm -rf "$dir"
@@ -16,4 +18,20 @@ for minutes in 56 560; do
         --targets "$dir/m$minutes/targets.json" < "$dir/m$minutes/poses.csv" > /dev/null 2> "$dir/m$minutes.log"
     echo "== $minutes min: $(grep -c . "$dir/m$minutes/poses.csv") lines"
     grep -E "frames read|peak RSS" "$dir/m$minutes.log"
+done
+
+# --serve at 30 Hz: without a viewer, then with one
+"$attn" simulate -q --preset family --seed 1042 --minutes 1.5 --format csv --out "$dir/serve" > /dev/null
+for viewer in no yes; do
+    port=$((8765 + RANDOM % 1000))
+    if [ "$viewer" = yes ]; then
+        target/release/examples/foxglove_watch "ws://127.0.0.1:$port" > "$dir/watch.txt" &
+    fi
+    /usr/bin/time -f "peak RSS %M kB, %e s" "$attn" live --replay --poses "$dir/serve/poses.csv" \
+        --scene "$dir/serve/scene.ply" --targets "$dir/serve/targets.json" --serve "127.0.0.1:$port" \
+        > /dev/null 2> "$dir/serve_$viewer.log"
+    wait
+    echo "== --serve, 90 s at 30 Hz, viewer: $viewer"
+    grep -E "frames read|peak RSS" "$dir/serve_$viewer.log"
+    if [ "$viewer" = yes ]; then cat "$dir/watch.txt"; fi
 done

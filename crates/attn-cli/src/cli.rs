@@ -608,6 +608,18 @@ pub struct LiveArgs {
     /// Ctrl-C stops it.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Serve the run to Foxglove at ADDR (`host:port`; port 0 picks a free one): the channels
+    /// of viz.mcap (the map as it grows, the targets, the head, its field of view, the
+    /// posterior) as the frames are answered. In Foxglove: Open connection → Foxglove
+    /// WebSocket → ws://ADDR.
+    #[arg(long, value_name = "ADDR")]
+    pub serve: Option<String>,
+    /// With --serve: send the attention map every SECONDS (wall-clock; it is the largest
+    /// message, 20 bytes a scene point, and the one that costs the frames time on a busy
+    /// machine).
+    #[arg(long, value_name = "SECONDS", default_value_t = 1.0, requires = "serve",
+          value_parser = crate::options::number_in(0.05..=3600.0, "seconds, 0.05 to 3600"))]
+    pub serve_map_every: f64,
     /// The head–eye calibration's training window: its frames are answered when it closes.
     #[arg(long, default_value_t = attn_core::pipeline::defaults::TRAIN_SECONDS, value_name = "SECONDS",
           value_parser = crate::options::number_in(1e-3..=1e9, "a training window in seconds, > 0"))]

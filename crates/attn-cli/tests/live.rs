@@ -300,3 +300,174 @@ fn an_openface_csv_streams_as_attn_track_reads_it() {
     assert_eq!(code, Some(0), "{stderr}");
     assert_eq!(rows(&stdout), batch);
 }
+
+/// A Foxglove WebSocket client (protocol `foxglove.sdk.v1`) connected to `port`.
+type Client = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<std::net::TcpStream>>;
+
+fn foxglove_client(port: u16) -> Client {
+    use tungstenite::client::IntoClientRequest;
+    let mut request = format!("ws://127.0.0.1:{port}").into_client_request().unwrap();
+    request.headers_mut().insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+    let (client, response) = tungstenite::connect(request).unwrap();
+    assert_eq!(response.headers()["sec-websocket-protocol"], "foxglove.sdk.v1");
+    if let tungstenite::stream::MaybeTlsStream::Plain(tcp) = client.get_ref() {
+        tcp.set_read_timeout(Some(std::time::Duration::from_secs(60))).unwrap();
+    }
+    client
+}
+
+#[test]
+fn serve_sends_the_viz_channels_to_a_foxglove_client_as_frames_are_answered() {
+    use std::collections::BTreeMap;
+    use std::io::BufRead;
+    use tungstenite::Message;
+
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 1.0);
+    let poses = std::fs::read(dir.join("poses.csv")).unwrap();
+    let scene = dir.join("scene.ply");
+    let targets = dir.join("targets.json");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_attn"))
+        .args(["live", "--poses", "-", "--scene", s(&scene), "--targets", s(&targets)])
+        .args(["--serve", "127.0.0.1:0", "--calibrate-head-eye", "false"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the port it picked, from its note
+    let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+    let port = loop {
+        let mut line = String::new();
+        assert!(stderr.read_line(&mut line).unwrap() > 0, "attn live ended before it served");
+        if let Some((_, rest)) = line.split_once("ws://127.0.0.1:") {
+            break rest.split(|c: char| !c.is_ascii_digit()).next().unwrap().parse::<u16>().unwrap();
+        }
+    };
+    let stderr = std::thread::spawn(move || std::io::read_to_string(stderr).unwrap());
+    let stdout = child.stdout.take().unwrap();
+    let stdout = std::thread::spawn(move || std::io::read_to_string(stdout).unwrap());
+
+    // the channels advertised, then subscribed to, one subscription each
+    let mut client = foxglove_client(port);
+    let mut channels: BTreeMap<u64, (String, String)> = BTreeMap::new();
+    while channels.len() < 6 {
+        let Message::Text(text) = client.read().unwrap() else { continue };
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        if v["op"] == "advertise" {
+            for c in v["channels"].as_array().unwrap() {
+                let schema = c["schemaName"].as_str().unwrap().to_owned();
+                channels.insert(c["id"].as_u64().unwrap(), (c["topic"].as_str().unwrap().to_owned(), schema));
+            }
+        }
+    }
+    let schemas: BTreeMap<&str, &str> = channels.values().map(|(t, s)| (t.as_str(), s.as_str())).collect();
+    assert_eq!(
+        schemas,
+        BTreeMap::from([
+            ("/attn/attention_map", "foxglove.PointCloud"),
+            ("/attn/fov", "foxglove.SceneUpdate"),
+            ("/attn/head", "foxglove.PoseInFrame"),
+            ("/attn/posterior", "attn.Posterior"),
+            ("/attn/targets", "foxglove.SceneUpdate"),
+            ("/attn/transforms", "foxglove.FrameTransform"),
+        ])
+    );
+    let subscriptions: Vec<serde_json::Value> =
+        channels.keys().map(|&id| serde_json::json!({"id": id, "channelId": id})).collect();
+    let subscribe = serde_json::json!({"op": "subscribe", "subscriptions": subscriptions});
+    client.send(Message::text(subscribe.to_string())).unwrap();
+    // the protocol has no acknowledgement: give the server a moment to take the subscriptions
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    // the poses in bursts, as a source would send them
+    let mut stdin = child.stdin.take().unwrap();
+    let input = poses.clone();
+    let writer = std::thread::spawn(move || {
+        for burst in input.chunks(16 << 10) {
+            stdin.write_all(burst)?;
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        Ok::<_, std::io::Error>(())
+    });
+
+    // every message until the server stops: (topic, log time, payload)
+    let mut received: Vec<(String, u64, Vec<u8>)> = Vec::new();
+    loop {
+        match client.read() {
+            Ok(Message::Binary(data)) if data[0] == 1 => {
+                let subscription = u32::from_le_bytes(data[1..5].try_into().unwrap());
+                let time = u64::from_le_bytes(data[5..13].try_into().unwrap());
+                received.push((channels[&u64::from(subscription)].0.clone(), time, data[13..].to_vec()));
+            }
+            Ok(Message::Close(_)) | Err(_) => break,
+            Ok(_) => {}
+        }
+    }
+    writer.join().unwrap().unwrap();
+    assert!(child.wait().unwrap().success(), "{}", stderr.join().unwrap());
+    let answers = rows(&stdout.join().unwrap());
+    let on = |topic: &'static str| received.iter().filter(move |(t, _, _)| t == topic);
+
+    // a head, a transform and a field of view per pose with a pose (a deletion of the field of
+    // view without one), at the pose's own time
+    let log = attn_io::poses::read_poses(&dir.join("poses.csv"), &Default::default()).unwrap().remove(0).poses;
+    let with_pose: Vec<u64> = log.iter().filter(|p| p.world_from_head.is_some()).map(|p| p.timestamp_ns).collect();
+    assert!(with_pose.len() > 400 && with_pose.len() < log.len(), "{} of {}", with_pose.len(), log.len());
+    assert_eq!(on("/attn/head").map(|m| m.1).collect::<Vec<_>>(), with_pose);
+    assert_eq!(on("/attn/transforms").count(), with_pose.len());
+    assert_eq!(
+        on("/attn/fov").map(|m| m.1).collect::<Vec<_>>(),
+        log.iter().map(|p| p.timestamp_ns).collect::<Vec<_>>()
+    );
+    let head = <foxglove::messages::PoseInFrame as foxglove::Decode>::decode(&on("/attn/head").next().unwrap().2[..]);
+    assert_eq!(head.unwrap().frame_id, "world");
+
+    // the posterior of every frame, the answer written on standard output
+    let posterior: Vec<serde_json::Value> =
+        on("/attn/posterior").map(|m| serde_json::from_slice(&m.2).unwrap()).collect();
+    assert_eq!(posterior.len(), answers.len());
+    assert_eq!(answers.len(), log.len());
+    for (p, (t, target, confidence, state, by_name)) in posterior.iter().zip(&answers) {
+        assert_eq!(p["timestamp_ns"].as_u64(), Some(*t));
+        assert_eq!(p["target"].as_str().filter(|s| !s.is_empty()), target.as_deref());
+        assert_eq!(p["confidence"].as_f64(), Some(*confidence));
+        assert_eq!(p["state"].as_str(), Some(state.as_str()));
+        for (name, value) in by_name {
+            assert_eq!(p["posterior"][name].as_f64(), Some(*value), "{name} at {t}");
+        }
+    }
+
+    // the map, at least the final one, over every scene point, its attention grown by the
+    // poses; and the targets with it, by name
+    let maps: Vec<foxglove::messages::PointCloud> =
+        on("/attn/attention_map").map(|m| foxglove::Decode::decode(&m.2[..]).unwrap()).collect();
+    let last = maps.last().expect("a map");
+    let scene_points = attn_io::cloud::read_cloud(&scene).unwrap().points.len();
+    assert_eq!(last.data.len(), scene_points * last.point_stride as usize);
+    let attention = |m: &foxglove::messages::PointCloud| -> f64 {
+        m.data.chunks(20).map(|p| f64::from(f32::from_le_bytes(p[12..16].try_into().unwrap()))).sum()
+    };
+    assert!(attention(last) > 0.0);
+    assert!(maps.windows(2).all(|w| attention(&w[1]) >= attention(&w[0])), "a cumulative map only grows");
+    let update: foxglove::messages::SceneUpdate =
+        foxglove::Decode::decode(&on("/attn/targets").next_back().unwrap().2[..]).unwrap();
+    let named = attn_io::targets::read_targets(&targets).unwrap().targets;
+    let names: Vec<&str> = update.entities.iter().map(|e| e.metadata[0].value.as_str()).collect();
+    assert_eq!(names, named.iter().map(|t| t.name.as_str()).collect::<Vec<_>>());
+}
+
+#[test]
+fn serve_names_a_bad_address_and_a_port_in_use() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 0.1);
+    let (_, err, code) = live(dir, b"", &["--serve", "localhost"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("--serve localhost: give host:port"), "{err}");
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = taken.local_addr().unwrap().to_string();
+    let (_, err, code) = live(dir, b"", &["--serve", &addr]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains(&format!("--serve {addr}: cannot start the Foxglove WebSocket server")), "{err}");
+}

@@ -25,6 +25,78 @@ pub static STOP: AtomicBool = AtomicBool::new(false);
 /// How often a followed file is looked at again when it has nothing new.
 const POLL: Duration = Duration::from_millis(20);
 
+/// With --serve: the messages a viewer may fall behind by before it loses the oldest.
+const SERVE_BACKLOG: usize = 8192;
+/// With --serve: how long the server stays up after the stream ends, so that connected viewers
+/// receive the last frames and the final map.
+const SERVE_LINGER: Duration = Duration::from_secs(1);
+
+/// `--serve`: the Foxglove WebSocket server, the channels of viz.mcap, and the map they show.
+struct Serve {
+    viz: attn_io::write::LiveViz,
+    map: attn_core::AttentionMap,
+    server: foxglove::WebSocketServerHandle,
+    /// How often the map is sent, wall-clock (it is the largest message: 20 bytes a point).
+    map_period: Duration,
+    map_sent: Option<Instant>,
+}
+
+impl Serve {
+    /// Starts the server at `addr` (`host:port`).
+    fn start(
+        addr: &str,
+        map_period: Duration,
+        live: &LiveTracker,
+        targets: &[attn_core::NamedTarget],
+        pipeline: &attn_core::Pipeline,
+        cloud: &std::sync::Arc<attn_core::PointCloud>,
+    ) -> Result<Self> {
+        let (host, port) = addr
+            .rsplit_once(':')
+            .and_then(|(host, port)| Some((host.trim_matches(['[', ']']), port.parse::<u16>().ok()?)))
+            .with_context(|| {
+                format!("--serve {addr}: give host:port, for example 127.0.0.1:8765 (port 0 picks one)")
+            })?;
+        let viz = attn_io::write::LiveViz::new(live.names(), targets, &pipeline.fov, cloud)?;
+        let map = attn_core::AttentionMap::new(cloud.clone(), pipeline.fov.check()?, pipeline.protocol.map)?;
+        let server = foxglove::WebSocketServer::new()
+            .name("attn live")
+            .bind(host, port)
+            .context(viz.context())
+            .message_backlog_size(SERVE_BACKLOG)
+            .start_blocking()
+            .with_context(|| format!("--serve {addr}: cannot start the Foxglove WebSocket server"))?;
+        Ok(Serve { viz, map, server, map_period, map_sent: None })
+    }
+
+    /// A pose that the tracker took: the head now, the map grown by it, and sent once a period.
+    fn pose(&mut self, pose: &HeadPose) -> Result<()> {
+        self.viz.pose(pose);
+        self.map.update(pose)?;
+        if self.map_sent.is_none_or(|t| t.elapsed() >= self.map_period)
+            && self.viz.map(&self.map, pose.timestamp_ns, false)?
+        {
+            self.map_sent = Some(Instant::now());
+        }
+        Ok(())
+    }
+
+    /// The end of the stream: the final map, a moment for the viewers to receive it, and the
+    /// server stopped.
+    fn finish(mut self, ctx: &Ctx) -> Result<()> {
+        if let Some(t) = self.map.last_timestamp_ns() {
+            self.viz.map(&self.map, t, true)?;
+        }
+        self.viz.finish();
+        if self.server.client_count() > 0 {
+            std::thread::sleep(SERVE_LINGER);
+        }
+        self.server.stop().wait_blocking();
+        ctx.note("live: the Foxglove server stopped");
+        Ok(())
+    }
+}
+
 /// The lines of a stream: standard input or a file, followed as it grows.
 struct Lines {
     reader: BufReader<Box<dyn Read>>,
@@ -164,6 +236,8 @@ struct Output<W: Write> {
     answered: u64,
     /// With --out: track.csv, a row at a time.
     csv: Option<attn_io::write::TrackCsvStream>,
+    /// With --serve: the Foxglove server.
+    serve: Option<Serve>,
     /// The reader of the output has gone (a broken pipe): stop.
     closed: bool,
     error: Option<std::io::Error>,
@@ -207,6 +281,10 @@ impl<W: Write> Output<W> {
         if f.timestamp_ns >= first.saturating_add(self.window_ns) {
             self.latencies.add(latency_ms);
         }
+        // the viewers after the answer: a viewer never delays it
+        if let Some(serve) = &self.serve {
+            serve.viz.frame(&row);
+        }
     }
 }
 
@@ -225,6 +303,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     let pipeline = options.build(index.bounds())?;
     let fov = pipeline.fov.check()?;
     let points = index.len();
+    let cloud = index.clone();
     let mut live = LiveTracker::named(index, fov, &targets, &pipeline.protocol)?;
     let camera_pose = match &args.camera_pose {
         Some(text) => Some(attn_io::targets::parse_camera_pose(text).context("reading --camera-pose")?),
@@ -296,9 +375,20 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             }
             None => None,
         },
+        serve: None,
         closed: false,
         error: None,
     };
+    if let Some(addr) = &args.serve {
+        let serve =
+            Serve::start(addr, Duration::from_secs_f64(args.serve_map_every), &live, &targets, &pipeline, &cloud)?;
+        ctx.note(format!(
+            "live: serving Foxglove at ws://{}:{} (in Foxglove: Open connection → Foxglove WebSocket)",
+            addr.rsplit_once(':').map_or(addr.as_str(), |(host, _)| host),
+            serve.server.port(),
+        ));
+        out.serve = Some(serve);
+    }
     let (mut frames, mut out_of_order) = (0u64, 0u64);
     STOP.store(false, Ordering::Relaxed);
     STREAMING.store(true, Ordering::Relaxed);
@@ -307,7 +397,11 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             frames += 1;
             out.read_at = read_at;
             match live.push(pose, &mut |f| out.write(f)) {
-                Ok(()) => {}
+                Ok(()) => {
+                    if let Some(serve) = &mut out.serve {
+                        serve.pose(&pose)?;
+                    }
+                }
                 Err(attn_core::Error::InvalidParameter { name: "timestamp_ns", .. }) => out_of_order += 1,
                 Err(e) => return Err(e.into()),
             }
@@ -321,6 +415,9 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         Ok(())
     })();
     STREAMING.store(false, Ordering::Relaxed);
+    if let Some(serve) = out.serve.take() {
+        serve.finish(ctx)?;
+    }
     streamed?;
     if let Some(e) = out.error.take() {
         return Err(anyhow::Error::new(e).context("writing the answers"));

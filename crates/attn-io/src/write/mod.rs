@@ -2,6 +2,7 @@
 //! and for round-trip tests).
 
 mod labels;
+mod live_viz;
 mod mcap_out;
 mod meeting_viz;
 mod openface;
@@ -11,6 +12,7 @@ mod track;
 mod viz;
 
 pub use labels::{PersonLabels, read_labels, read_person_labels, write_labels, write_person_labels};
+pub use live_viz::LiveViz;
 pub use mcap_out::McapOut;
 pub use meeting_viz::write_meeting_viz;
 pub use openface::{write_openface_csv, write_openface_faces};

@@ -13,17 +13,17 @@
 
 use std::path::Path;
 
-use attn_core::{Envelope, FovParams, GaussianMixture, HeadAxes, HeadPose};
+use attn_core::{Envelope, FovParams, GaussianMixture, HeadAxes, HeadPose, NamedTarget, TargetShape};
 use foxglove::messages::{
-    Color, FrameTransform, KeyValuePair, LinePrimitive, PackedElementField, Point3, PointCloud, Pose, PoseInFrame,
-    Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
-    line_primitive, packed_element_field, scene_entity_deletion,
+    Color, CubePrimitive, FrameTransform, KeyValuePair, LinePrimitive, PackedElementField, Point3, PointCloud, Pose,
+    PoseInFrame, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp,
+    Vector3, line_primitive, packed_element_field, scene_entity_deletion,
 };
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, UnitQuaternion};
 
 use crate::error::Result;
 use crate::write::mcap_out::McapOut;
-use crate::write::track::TrackTable;
+use crate::write::track::{TrackRow, TrackTable};
 
 const FRAME: &str = "world";
 
@@ -71,7 +71,7 @@ pub fn ellipsoid(mean: [f64; 3], cov: [[f64; 3]; 3], k: f64) -> ([f64; 3], UnitQ
 }
 
 /// The envelope's edges in the head frame (for drawing), capped at `depth` metres.
-fn fov_lines(fov: &FovParams, depth: f64) -> Vec<[f64; 3]> {
+pub(crate) fn fov_lines(fov: &FovParams, depth: f64) -> Vec<[f64; 3]> {
     let z = fov.far.min(depth);
     let mut lines = Vec::new();
     let ring: Vec<[f64; 3]> = match fov.envelope {
@@ -108,9 +108,9 @@ fn fov_lines(fov: &FovParams, depth: f64) -> Vec<[f64; 3]> {
 
 /// The JSON schema of `/attn/posterior`, listing its fields and the track's names, so that
 /// Foxglove's plot panel offers `posterior.<name>`.
-fn posterior_schema(track: &TrackTable) -> Vec<u8> {
+pub(crate) fn posterior_schema(names: &[String]) -> Vec<u8> {
     let names: serde_json::Map<String, serde_json::Value> =
-        track.names.iter().map(|n| (n.clone(), serde_json::json!({"type": "number"}))).collect();
+        names.iter().map(|n| (n.clone(), serde_json::json!({"type": "number"}))).collect();
     let schema = serde_json::json!({
         "type": "object",
         "title": "attn.Posterior",
@@ -125,9 +125,23 @@ fn posterior_schema(track: &TrackTable) -> Vec<u8> {
     schema.to_string().into_bytes()
 }
 
+/// One frame's `/attn/posterior` message.
+pub(crate) fn posterior_message(names: &[String], row: &TrackRow) -> Vec<u8> {
+    let posterior: serde_json::Map<String, serde_json::Value> =
+        names.iter().zip(&row.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
+    let v = serde_json::json!({
+        "timestamp_ns": row.timestamp_ns,
+        "target": row.target,
+        "confidence": row.confidence,
+        "state": row.state,
+        "posterior": posterior,
+    });
+    v.to_string().into_bytes()
+}
+
 /// The map as a `foxglove.PointCloud` at time `t`: x, y, z, attention and its viridis colour
 /// scaled by `max`.
-fn map_cloud(points: &[[f32; 3]], attention: &[f32], max: f32, t: u64) -> PointCloud {
+pub(crate) fn map_cloud(points: &[[f32; 3]], attention: &[f32], max: f32, t: u64) -> PointCloud {
     let mut data = Vec::with_capacity(points.len() * 20);
     for (p, &a) in points.iter().zip(attention) {
         if !p.iter().all(|c| c.is_finite()) {
@@ -166,6 +180,147 @@ fn map_cloud(points: &[[f32; 3]], attention: &[f32], max: f32, t: u64) -> PointC
     }
 }
 
+/// The `j`-th of `n` colours, spread around the hue circle, at opacity `a`.
+fn hue_color(j: usize, n: usize, a: f64) -> Color {
+    let hue = j as f64 / n.max(1) as f64 * std::f64::consts::TAU;
+    Color { r: 0.5 + 0.5 * hue.cos(), g: 0.5 + 0.5 * (hue + 2.1).cos(), b: 0.5 + 0.5 * (hue + 4.2).cos(), a }
+}
+
+/// A billboard label `height` metres above `center`.
+fn label(center: [f64; 3], height: f64, text: &str) -> TextPrimitive {
+    TextPrimitive {
+        pose: Some(pose([center[0], center[1], center[2] + height + 0.05], UnitQuaternion::identity())),
+        billboard: true,
+        font_size: 14.0,
+        scale_invariant: true,
+        color: Some(Color { r: 1.0, g: 1.0, b: 1.0, a: 1.0 }),
+        text: text.to_owned(),
+    }
+}
+
+/// `/attn/targets` for a fitted model: one ellipsoid (2σ) per component, with its name.
+fn components_update(model: &GaussianMixture, t: u64) -> SceneUpdate {
+    let entities = model
+        .components
+        .iter()
+        .enumerate()
+        .map(|(j, c)| {
+            let (center, q, size) = ellipsoid(c.mean, c.covariance, 2.0);
+            SceneEntity {
+                timestamp: Some(stamp(t)),
+                frame_id: FRAME.into(),
+                id: format!("component_{j}"),
+                metadata: vec![
+                    KeyValuePair { key: "name".into(), value: c.name.clone() },
+                    KeyValuePair { key: "weight".into(), value: format!("{:.4}", c.weight) },
+                ],
+                spheres: vec![SpherePrimitive {
+                    pose: Some(pose(center, q)),
+                    size: Some(Vector3 { x: size[0], y: size[1], z: size[2] }),
+                    color: Some(hue_color(j, model.k(), 0.35)),
+                }],
+                texts: vec![label(center, size.iter().copied().fold(0.0, f64::max) / 2.0, &c.name)],
+                ..Default::default()
+            }
+        })
+        .collect();
+    SceneUpdate { deletions: vec![], entities }
+}
+
+/// `/attn/targets` for named targets: each one's box or sphere, with its name.
+pub(crate) fn named_targets_update(targets: &[NamedTarget], t: u64) -> SceneUpdate {
+    let entities = targets
+        .iter()
+        .enumerate()
+        .map(|(j, target)| {
+            let color = Some(hue_color(j, targets.len(), 0.35));
+            let mut entity = SceneEntity {
+                timestamp: Some(stamp(t)),
+                frame_id: FRAME.into(),
+                id: format!("target_{j}"),
+                metadata: vec![KeyValuePair { key: "name".into(), value: target.name.clone() }],
+                ..Default::default()
+            };
+            match target.shape {
+                TargetShape::Box { center, size, rotation_xyzw: [x, y, z, w] } => {
+                    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+                    entity.cubes.push(CubePrimitive {
+                        pose: Some(pose(center, q)),
+                        size: Some(Vector3 { x: size[0], y: size[1], z: size[2] }),
+                        color,
+                    });
+                    entity.texts.push(label(center, size.iter().copied().fold(0.0, f64::max) / 2.0, &target.name));
+                }
+                TargetShape::Sphere { center, radius } => {
+                    let d = 2.0 * radius;
+                    entity.spheres.push(SpherePrimitive {
+                        pose: Some(pose(center, UnitQuaternion::identity())),
+                        size: Some(Vector3 { x: d, y: d, z: d }),
+                        color,
+                    });
+                    entity.texts.push(label(center, radius, &target.name));
+                }
+            }
+            entity
+        })
+        .collect();
+    SceneUpdate { deletions: vec![], entities }
+}
+
+/// One frame's messages about the head.
+#[allow(clippy::large_enum_variant, reason = "built and taken apart at once, never stored")]
+pub(crate) enum HeadMessages {
+    /// A pose: `/attn/head`, `/attn/transforms` and the field of view on `/attn/fov`.
+    Pose { head: PoseInFrame, transform: FrameTransform, fov: SceneUpdate },
+    /// No pose: the field of view deleted from `/attn/fov` (rather than the last one left on
+    /// screen).
+    NoPose { fov: SceneUpdate },
+}
+
+/// The head's messages for pose `p`, with the field of view drawn as `lines` (from
+/// [`fov_lines`]).
+pub(crate) fn head_messages(p: &HeadPose, lines: &[[f64; 3]]) -> HeadMessages {
+    let t = p.timestamp_ns;
+    let Some(iso) = p.world_from_head else {
+        let deletion = SceneEntityDeletion {
+            timestamp: Some(stamp(t.saturating_add(1))),
+            r#type: scene_entity_deletion::Type::MatchingId as i32,
+            id: "fov".into(),
+        };
+        return HeadMessages::NoPose { fov: SceneUpdate { deletions: vec![deletion], entities: vec![] } };
+    };
+    let iso: nalgebra::Isometry3<f64> = nalgebra::convert(iso);
+    // the head as a REP 103 pose, so that Foxglove's axis marker points forward along x
+    let q_rep =
+        iso.rotation * nalgebra::convert::<_, UnitQuaternion<f64>>(HeadAxes::Rep103.source_from_head().inverse());
+    let pos = [iso.translation.x, iso.translation.y, iso.translation.z];
+    let head = PoseInFrame { timestamp: Some(stamp(t)), frame_id: FRAME.into(), pose: Some(pose(pos, q_rep)) };
+    let transform = FrameTransform {
+        timestamp: Some(stamp(t)),
+        parent_frame_id: FRAME.into(),
+        child_frame_id: "head".into(),
+        translation: Some(Vector3 { x: pos[0], y: pos[1], z: pos[2] }),
+        rotation: Some(Quaternion { x: q_rep.i, y: q_rep.j, z: q_rep.k, w: q_rep.w }),
+    };
+    let entity = SceneEntity {
+        timestamp: Some(stamp(t)),
+        frame_id: FRAME.into(),
+        id: "fov".into(),
+        lines: vec![LinePrimitive {
+            r#type: line_primitive::Type::LineList as i32,
+            pose: Some(pose(pos, iso.rotation)),
+            thickness: 2.0,
+            scale_invariant: true,
+            points: lines.iter().map(|&q| Point3 { x: q[0], y: q[1], z: q[2] }).collect(),
+            color: Some(Color { r: 1.0, g: 0.8, b: 0.2, a: 0.9 }),
+            colors: vec![],
+            indices: vec![],
+        }],
+        ..Default::default()
+    };
+    HeadMessages::Pose { head, transform, fov: SceneUpdate { deletions: vec![], entities: vec![entity] } }
+}
+
 /// Writes `viz.mcap`.
 ///
 /// # Errors
@@ -184,109 +339,27 @@ pub fn write_viz(path: &Path, input: &VizInput<'_>) -> Result<()> {
     // the targets
     if let Some(model) = input.model {
         let ch = out.foxglove_channel::<SceneUpdate>("/attn/targets")?;
-        let entities = model
-            .components
-            .iter()
-            .enumerate()
-            .map(|(j, c)| {
-                let (center, q, size) = ellipsoid(c.mean, c.covariance, 2.0);
-                let hue = j as f64 / model.k().max(1) as f64;
-                let color = Color {
-                    r: 0.5 + 0.5 * (hue * std::f64::consts::TAU).cos(),
-                    g: 0.5 + 0.5 * (hue * std::f64::consts::TAU + 2.1).cos(),
-                    b: 0.5 + 0.5 * (hue * std::f64::consts::TAU + 4.2).cos(),
-                    a: 0.35,
-                };
-                SceneEntity {
-                    timestamp: Some(stamp(first)),
-                    frame_id: FRAME.into(),
-                    id: format!("component_{j}"),
-                    metadata: vec![
-                        KeyValuePair { key: "name".into(), value: c.name.clone() },
-                        KeyValuePair { key: "weight".into(), value: format!("{:.4}", c.weight) },
-                    ],
-                    spheres: vec![SpherePrimitive {
-                        pose: Some(pose(center, q)),
-                        size: Some(Vector3 { x: size[0], y: size[1], z: size[2] }),
-                        color: Some(color),
-                    }],
-                    texts: vec![TextPrimitive {
-                        pose: Some(pose(
-                            [center[0], center[1], center[2] + size.iter().copied().fold(0.0, f64::max) / 2.0 + 0.05],
-                            UnitQuaternion::identity(),
-                        )),
-                        billboard: true,
-                        font_size: 14.0,
-                        scale_invariant: true,
-                        color: Some(Color { r: 1.0, g: 1.0, b: 1.0, a: 1.0 }),
-                        text: c.name.clone(),
-                    }],
-                    ..Default::default()
-                }
-            })
-            .collect();
-        out.write_foxglove(ch, first, &SceneUpdate { deletions: vec![], entities })?;
+        out.write_foxglove(ch, first, &components_update(model, first))?;
     }
     // the head, the field of view and the posterior
     let head_ch = out.foxglove_channel::<PoseInFrame>("/attn/head")?;
     let tf_ch = out.foxglove_channel::<FrameTransform>("/attn/transforms")?;
     let fov_ch = out.foxglove_channel::<SceneUpdate>("/attn/fov")?;
     let post_ch =
-        out.channel("/attn/posterior", "attn.Posterior", "jsonschema", &posterior_schema(input.track), "json")?;
+        out.channel("/attn/posterior", "attn.Posterior", "jsonschema", &posterior_schema(&input.track.names), "json")?;
     let lines = fov_lines(input.fov, 2.0);
     for (i, p) in input.poses.iter().enumerate() {
         let t = p.timestamp_ns;
-        if let Some(iso) = p.world_from_head {
-            let iso: nalgebra::Isometry3<f64> = nalgebra::convert(iso);
-            // the head as a REP 103 pose, so that Foxglove's axis marker points forward along x
-            let q_rep = iso.rotation
-                * nalgebra::convert::<_, UnitQuaternion<f64>>(HeadAxes::Rep103.source_from_head().inverse());
-            let pos = [iso.translation.x, iso.translation.y, iso.translation.z];
-            out.write_foxglove(
-                head_ch,
-                t,
-                &PoseInFrame { timestamp: Some(stamp(t)), frame_id: FRAME.into(), pose: Some(pose(pos, q_rep)) },
-            )?;
-            let transform = FrameTransform {
-                timestamp: Some(stamp(t)),
-                parent_frame_id: FRAME.into(),
-                child_frame_id: "head".into(),
-                translation: Some(Vector3 { x: pos[0], y: pos[1], z: pos[2] }),
-                rotation: Some(Quaternion { x: q_rep.i, y: q_rep.j, z: q_rep.k, w: q_rep.w }),
-            };
-            out.write_foxglove(tf_ch, t, &transform)?;
-            let points = lines.iter().map(|&q| Point3 { x: q[0], y: q[1], z: q[2] }).collect();
-            let entity = SceneEntity {
-                timestamp: Some(stamp(t)),
-                frame_id: FRAME.into(),
-                id: "fov".into(),
-                lines: vec![LinePrimitive {
-                    r#type: line_primitive::Type::LineList as i32,
-                    pose: Some(pose(pos, iso.rotation)),
-                    thickness: 2.0,
-                    scale_invariant: true,
-                    points,
-                    color: Some(Color { r: 1.0, g: 0.8, b: 0.2, a: 0.9 }),
-                    colors: vec![],
-                    indices: vec![],
-                }],
-                ..Default::default()
-            };
-            out.write_foxglove(fov_ch, t, &SceneUpdate { deletions: vec![], entities: vec![entity] })?;
-        } else {
-            // no pose: no field of view (rather than the last one left on screen)
-            let deletion = SceneEntityDeletion {
-                timestamp: Some(stamp(t.saturating_add(1))),
-                r#type: scene_entity_deletion::Type::MatchingId as i32,
-                id: "fov".into(),
-            };
-            out.write_foxglove(fov_ch, t, &SceneUpdate { deletions: vec![deletion], entities: vec![] })?;
+        match head_messages(p, &lines) {
+            HeadMessages::Pose { head, transform, fov } => {
+                out.write_foxglove(head_ch, t, &head)?;
+                out.write_foxglove(tf_ch, t, &transform)?;
+                out.write_foxglove(fov_ch, t, &fov)?;
+            }
+            HeadMessages::NoPose { fov } => out.write_foxglove(fov_ch, t, &fov)?,
         }
         if let Some(row) = input.track.rows.get(i) {
-            let posterior: serde_json::Map<String, serde_json::Value> =
-                input.track.names.iter().zip(&row.posterior).map(|(n, p)| (n.clone(), serde_json::json!(p))).collect();
-            let v = serde_json::json!({"timestamp_ns": t, "target": row.target, "confidence": row.confidence, "state": row.state, "posterior": posterior});
-            out.write(post_ch, t, v.to_string().as_bytes())?;
+            out.write(post_ch, t, &posterior_message(&input.track.names, row))?;
         }
     }
     out.finish()
