@@ -600,9 +600,15 @@ pub struct LiveArgs {
     /// A mesh scene is sampled uniformly by area at this density.
     #[arg(long, value_name = "N", default_value_t = attn_io::cloud::mesh::DEFAULT_POINTS_PER_M2)]
     pub points_per_m2: f64,
-    /// The named targets to track.
+    /// The named targets to track; with --model, the targets its components are named after
+    /// (for the sight evidence's outlines and the head–eye calibration, as `attn run --model
+    /// --targets`).
+    #[arg(long, value_name = "FILE", required_unless_present = "model")]
+    pub targets: Option<PathBuf>,
+    /// Track the components of this model (model.json from `attn run` or `attn fit`), with
+    /// the answers of `attn track --model FILE` (`attn run --model FILE --refit-every 0`).
     #[arg(long, value_name = "FILE")]
-    pub targets: PathBuf,
+    pub model: Option<PathBuf>,
     /// Also write track.csv here (the columns of `attn track`'s), a row at a time as
     /// track.csv.partial, renamed to track.csv (with manifest.json) when the stream ends or
     /// Ctrl-C stops it.

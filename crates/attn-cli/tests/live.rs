@@ -471,3 +471,72 @@ fn serve_names_a_bad_address_and_a_port_in_use() {
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains(&format!("--serve {addr}: cannot start the Foxglove WebSocket server")), "{err}");
 }
+
+#[test]
+fn live_with_a_model_answers_as_attn_track_model_does() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 1.5);
+    let (table, scene, targets) = (dir.join("poses.csv"), dir.join("scene.ply"), dir.join("targets.json"));
+    // a model fitted by attn run, then tracked by the batch and by live
+    let run = dir.join("run");
+    ok(&["run", "--poses", s(&table), "--scene", s(&scene), "--targets", s(&targets), "--out", s(&run), "-q"]);
+    let model = run.join("model.json");
+    let track = dir.join("track");
+    ok(&[
+        "track",
+        "--poses",
+        s(&table),
+        "--scene",
+        s(&scene),
+        "--model",
+        s(&model),
+        "--targets",
+        s(&targets),
+        "--format",
+        "jsonl",
+        "--out",
+        s(&track),
+    ]);
+    let batch = rows(&std::fs::read_to_string(track.join("track.jsonl")).unwrap());
+    let mut args = vec!["live", "--poses", "-", "--scene", s(&scene), "--model", s(&model), "--targets", s(&targets)];
+    let out = Command::new(env!("CARGO_BIN_EXE_attn"))
+        .args(&args)
+        .stdin(std::fs::File::open(&table).unwrap())
+        .output()
+        .unwrap();
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("a model of"), "{stderr}");
+    let streamed = rows(&text(&out.stdout));
+    assert_eq!(streamed.len(), batch.len(), "{stderr}");
+    assert_eq!(streamed, batch);
+    assert!(batch.iter().filter(|r| r.1.as_deref().is_some_and(|t| t != "none")).count() > batch.len() / 2);
+    // the model alone (its component names; no calibration without targets)
+    args.truncate(7);
+    let track_alone = dir.join("track_alone");
+    ok(&[
+        "track",
+        "--poses",
+        s(&table),
+        "--scene",
+        s(&scene),
+        "--model",
+        s(&model),
+        "--format",
+        "jsonl",
+        "--out",
+        s(&track_alone),
+    ]);
+    let batch = rows(&std::fs::read_to_string(track_alone.join("track.jsonl")).unwrap());
+    let (stdout, stderr, code) = {
+        let o = Command::new(env!("CARGO_BIN_EXE_attn"))
+            .args(&args)
+            .stdin(std::fs::File::open(&table).unwrap())
+            .output()
+            .unwrap();
+        (text(&o.stdout), text(&o.stderr), o.status.code())
+    };
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(rows(&stdout), batch);
+}

@@ -48,6 +48,7 @@ impl Serve {
         map_period: Duration,
         live: &LiveTracker,
         targets: &[attn_core::NamedTarget],
+        model: Option<&attn_core::GaussianMixture>,
         pipeline: &attn_core::Pipeline,
         cloud: &std::sync::Arc<attn_core::PointCloud>,
     ) -> Result<Self> {
@@ -57,7 +58,7 @@ impl Serve {
             .with_context(|| {
                 format!("--serve {addr}: give host:port, for example 127.0.0.1:8765 (port 0 picks one)")
             })?;
-        let viz = attn_io::write::LiveViz::new(live.names(), targets, &pipeline.fov, cloud)?;
+        let viz = attn_io::write::LiveViz::new(live.names(), targets, model, &pipeline.fov, cloud)?;
         let map = attn_core::AttentionMap::new(cloud.clone(), pipeline.fov.check()?, pipeline.protocol.map)?;
         let server = foxglove::WebSocketServer::new()
             .name("attn live")
@@ -295,7 +296,11 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     if let Some(dir) = &args.out {
         attn_io::pipeline::check_writable(dir)?;
     }
-    let targets = attn_io::targets::read_targets(&args.targets)?.targets;
+    let targets = match &args.targets {
+        Some(path) => attn_io::targets::read_targets(path)?.targets,
+        None => Vec::new(),
+    };
+    let model = args.model.as_deref().map(attn_io::pipeline::read_model).transpose()?;
     let (_, index) = attn_io::pipeline::read_scene(&args.scene, args.points_per_m2, &mut ())?;
     let mut options = RunOptions { train_seconds: args.train_seconds, refit_every: 0.0, ..RunOptions::default() };
     args.fov.apply(&mut options);
@@ -304,7 +309,10 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     let fov = pipeline.fov.check()?;
     let points = index.len();
     let cloud = index.clone();
-    let mut live = LiveTracker::named(index, fov, &targets, &pipeline.protocol)?;
+    let mut live = match &model {
+        Some(model) => LiveTracker::with_model(index, fov, model, &targets, &pipeline.protocol)?,
+        None => LiveTracker::named(index, fov, &targets, &pipeline.protocol)?,
+    };
     let camera_pose = match &args.camera_pose {
         Some(text) => Some(attn_io::targets::parse_camera_pose(text).context("reading --camera-pose")?),
         None => None,
@@ -349,15 +357,19 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         };
         Source::Lines { lines, parser: Box::new(PoseLineParser::new(pose_options)) }
     };
-    let calibrating = options.calibrate_head_eye && options.evidence == attn_core::Evidence::Sight;
+    let calibrating =
+        options.calibrate_head_eye && options.evidence == attn_core::Evidence::Sight && !targets.is_empty();
     let window = if calibrating {
         format!("; the first {} s answered together when the head–eye calibration's window closes", args.train_seconds)
     } else {
         String::new()
     };
+    let tracking = match &model {
+        Some(m) => format!("a model of {} components, {} targets", m.k(), targets.len()),
+        None => format!("{} targets", targets.len()),
+    };
     ctx.note(format!(
-        "live: {} targets, {points} scene points; each frame answered {:.2} s after it (eye lead and head-turn rule){window}",
-        targets.len(),
+        "live: {tracking}, {points} scene points; each frame answered {:.2} s after it (eye lead and head-turn rule){window}",
         live.lag_ns() as f64 * 1e-9,
     ));
     let mut out = Output {
@@ -380,8 +392,15 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         error: None,
     };
     if let Some(addr) = &args.serve {
-        let serve =
-            Serve::start(addr, Duration::from_secs_f64(args.serve_map_every), &live, &targets, &pipeline, &cloud)?;
+        let serve = Serve::start(
+            addr,
+            Duration::from_secs_f64(args.serve_map_every),
+            &live,
+            &targets,
+            model.as_ref(),
+            &pipeline,
+            &cloud,
+        )?;
         ctx.note(format!(
             "live: serving Foxglove at ws://{}:{} (in Foxglove: Open connection → Foxglove WebSocket)",
             addr.rsplit_once(':').map_or(addr.as_str(), |(host, _)| host),

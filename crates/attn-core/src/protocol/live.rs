@@ -1,6 +1,6 @@
 //! Tracking while it happens: head poses pushed one at a time, each frame answered as soon as
 //! its answer is known, with the answers of [`run_protocol`](super::run_protocol) for named
-//! targets (`attn track --targets`).
+//! targets (`attn track --targets`) or a fitted model (`attn run --model --refit-every 0`).
 //!
 //! Two things make a frame's answer wait:
 //! - **the eyes lead the head** ([`settle_poses`]): a frame is tracked from the head pose up to
@@ -20,7 +20,8 @@ use std::sync::Arc;
 use crate::attention::{FrameStatus, PointCloud};
 use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose, SPEED_WINDOW_NS, settle_poses, settle_poses_into};
-use crate::targets::NamedTarget;
+use crate::gmm::GaussianMixture;
+use crate::targets::{NamedTarget, label_points};
 use crate::tracker::{Evidence, HeadEyeModel, Tracker};
 
 use super::ProtocolParams;
@@ -162,13 +163,47 @@ impl LiveTracker {
         targets: &[NamedTarget],
         params: &ProtocolParams,
     ) -> Result<LiveTracker> {
-        crate::error::check_positive("train_seconds", params.train_seconds)?;
         let tracker = Tracker::named(cloud, fov, targets, params.tracker)?;
+        Self::with_tracker(tracker, targets, params)
+    }
+
+    /// A tracker of the components of `model` (a fitted GMM, as `attn run --model` with
+    /// `--refit-every 0`), with `targets` (may be empty) for the sight evidence's regions, the
+    /// head–eye calibration and the output names, as the batch run uses them.
+    ///
+    /// # Errors
+    /// As [`LiveTracker::named`], and a model that does not validate.
+    pub fn with_model(
+        cloud: Arc<PointCloud>,
+        fov: FieldOfView,
+        model: &GaussianMixture,
+        targets: &[NamedTarget],
+        params: &ProtocolParams,
+    ) -> Result<LiveTracker> {
+        model.validate()?;
+        let labels = (!targets.is_empty()).then(|| label_points(&cloud, targets));
+        let mut tracker = Tracker::new(cloud, fov, model, params.tracker)?;
+        if let Some(labels) = &labels {
+            tracker.set_regions_labelled(targets, Some(labels))?;
+        }
+        Self::with_tracker(tracker, targets, params)
+    }
+
+    /// The output names as the batch run's: the targets', then the model's other component
+    /// names, then `none`.
+    fn with_tracker(tracker: Tracker, targets: &[NamedTarget], params: &ProtocolParams) -> Result<LiveTracker> {
+        crate::error::check_positive("train_seconds", params.train_seconds)?;
         let mut names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
+        for name in tracker.state_names() {
+            if name != "none" && !names.contains(name) {
+                names.push(name.clone());
+            }
+        }
         names.push("none".to_owned());
         let index = |name: &str| names.iter().position(|n| n == name).unwrap_or(names.len() - 1);
         let state_name = tracker.state_names().iter().map(|s| index(s)).collect();
-        let calibrate = params.tracker.evidence == Evidence::Sight && params.tracker.calibrate_head_eye;
+        let calibrate =
+            params.tracker.evidence == Evidence::Sight && params.tracker.calibrate_head_eye && !targets.is_empty();
         Ok(LiveTracker {
             settler: Settler::new(params)?,
             tracker,
@@ -186,7 +221,8 @@ impl LiveTracker {
         })
     }
 
-    /// The output names: the targets in their file's order, then `none`.
+    /// The output names: the targets in their file's order, a model's other component names,
+    /// then `none`.
     pub fn names(&self) -> &[String] {
         &self.names
     }

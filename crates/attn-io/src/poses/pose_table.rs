@@ -196,11 +196,65 @@ pub(crate) fn read_pose_jsonl(path: &Path, options: &PoseOptions) -> Result<Vec<
 #[derive(Debug)]
 pub struct PoseLineParser {
     options: PoseOptions,
+    record: LineRecord,
     format: Option<LineFormat>,
     line: u64,
     face: Option<u32>,
     /// What was skipped or noted, as the batch readers report it.
     pub report: Report,
+}
+
+/// One CSV line parsed as the batch readers' `csv::Reader` parses a file's rows (fields
+/// trimmed, any number of them), with csv's own parser built once rather than a reader built
+/// a line.
+#[derive(Debug)]
+struct LineRecord {
+    parser: csv_core::Reader,
+    out: Vec<u8>,
+    ends: Vec<usize>,
+    record: csv::StringRecord,
+}
+
+impl LineRecord {
+    fn new() -> Self {
+        LineRecord {
+            parser: csv_core::Reader::new(),
+            out: vec![0; 256],
+            ends: vec![0; 16],
+            record: csv::StringRecord::new(),
+        }
+    }
+
+    /// The record of `line` (one line, without its line break): `None` if it holds none.
+    fn parse(&mut self, line: &str) -> Option<std::result::Result<&csv::StringRecord, String>> {
+        use csv_core::ReadRecordResult as R;
+        self.parser.reset();
+        let (mut input, mut nout, mut nend) = (line.as_bytes(), 0, 0);
+        loop {
+            let (result, nin, o, e) = self.parser.read_record(input, &mut self.out[nout..], &mut self.ends[nend..]);
+            input = &input[nin..];
+            (nout, nend) = (nout + o, nend + e);
+            match result {
+                // the line's end is the input's: the parser then ends the record
+                R::InputEmpty => input = &[],
+                R::OutputFull => self.out.resize(self.out.len() * 2, 0),
+                R::OutputEndsFull => self.ends.resize(self.ends.len() * 2, 0),
+                R::Record => break,
+                R::End => return None,
+            }
+        }
+        self.record.clear();
+        let mut start = 0;
+        for &end in &self.ends[..nend] {
+            // csv_core's field ends are offsets into the record's output
+            match std::str::from_utf8(&self.out[start..end]) {
+                Ok(field) => self.record.push_field(field.trim()),
+                Err(e) => return Some(Err(format!("invalid UTF-8 in a field: {e}"))),
+            }
+            start = end;
+        }
+        Some(Ok(&self.record))
+    }
 }
 
 #[derive(Debug)]
@@ -214,7 +268,14 @@ impl PoseLineParser {
     /// A parser with the batch readers' options (head axes, OpenFace's camera pose, confidence
     /// threshold, face and line of sight).
     pub fn new(options: PoseOptions) -> Self {
-        PoseLineParser { face: options.face_id, options, format: None, line: 0, report: Report::default() }
+        PoseLineParser {
+            face: options.face_id,
+            options,
+            record: LineRecord::new(),
+            format: None,
+            line: 0,
+            report: Report::default(),
+        }
     }
 
     /// The next line (without its line break): `Ok(Some(pose))` for a frame, `Ok(None)` for the
@@ -230,20 +291,11 @@ impl PoseLineParser {
         if text.is_empty() {
             return Ok(None);
         }
-        let record = || {
-            csv::ReaderBuilder::new()
-                .has_headers(false)
-                .flexible(true)
-                .trim(csv::Trim::All)
-                .from_reader(text.as_bytes())
-                .records()
-                .next()
-        };
         let format = match &self.format {
             Some(f) => f,
             None if text.starts_with('{') => self.format.insert(LineFormat::Jsonl),
             None => {
-                let header = record().and_then(|r| r.ok()).unwrap_or_default();
+                let header = self.record.parse(text).and_then(|r| r.ok()).cloned().unwrap_or_default();
                 if header.iter().any(|h| h == "pose_Tx") {
                     let columns = crate::poses::openface::Columns::of(&header, self.options.axis)
                         .map_err(|m| format!("line 1, an OpenFace header: {m}"))?;
@@ -264,15 +316,15 @@ impl PoseLineParser {
                 HeadAxes::Optical,
             ),
             LineFormat::Csv { idx } => {
-                let frame = match record() {
-                    Some(Ok(r)) => csv_frame(&r, idx, None).map(|(_, f)| f),
+                let frame = match self.record.parse(text) {
+                    Some(Ok(r)) => csv_frame(r, idx, None).map(|(_, f)| f),
                     Some(Err(e)) => Err(e.to_string()),
                     None => return Ok(None),
                 };
                 (frame, HeadAxes::Optical)
             }
             LineFormat::OpenFace(columns) => {
-                let r = match record() {
+                let r = match self.record.parse(text) {
                     Some(Ok(r)) => r,
                     Some(Err(e)) => {
                         self.report.skip("unreadable CSV rows", || format!("line {line_no}: {e}"));
@@ -280,13 +332,13 @@ impl PoseLineParser {
                     }
                     None => return Ok(None),
                 };
-                if let Ok(Some(face)) = columns.face_of(&r)
+                if let Ok(Some(face)) = columns.face_of(r)
                     && *self.face.get_or_insert(face) != face
                 {
                     self.report.note("rows of other faces (attn live follows one: --face-id)");
                     return Ok(None);
                 }
-                let Some(frame) = columns.row(&r, line_no, &self.options, &mut self.report) else { return Ok(None) };
+                let Some(frame) = columns.row(r, line_no, &self.options, &mut self.report) else { return Ok(None) };
                 (Ok(frame), HeadAxes::OpenFace)
             }
         };
@@ -377,4 +429,39 @@ pub fn write_pose_jsonl(path: &Path, poses: &[HeadPose], axes: HeadAxes) -> Resu
         writeln!(out, "{v}").map_err(|e| Error::write(path, e))?;
     }
     out.flush().map_err(|e| Error::write(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LineRecord;
+
+    #[test]
+    fn a_line_parses_as_the_csv_reader_parses_a_row() {
+        let mut line = LineRecord::new();
+        let lines = [
+            "timestamp_ns,x,y,z,qx,qy,qz,qw",
+            " 1700000000000000000 , 0.1,0.2 ,0.3,0,0,0,1",
+            "1,,,,,,,",
+            "2,\"1,5\",\"a \"\"quoted\"\" cell\", 3",
+            "3",
+            // a long line: the parser's buffers grow
+            &(0..400).map(|i| format!("{i}.125")).collect::<Vec<_>>().join(","),
+        ];
+        for text in lines {
+            let expected = csv::ReaderBuilder::new()
+                .has_headers(false)
+                .flexible(true)
+                .trim(csv::Trim::All)
+                .from_reader(text.as_bytes())
+                .records()
+                .next()
+                .unwrap()
+                .unwrap();
+            // twice: the parser is reused
+            for _ in 0..2 {
+                assert_eq!(line.parse(text).unwrap().unwrap(), &expected, "{text}");
+            }
+        }
+        assert!(line.parse("").is_none());
+    }
 }

@@ -17,15 +17,22 @@
 use std::sync::Arc;
 use std::sync::mpsc;
 
-use attn_core::{AttentionMap, FovParams, HeadPose, NamedTarget, PointCloud};
+use attn_core::{AttentionMap, FovParams, GaussianMixture, HeadPose, NamedTarget, PointCloud};
 use foxglove::messages::{FrameTransform, PointCloud as FoxglovePointCloud, PoseInFrame, SceneUpdate};
 use foxglove::{Channel, ChannelBuilder, Context, RawChannel, Schema};
 
 use crate::error::{Error, Result};
 use crate::write::track::TrackRow;
 use crate::write::viz::{
-    HeadMessages, fov_lines, head_messages, map_cloud, named_targets_update, posterior_message, posterior_schema,
+    HeadMessages, components_update, fov_lines, head_messages, map_cloud, named_targets_update, posterior_message,
+    posterior_schema,
 };
+
+/// What `/attn/targets` shows.
+enum Shown {
+    Model(GaussianMixture),
+    Targets(Vec<NamedTarget>),
+}
 
 /// `viz.mcap`'s channels on a context of their own, for a live run over named targets.
 pub struct LiveViz {
@@ -54,12 +61,19 @@ impl std::fmt::Debug for LiveViz {
 }
 
 impl LiveViz {
-    /// The channels for a run over `targets` (output `names`: the targets, then `none`) in
-    /// `cloud`, the field of view drawn as `fov`.
+    /// The channels for a run over `targets`, or the components of `model` when given (output
+    /// `names`, `none` last), in `cloud`, the field of view drawn as `fov`. `/attn/targets`
+    /// shows the model's components as viz.mcap does, or else the targets' boxes and spheres.
     ///
     /// # Errors
     /// [`Error::Write`] if the posterior's JSON channel cannot be made.
-    pub fn new(names: &[String], targets: &[NamedTarget], fov: &FovParams, cloud: &PointCloud) -> Result<Self> {
+    pub fn new(
+        names: &[String],
+        targets: &[NamedTarget],
+        model: Option<&GaussianMixture>,
+        fov: &FovParams,
+        cloud: &PointCloud,
+    ) -> Result<Self> {
         let context = Context::new();
         let posterior = ChannelBuilder::new("/attn/posterior")
             .context(&context)
@@ -76,7 +90,11 @@ impl LiveViz {
         let (to_sender, inbox) = mpsc::sync_channel::<(Vec<f32>, u64)>(1);
         let (outbox, from_sender) = mpsc::channel();
         let sender = {
-            let (map, targets_channel, named) = (map.clone(), targets_channel.clone(), targets.to_vec());
+            let (map, targets_channel) = (map.clone(), targets_channel.clone());
+            let shown = match model {
+                Some(m) => Shown::Model(m.clone()),
+                None => Shown::Targets(targets.to_vec()),
+            };
             let values = vec![0.0; points.len()];
             std::thread::Builder::new()
                 .name("attn-live-map".into())
@@ -84,7 +102,11 @@ impl LiveViz {
                     for (values, t) in inbox {
                         let max = values.iter().copied().fold(0.0f32, f32::max);
                         map.log_with_time(&map_cloud(&points, &values, max, t), t);
-                        targets_channel.log_with_time(&named_targets_update(&named, t), t);
+                        let update = match &shown {
+                            Shown::Model(m) => components_update(m, t),
+                            Shown::Targets(named) => named_targets_update(named, t),
+                        };
+                        targets_channel.log_with_time(&update, t);
                         if outbox.send(values).is_err() {
                             break;
                         }

@@ -199,7 +199,7 @@ fn label(center: [f64; 3], height: f64, text: &str) -> TextPrimitive {
 }
 
 /// `/attn/targets` for a fitted model: one ellipsoid (2σ) per component, with its name.
-fn components_update(model: &GaussianMixture, t: u64) -> SceneUpdate {
+pub(crate) fn components_update(model: &GaussianMixture, t: u64) -> SceneUpdate {
     let entities = model
         .components
         .iter()
