@@ -40,6 +40,7 @@ fn _attn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::PyGaussianMixture>()?;
     m.add_class::<tracker::PyTracker>()?;
     m.add_class::<live::PyLive>()?;
+    m.add_class::<live::LiveStream>()?;
     m.add_class::<io::PyRunResult>()?;
     m.add_class::<meeting::PyMeetingResult>()?;
     m.add_class::<screen::PyScreenResult>()?;

@@ -1,27 +1,31 @@
 //! `Live`: attention tracked while it happens, a pose at a time ([`attn_core::LiveTracker`],
 //! what `attn live` runs).
 
+use std::collections::VecDeque;
 use std::path::PathBuf;
 
 use attn_core::{FrameStatus, LiveFrame, LiveTracker};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyIterator, PyList};
 
 use crate::errors::{core_err, io_err};
 use crate::geometry::one_pose;
 
 /// Tracks named targets as poses arrive, with the answers of ``attn.run(..., no_gmm=True,
-/// refit_every=0)`` on the same poses (what ``attn live`` runs).
+/// refit_every=0)`` on the same poses (what ``attn live`` runs); with ``model=`` (a model.json),
+/// the model's components, with the answers of ``attn.run(..., model=..., refit_every=0)``.
 ///
-/// ``Live(scene, targets, *, head_axes="optical", points_per_m2=2500.0, **options)`` takes the
-/// options of ``attn.run`` (``attn.default_options()``). ``push`` gives the frames a pose
+/// ``Live(scene, targets=None, *, model=None, head_axes="optical", points_per_m2=2500.0,
+/// **options)`` takes the options of ``attn.run`` (``attn.default_options()``); it needs
+/// ``targets``, ``model`` or both. ``push`` gives the frames a pose
 /// completes, oldest first: none while the eye lead and the head-turn rule wait for the poses
 /// they look ahead to (``lag_s``, 0.7 s with the defaults), and the whole training window at
 /// once when it closes (``train_seconds``, with the head–eye calibration); ``finish`` gives the
 /// frames still waiting at the end. Each frame is a dict: ``timestamp_ns``, ``target`` (a name,
 /// ``"none"``, or ``None`` for a frame without a pose or with nothing in view),
-/// ``confidence``, ``state`` and ``posterior`` (name → probability). The work runs with the GIL
-/// released.
+/// ``confidence``, ``state`` and ``posterior`` (name → probability). ``stream(poses)`` does
+/// both over any iterable of ``(position, quaternion_xyzw, timestamp_ns)``, yielding each frame
+/// as it is answered. The work runs with the GIL released.
 #[pyclass(module = "attn._attn", name = "Live")]
 #[derive(Debug)]
 pub struct PyLive {
@@ -75,27 +79,39 @@ impl PyLive {
 #[pymethods]
 impl PyLive {
     #[new]
-    #[pyo3(signature = (scene, targets, *, head_axes = "optical", points_per_m2 = 2500.0, **options))]
+    #[pyo3(signature = (scene, targets = None, *, model = None, head_axes = "optical", points_per_m2 = 2500.0, **options))]
     fn new(
         py: Python<'_>,
         scene: PathBuf,
-        targets: PathBuf,
+        targets: Option<PathBuf>,
+        model: Option<PathBuf>,
         head_axes: &str,
         points_per_m2: f64,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let axes = crate::geometry::head_axes(head_axes)?;
         let options = crate::io::run_options(options)?;
-        let targets = attn_io::targets::read_targets(&targets).map_err(io_err)?.targets;
+        if targets.is_none() && model.is_none() {
+            return Err(pyo3::exceptions::PyValueError::new_err("Live needs targets, a model, or both"));
+        }
+        let targets = match &targets {
+            Some(path) => attn_io::targets::read_targets(path).map_err(io_err)?.targets,
+            None => Vec::new(),
+        };
+        let model = model.as_deref().map(attn_io::pipeline::read_model).transpose().map_err(io_err)?;
         let (_, index) = py.detach(|| attn_io::pipeline::read_scene(&scene, points_per_m2, &mut ())).map_err(io_err)?;
         let options = attn_core::RunOptions { refit_every: 0.0, ..options };
         let pipeline = options.build(index.bounds()).map_err(core_err)?;
         let fov = pipeline.fov.check().map_err(core_err)?;
-        let inner = LiveTracker::named(index, fov, &targets, &pipeline.protocol).map_err(core_err)?;
+        let inner = match &model {
+            Some(model) => LiveTracker::with_model(index, fov, model, &targets, &pipeline.protocol),
+            None => LiveTracker::named(index, fov, &targets, &pipeline.protocol),
+        }
+        .map_err(core_err)?;
         Ok(PyLive { names: inner.names().to_vec(), inner, axes })
     }
 
-    /// The output names: the targets, then ``none``.
+    /// The output names: the targets, a model's other component names, then ``none``.
     #[getter]
     fn names(&self) -> Vec<String> {
         self.names.clone()
@@ -140,7 +156,53 @@ impl PyLive {
         self.to_python(py, &answers)
     }
 
+    /// The frames of ``poses`` (any iterable of ``(position, quaternion_xyzw, timestamp_ns)``),
+    /// each yielded as soon as it is answered, then those still waiting at the end: ``push`` on
+    /// each pose, then ``finish``.
+    fn stream(slf: Bound<'_, Self>, poses: &Bound<'_, PyAny>) -> PyResult<LiveStream> {
+        Ok(LiveStream { live: slf.unbind(), poses: poses.try_iter()?.unbind(), pending: VecDeque::new(), done: false })
+    }
+
     fn __repr__(&self) -> String {
-        format!("Live({} targets, lag {:.2} s)", self.names.len() - 1, self.lag_s())
+        format!("Live({} names, lag {:.2} s)", self.names.len(), self.lag_s())
+    }
+}
+
+/// The frames of ``Live.stream(poses)``, as they are answered.
+#[pyclass(module = "attn._attn", name = "LiveStream")]
+#[derive(Debug)]
+pub struct LiveStream {
+    live: Py<PyLive>,
+    poses: Py<PyIterator>,
+    /// Answered frames not yet yielded (a pose may complete several).
+    pending: VecDeque<Py<PyAny>>,
+    /// The poses are exhausted and `finish` has run.
+    done: bool,
+}
+
+#[pymethods]
+impl LiveStream {
+    fn __iter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
+        slf
+    }
+
+    fn __next__(&mut self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
+        while self.pending.is_empty() && !self.done {
+            // the next pose first: the iterable's own code may use the Live
+            let item = self.poses.bind(py).clone().next();
+            let mut live = self.live.bind(py).borrow_mut();
+            let frames = match item {
+                Some(item) => {
+                    let (position, quaternion_xyzw, timestamp_ns): ([f64; 3], [f64; 4], i64) = item?.extract()?;
+                    live.push(py, position, quaternion_xyzw, timestamp_ns)?
+                }
+                None => {
+                    self.done = true;
+                    live.finish(py)?
+                }
+            };
+            self.pending.extend(frames.iter().map(Bound::unbind));
+        }
+        Ok(self.pending.pop_front())
     }
 }

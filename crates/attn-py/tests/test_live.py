@@ -65,3 +65,43 @@ def test_live_without_lag_or_window_answers_each_pose_at_once(table: Path):
         live.push([0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0], 5)
     with pytest.raises(TypeError, match="unexpected keyword"):
         attn.Live(table / "scene.ply", table / "targets.json", no_such_option=1)
+
+
+def test_stream_yields_the_frames_of_push_and_finish(table: Path):
+    live = attn.Live(table / "scene.ply", table / "targets.json")
+    expected = []
+    for position, orientation, t in rows(table / "poses.csv"):
+        expected += live.push(position, orientation, t)
+    expected += live.finish()
+    # from a generator, lazily: the first frames come before the poses run out
+    read = 0
+
+    def poses():
+        nonlocal read
+        for pose in rows(table / "poses.csv"):
+            read += 1
+            yield pose
+
+    stream = attn.Live(table / "scene.ply", table / "targets.json").stream(poses())
+    first = next(stream)
+    total = sum(1 for _ in rows(table / "poses.csv"))
+    assert read < total
+    assert [first, *stream] == expected
+    with pytest.raises(TypeError):
+        next(attn.Live(table / "scene.ply", table / "targets.json").stream([("not", "a", "pose")]))
+
+
+def test_live_tracks_a_model_as_the_batch_run(table: Path, tmp_path: Path):
+    run = attn.run(table / "poses.csv", table / "scene.ply", targets=table / "targets.json", out=tmp_path / "run")
+    model = tmp_path / "run" / "model.json"
+    batch = attn.run(table / "poses.csv", table / "scene.ply", targets=table / "targets.json", model=model,
+                     refit_every=0).track
+    live = attn.Live(table / "scene.ply", table / "targets.json", model=model)
+    frames = list(live.stream(rows(table / "poses.csv")))
+    assert live.names == [*(n[2:] for n in batch if n.startswith("p_"))]
+    assert [f["timestamp_ns"] for f in frames] == list(batch["timestamp_ns"])
+    assert [f["target"] or "" for f in frames] == list(batch["target"])
+    assert [f["confidence"] for f in frames] == list(batch["confidence"])
+    assert run.model is not None
+    with pytest.raises(ValueError, match="targets, a model, or both"):
+        attn.Live(table / "scene.ply")

@@ -1,7 +1,7 @@
 """Type stubs of attn's compiled core (checked by mypy.stubtest)."""
 
 import os
-from typing import Any, Literal, Optional, Sequence, Union
+from typing import Any, Iterable, Literal, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -25,6 +25,7 @@ __all__ = [
     "GaussianMixture",
     "Tracker",
     "Live",
+    "LiveStream",
     "RunResult",
     "MeetingResult",
     "ScreenResult",
@@ -277,8 +278,9 @@ class Live:
     def __new__(
         cls,
         scene: _Path,
-        targets: _Path,
+        targets: Optional[_Path] = None,
         *,
+        model: Optional[_Path] = None,
         head_axes: Literal["rep103", "optical", "openface"] = "optical",
         points_per_m2: float = 2500.0,
         **options: Any,
@@ -291,6 +293,14 @@ class Live:
         self, position: Sequence[float], quaternion_xyzw: Sequence[float], timestamp_ns: int
     ) -> list[dict[str, Any]]: ...
     def finish(self) -> list[dict[str, Any]]: ...
+    def stream(
+        self, poses: Iterable[tuple[Sequence[float], Sequence[float], int]]
+    ) -> LiveStream: ...
+
+@final
+class LiveStream:
+    def __iter__(self) -> LiveStream: ...
+    def __next__(self) -> dict[str, Any]: ...
 
 @final
 class RunResult:
