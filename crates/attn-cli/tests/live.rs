@@ -49,10 +49,16 @@ fn rows(jsonl: &str) -> Vec<Row> {
 fn live(dir: &Path, input: &[u8], extra: &[&str]) -> (String, String, Option<i32>) {
     let scene = dir.join("scene.ply");
     let targets = dir.join("targets.json");
-    let mut args = vec!["live", "--poses", "-", "--scene", s(&scene), "--targets", s(&targets)];
+    let mut args = vec!["--scene", s(&scene), "--targets", s(&targets)];
     args.extend_from_slice(extra);
+    attn_live(&args, input)
+}
+
+/// `attn live --poses - ARGS` on `input`; its stdout and stderr.
+fn attn_live(args: &[&str], input: &[u8]) -> (String, String, Option<i32>) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_attn"))
-        .args(&args)
+        .args(["live", "--poses", "-"])
+        .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -499,21 +505,17 @@ fn live_with_a_model_answers_as_attn_track_model_does() {
         s(&track),
     ]);
     let batch = rows(&std::fs::read_to_string(track.join("track.jsonl")).unwrap());
-    let mut args = vec!["live", "--poses", "-", "--scene", s(&scene), "--model", s(&model), "--targets", s(&targets)];
-    let out = Command::new(env!("CARGO_BIN_EXE_attn"))
-        .args(&args)
-        .stdin(std::fs::File::open(&table).unwrap())
-        .output()
-        .unwrap();
-    let stderr = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let input = std::fs::read(&table).unwrap();
+    let mut args = vec!["--scene", s(&scene), "--model", s(&model), "--targets", s(&targets)];
+    let (stdout, stderr, code) = attn_live(&args, &input);
+    assert_eq!(code, Some(0), "{stderr}");
     assert!(stderr.contains("a model of"), "{stderr}");
-    let streamed = rows(&text(&out.stdout));
+    let streamed = rows(&stdout);
     assert_eq!(streamed.len(), batch.len(), "{stderr}");
     assert_eq!(streamed, batch);
     assert!(batch.iter().filter(|r| r.1.as_deref().is_some_and(|t| t != "none")).count() > batch.len() / 2);
     // the model alone (its component names; no calibration without targets)
-    args.truncate(7);
+    args.truncate(4);
     let track_alone = dir.join("track_alone");
     ok(&[
         "track",
@@ -529,14 +531,7 @@ fn live_with_a_model_answers_as_attn_track_model_does() {
         s(&track_alone),
     ]);
     let batch = rows(&std::fs::read_to_string(track_alone.join("track.jsonl")).unwrap());
-    let (stdout, stderr, code) = {
-        let o = Command::new(env!("CARGO_BIN_EXE_attn"))
-            .args(&args)
-            .stdin(std::fs::File::open(&table).unwrap())
-            .output()
-            .unwrap();
-        (text(&o.stdout), text(&o.stderr), o.status.code())
-    };
+    let (stdout, stderr, code) = attn_live(&args, &input);
     assert_eq!(code, Some(0), "{stderr}");
     assert_eq!(rows(&stdout), batch);
 }

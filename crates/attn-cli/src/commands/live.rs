@@ -36,6 +36,11 @@ struct Serve {
     viz: attn_io::write::LiveViz,
     map: attn_core::AttentionMap,
     server: foxglove::WebSocketServerHandle,
+    /// Where it serves: `ws://host:port`, the port the one bound.
+    url: String,
+    /// Poses not yet added to the map: it grows a batch at a time (one pass over the leaves for
+    /// many frames), when a batch is full or the map is to be sent.
+    pending: Vec<HeadPose>,
     /// How often the map is sent, wall-clock (it is the largest message: 20 bytes a point).
     map_period: Duration,
     map_sent: Option<Instant>,
@@ -67,24 +72,45 @@ impl Serve {
             .message_backlog_size(SERVE_BACKLOG)
             .start_blocking()
             .with_context(|| format!("--serve {addr}: cannot start the Foxglove WebSocket server"))?;
-        Ok(Serve { viz, map, server, map_period, map_sent: None })
+        let url = format!("ws://{host}:{}", server.port());
+        Ok(Serve {
+            viz,
+            map,
+            server,
+            url,
+            pending: Vec::with_capacity(attn_core::attention::BATCH_FRAMES),
+            map_period,
+            map_sent: None,
+        })
     }
 
     /// A pose that the tracker took: the head now, the map grown by it, and sent once a period.
     fn pose(&mut self, pose: &HeadPose) -> Result<()> {
         self.viz.pose(pose);
-        self.map.update(pose)?;
-        if self.map_sent.is_none_or(|t| t.elapsed() >= self.map_period)
-            && self.viz.map(&self.map, pose.timestamp_ns, false)?
-        {
+        self.pending.push(*pose);
+        let due = self.map_sent.is_none_or(|t| t.elapsed() >= self.map_period);
+        if due || self.pending.len() == attn_core::attention::BATCH_FRAMES {
+            self.grow_map()?;
+        }
+        if due {
+            // tried once a period: skipped when nothing listens or the last is still being sent
+            self.viz.map(&self.map, pose.timestamp_ns, false)?;
             self.map_sent = Some(Instant::now());
         }
+        Ok(())
+    }
+
+    /// Adds the pending poses to the map.
+    fn grow_map(&mut self) -> Result<()> {
+        self.map.update_many(&self.pending)?;
+        self.pending.clear();
         Ok(())
     }
 
     /// The end of the stream: the final map, a moment for the viewers to receive it, and the
     /// server stopped.
     fn finish(mut self, ctx: &Ctx) -> Result<()> {
+        self.grow_map()?;
         if let Some(t) = self.map.last_timestamp_ns() {
             self.viz.map(&self.map, t, true)?;
         }
@@ -357,8 +383,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         };
         Source::Lines { lines, parser: Box::new(PoseLineParser::new(pose_options)) }
     };
-    let calibrating =
-        options.calibrate_head_eye && options.evidence == attn_core::Evidence::Sight && !targets.is_empty();
+    let calibrating = live.calibrates();
     let window = if calibrating {
         format!("; the first {} s answered together when the head–eye calibration's window closes", args.train_seconds)
     } else {
@@ -402,9 +427,8 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             &cloud,
         )?;
         ctx.note(format!(
-            "live: serving Foxglove at ws://{}:{} (in Foxglove: Open connection → Foxglove WebSocket)",
-            addr.rsplit_once(':').map_or(addr.as_str(), |(host, _)| host),
-            serve.server.port(),
+            "live: serving Foxglove at {} (in Foxglove: Open connection → Foxglove WebSocket)",
+            serve.url
         ));
         out.serve = Some(serve);
     }

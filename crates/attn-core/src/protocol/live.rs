@@ -233,6 +233,13 @@ impl LiveTracker {
         if self.settler.passes_through() { 0 } else { self.settler.horizon_ns }
     }
 
+    /// Whether the head–eye model is calibrated on the training window (sight evidence with
+    /// the calibration, and targets to calibrate on): the window's frames are then answered
+    /// together when it closes.
+    pub fn calibrates(&self) -> bool {
+        self.calibrate
+    }
+
     /// The head–eye model in use: `None` while the training window is still open (and always
     /// without the calibration).
     pub fn head_eye(&self) -> Option<&HeadEyeModel> {

@@ -34,7 +34,7 @@ enum Shown {
     Targets(Vec<NamedTarget>),
 }
 
-/// `viz.mcap`'s channels on a context of their own, for a live run over named targets.
+/// `viz.mcap`'s channels on a context of their own, for a live run (named targets or a model).
 pub struct LiveViz {
     context: Arc<Context>,
     map: Arc<Channel<FoxglovePointCloud>>,
@@ -137,11 +137,6 @@ impl LiveViz {
         &self.context
     }
 
-    /// Whether anything listens to the map (a map is worth building only then).
-    pub fn wants_map(&self) -> bool {
-        self.map.has_sinks()
-    }
-
     /// A pose as it arrives: the head, its transform and the field of view.
     pub fn pose(&self, p: &HeadPose) {
         if !(self.head.has_sinks() || self.transforms.has_sinks() || self.fov.has_sinks()) {
@@ -189,17 +184,13 @@ impl LiveViz {
         Ok(to_sender.send((values, t)).is_ok())
     }
 
-    /// Waits for the map being sent, then stops the map's thread.
-    pub fn finish(mut self) {
-        self.to_sender.take();
-        if let Some(thread) = self.sender.take() {
-            let _ = thread.join();
-        }
-    }
+    /// Waits for the map being sent, then stops the map's thread (as dropping it does).
+    pub fn finish(self) {}
 }
 
 impl Drop for LiveViz {
     fn drop(&mut self) {
+        // the map's thread ends when its inbox closes
         self.to_sender.take();
         if let Some(thread) = self.sender.take() {
             let _ = thread.join();
