@@ -5,7 +5,8 @@
 # reading the line that completes a frame to writing its answer, past the training window) and
 # the peak resident memory of each run. Then `--serve` (the Foxglove server): 90 s of the same
 # scene replayed at its recorded 30 Hz, without a viewer and with one connected (the
-# foxglove_watch example, on the same two cores). Needs /usr/bin/time. Takes about six minutes.
+# foxglove_watch example, on the same two cores). Last, `--out` over the same 90 s at 30 Hz.
+# Needs /usr/bin/time. Takes about eight minutes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p attn-cli --bin attn --example foxglove_watch
@@ -35,3 +36,11 @@ for viewer in no yes; do
     grep -E "frames read|peak RSS" "$dir/serve_$viewer.log"
     if [ "$viewer" = yes ]; then cat "$dir/watch.txt"; fi
 done
+
+# --out at 30 Hz (the files of attn run as the frames come): the same 90 s replayed
+/usr/bin/time -f "peak RSS %M kB, %e s" "$attn" live --replay --poses "$dir/serve/poses.csv" \
+    --scene "$dir/serve/scene.ply" --targets "$dir/serve/targets.json" --out "$dir/out" \
+    > /dev/null 2> "$dir/out.log"
+echo "== --out, 90 s at 30 Hz"
+grep -E "frames read|peak RSS|wrote" "$dir/out.log"
+du -b "$dir/out/viz.mcap" "$dir/out/track.csv"

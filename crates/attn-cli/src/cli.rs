@@ -609,11 +609,19 @@ pub struct LiveArgs {
     /// the answers of `attn track --model FILE` (`attn run --model FILE --refit-every 0`).
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
-    /// Also write track.csv here (the columns of `attn track`'s), a row at a time as
-    /// track.csv.partial, renamed to track.csv (with manifest.json) when the stream ends or
-    /// Ctrl-C stops it.
+    /// Also write the files of `attn run` here: track.csv, visits.csv, summary.json,
+    /// attention_map.ply, viz.mcap (the map at 1, 2, 4, 8 … s and at the end), model.json
+    /// with --model, the pictures, and manifest.json. track.csv and viz.mcap are written as the
+    /// frames come (as .partial files); at the end of the stream, or on Ctrl-C, the set is
+    /// made whole and renamed into place.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// With --out: do not write viz.mcap.
+    #[arg(long, requires = "out")]
+    pub no_viz: bool,
+    /// With --out: do not draw the pictures (`attn render DIR` draws them later).
+    #[arg(long, requires = "out")]
+    pub no_pictures: bool,
     /// Serve the run to Foxglove at ADDR (`host:port`; port 0 picks a free one): the channels
     /// of viz.mcap (the map as it grows, the targets, the head, its field of view, the
     /// posterior) as the frames are answered. In Foxglove: Open connection → Foxglove

@@ -195,10 +195,16 @@ fn ctrl_c_answers_the_frames_waiting_and_leaves_whole_lines() {
     let stdout = text(&out.stdout);
     assert!(stdout.ends_with('\n'));
     assert_eq!(rows(&stdout).len(), 300, "{stderr}");
-    // and track.csv is whole: renamed from its .partial, a header and 300 rows
+    // and the outputs are whole: renamed from their .partial files, track.csv a header and 300
+    // rows, the set listed by a manifest that checks out
     let track = std::fs::read_to_string(dir.join("out/track.csv")).unwrap();
     assert_eq!(track.lines().count(), 301);
     assert!(!dir.join("out/track.csv.partial").exists());
+    assert!(!dir.join("out/viz.mcap.partial").exists());
+    let manifest = attn_io::manifest::verify(&dir.join("out")).unwrap();
+    for f in ["track.csv", "visits.csv", "summary.json", "attention_map.ply", "viz.mcap", "map_top.png"] {
+        assert!(manifest.files.iter().any(|m| m.file == f), "{f}");
+    }
 }
 
 #[test]
@@ -245,20 +251,96 @@ fn replay_paces_a_recorded_log_and_answers_as_attn_track() {
 }
 
 #[test]
-fn out_writes_the_track_csv_of_attn_track_a_row_at_a_time() {
+fn out_writes_the_files_of_attn_run_as_the_frames_come() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     session(dir, 1.0);
     let (table, scene, targets) = (dir.join("poses.csv"), dir.join("scene.ply"), dir.join("targets.json"));
     let (batch, streamed) = (dir.join("batch"), dir.join("live"));
-    ok(&["track", "--poses", s(&table), "--scene", s(&scene), "--targets", s(&targets), "--out", s(&batch)]);
+    // attn run tracking the named targets (no GMM) with the head–eye model fitted once, as
+    // attn live does, with its viz.mcap and pictures
+    ok(&[
+        "run",
+        "--no-gmm",
+        "--refit-every",
+        "0",
+        "--poses",
+        s(&table),
+        "--scene",
+        s(&scene),
+        "--targets",
+        s(&targets),
+        "--out",
+        s(&batch),
+    ]);
     let input = std::fs::read(&table).unwrap();
-    let (_, stderr, code) = live(dir, &input, &["--out", s(&streamed)]);
+    let (stdout, stderr, code) = live(dir, &input, &["--out", s(&streamed)]);
     assert_eq!(code, Some(0), "{stderr}");
-    let read = |d: &Path| std::fs::read_to_string(d.join("track.csv")).unwrap();
-    assert_eq!(read(&streamed), read(&batch), "the same bytes");
-    assert!(!streamed.join("track.csv.partial").exists());
-    assert!(streamed.join("manifest.json").exists());
+    let frames = rows(&stdout).len();
+    // the set is whole: every file of the batch run's, listed by a manifest that checks out,
+    // nothing partial left
+    let manifest = attn_io::manifest::verify(&streamed).unwrap();
+    let listed = |m: &attn_io::manifest::Manifest| {
+        let mut f: Vec<String> = m.files.iter().map(|f| f.file.clone()).collect();
+        f.sort();
+        f
+    };
+    assert_eq!(listed(&manifest), listed(&attn_io::manifest::verify(&batch).unwrap()));
+    let left: Vec<String> = std::fs::read_dir(&streamed)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".partial") || n.starts_with(".attn"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    // the tables are the batch run's, byte for byte
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    assert_eq!(read(&streamed, "track.csv"), read(&batch, "track.csv"));
+    assert_eq!(read(&streamed, "visits.csv"), read(&batch, "visits.csv"));
+    // summary.json: the same frames, dwell, visits and transitions
+    let json = |d: &Path| serde_json::from_str::<serde_json::Value>(&read(d, "summary.json")).unwrap();
+    let (live_summary, batch_summary) = (json(&streamed), json(&batch));
+    for key in ["frames", "targets", "none_s", "unknown_s", "duration_s", "transitions", "view"] {
+        assert_eq!(live_summary[key], batch_summary[key], "summary.json's {key}");
+    }
+    assert_eq!(live_summary["config"]["protocol"]["start"], "named_targets");
+    assert_eq!(live_summary["poses"]["source"], "pose CSV lines");
+    // the map: the batch run's, to float rounding (the same frames, added in other batches)
+    let map = |d: &Path| attn_io::cloud::read_cloud(&d.join("attention_map.ply")).unwrap().attention.unwrap();
+    let (a, b) = (map(&streamed), map(&batch));
+    assert_eq!(a.len(), b.len());
+    let max = b.iter().copied().fold(0.0f32, f32::max);
+    assert!(max > 0.0);
+    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+    assert!(worst <= 1e-4 * max, "the maps differ by {worst} (max {max})");
+    // viz.mcap: the channels of the batch run's, the posterior a message a frame, the map at
+    // 1, 2, 4, 8, 16 and 32 s into the minute and at its end
+    let (inspection, _) = attn_io::inspect::inspect(&streamed.join("viz.mcap")).unwrap();
+    let attn_io::inspect::Inspection::Mcap { topics, .. } = inspection else { panic!("not an MCAP") };
+    let count = |topic: &str| topics.iter().find(|t| t.topic == topic).map_or(0, |t| t.messages);
+    assert_eq!(count("/attn/posterior"), frames as u64);
+    assert_eq!(count("/attn/attention_map"), 7, "{topics:?}");
+    assert!(count("/attn/head") > frames as u64 / 2);
+    let (batch_inspection, _) = attn_io::inspect::inspect(&batch.join("viz.mcap")).unwrap();
+    let attn_io::inspect::Inspection::Mcap { topics: batch_topics, .. } = batch_inspection else { panic!() };
+    let schemas = |t: &[attn_io::inspect::TopicReport]| {
+        let mut v: Vec<(String, String)> = t.iter().map(|t| (t.topic.clone(), t.schema.clone())).collect();
+        v.sort();
+        v
+    };
+    // every channel of the batch run's, and the targets' outlines (which the batch run's viz
+    // shows only for a model's components)
+    let live_schemas = schemas(&topics);
+    for channel in schemas(&batch_topics) {
+        assert!(live_schemas.contains(&channel), "{channel:?} missing from {live_schemas:?}");
+    }
+    assert!(count("/attn/targets") >= 7);
+    // --no-viz --no-pictures: the tables alone
+    let plain = dir.join("plain");
+    let (_, stderr, code) = live(dir, &input, &["--out", s(&plain), "--no-viz", "--no-pictures"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let mut files = listed(&attn_io::manifest::verify(&plain).unwrap());
+    files.sort();
+    assert_eq!(files, ["attention_map.ply", "summary.json", "track.csv", "visits.csv"]);
 }
 
 #[test]

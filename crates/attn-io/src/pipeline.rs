@@ -580,22 +580,87 @@ fn write_outputs_into(dir: &Path, inputs: &Inputs<'_>, r: &ProtocolResult, outpu
 /// The mean head pose as a viewpoint: the mean position and the mean line of sight of the
 /// frames with a pose.
 pub fn mean_view(poses: &[HeadPose]) -> Option<crate::render::Viewpoint> {
-    let (mut position, mut forward, mut n) = ([0.0f64; 3], [0.0f64; 3], 0usize);
-    for iso in poses.iter().filter_map(|p| p.world_from_head.as_ref()) {
+    let mut mean = MeanView::default();
+    poses.iter().for_each(|p| mean.add(p));
+    mean.view()
+}
+
+/// [`mean_view`] of a stream, a pose at a time.
+#[derive(Debug, Clone, Default)]
+pub struct MeanView {
+    position: [f64; 3],
+    forward: [f64; 3],
+    n: usize,
+}
+
+impl MeanView {
+    /// Adds a pose (a frame without one adds nothing).
+    pub fn add(&mut self, pose: &HeadPose) {
+        let Some(iso) = pose.world_from_head.as_ref() else { return };
         let sight = iso.rotation * attn_core::math::Vec3::z();
         for a in 0..3 {
-            position[a] += f64::from(iso.translation.vector[a]);
-            forward[a] += f64::from(sight[a]);
+            self.position[a] += f64::from(iso.translation.vector[a]);
+            self.forward[a] += f64::from(sight[a]);
         }
-        n += 1;
+        self.n += 1;
     }
-    (n > 0).then(|| crate::render::Viewpoint { position: position.map(|v| v / n as f64), forward })
+
+    /// The mean so far; `None` before a frame with a pose.
+    pub fn view(&self) -> Option<crate::render::Viewpoint> {
+        let n = self.n as f64;
+        (self.n > 0).then(|| crate::render::Viewpoint { position: self.position.map(|v| v / n), forward: self.forward })
+    }
 }
 
 /// The contents of `summary.json`.
 pub fn summary(inputs: &Inputs<'_>, r: &ProtocolResult) -> RunSummary {
-    let l = &r.ledger;
     let count = |s: FrameStatus| r.frames.iter().filter(|f| f.status == s).count() as u64;
+    let no_pose = count(FrameStatus::NoPose);
+    summary_of(
+        inputs,
+        &RunFacts {
+            frames: FrameCounts {
+                total: r.frames.len() as u64,
+                with_pose: r.frames.len() as u64 - no_pose,
+                no_pose,
+                empty_view: count(FrameStatus::EmptyView),
+            },
+            model: r.model.as_ref(),
+            ledger: &r.ledger,
+            slices: r.slices.clone(),
+            refits: r.refits.clone(),
+            head_eye: r.head_eye,
+            view: mean_view(&inputs.log.poses),
+            times: r.times,
+        },
+    )
+}
+
+/// What `summary.json` reports of a run beside its inputs: gathered from a batch run's result
+/// ([`summary`]), or frame by frame by a live one (`attn live --out`).
+#[derive(Debug)]
+pub struct RunFacts<'a> {
+    /// The frames, by status.
+    pub frames: FrameCounts,
+    /// The model tracked, if any.
+    pub model: Option<&'a GaussianMixture>,
+    /// The STAM ledger over the frames.
+    pub ledger: &'a attn_core::tracker::LedgerSummary,
+    /// The gradient slices of the whole map.
+    pub slices: Vec<attn_core::attention::Slice>,
+    /// The refits after the first fit.
+    pub refits: Vec<attn_core::protocol::RefitRecord>,
+    /// The head–eye model, if one was fitted.
+    pub head_eye: Option<attn_core::HeadEyeModel>,
+    /// The mean head pose ([`mean_view`]).
+    pub view: Option<crate::render::Viewpoint>,
+    /// The protocol's phases.
+    pub times: attn_core::protocol::PhaseTimes,
+}
+
+/// `summary.json` from a run's inputs and facts.
+pub fn summary_of(inputs: &Inputs<'_>, facts: &RunFacts<'_>) -> RunSummary {
+    let l = facts.ledger;
     RunSummary {
         attn_version: env!("CARGO_PKG_VERSION").to_owned(),
         poses: PosesSummary {
@@ -604,18 +669,13 @@ pub fn summary(inputs: &Inputs<'_>, r: &ProtocolResult) -> RunSummary {
             head_axes: inputs.log.head_axes.to_string(),
             frame_id: inputs.log.frame_id.clone(),
         },
-        frames: FrameCounts {
-            total: r.frames.len() as u64,
-            with_pose: r.frames.len() as u64 - count(FrameStatus::NoPose),
-            no_pose: count(FrameStatus::NoPose),
-            empty_view: count(FrameStatus::EmptyView),
-        },
+        frames: facts.frames.clone(),
         scene: SceneSummary {
             file: inputs.scene_file.to_path_buf(),
             points: inputs.points.len(),
             finite_points: inputs.finite_points,
         },
-        model: r.model.as_ref().map(|m| ModelSummary {
+        model: facts.model.map(|m| ModelSummary {
             k: m.k(),
             converged: m.report.converged,
             iterations: m.report.iterations,
@@ -631,11 +691,11 @@ pub fn summary(inputs: &Inputs<'_>, r: &ProtocolResult) -> RunSummary {
         gaps: l.gaps,
         duration_s: l.duration_s,
         transitions: Transitions { names: l.transition_names.clone(), counts: l.transitions.clone() },
-        slices: r.slices.clone(),
-        refits: r.refits.clone(),
-        head_eye: r.head_eye,
-        view: mean_view(&inputs.log.poses),
-        times: crate::write::Times { read_s: inputs.read_s, protocol: r.times },
+        slices: facts.slices.clone(),
+        refits: facts.refits.clone(),
+        head_eye: facts.head_eye,
+        view: facts.view,
+        times: crate::write::Times { read_s: inputs.read_s, protocol: facts.times },
         config: inputs.config.clone(),
         data_loss: DataLoss::from(inputs.report),
     }

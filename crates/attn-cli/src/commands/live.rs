@@ -16,6 +16,8 @@ use crate::cli::LiveArgs;
 use crate::commands::Outcome;
 use crate::context::Ctx;
 
+mod record;
+
 /// Set while a live stream runs: Ctrl-C then asks the stream to finish (answer the frames still
 /// waiting and stop) instead of exiting at once.
 pub static STREAMING: AtomicBool = AtomicBool::new(false);
@@ -31,16 +33,49 @@ const SERVE_BACKLOG: usize = 8192;
 /// receive the last frames and the final map.
 const SERVE_LINGER: Duration = Duration::from_secs(1);
 
-/// `--serve`: the Foxglove WebSocket server, the channels of viz.mcap, and the map they show.
+/// The attention map of the frames answered (grown by the poses they were tracked from, as the
+/// batch run's), for --serve and --out: it grows a batch of frames at a time (one pass over the
+/// leaves for many frames), when a batch is full or the map is wanted.
+struct GrowingMap {
+    map: attn_core::AttentionMap,
+    pending: Vec<HeadPose>,
+}
+
+impl GrowingMap {
+    fn new(cloud: std::sync::Arc<attn_core::PointCloud>, pipeline: &attn_core::Pipeline) -> Result<Self> {
+        let params =
+            attn_core::MapParams { accumulation: attn_core::Accumulation::Cumulative, ..pipeline.protocol.map };
+        Ok(GrowingMap {
+            map: attn_core::AttentionMap::new(cloud, pipeline.fov.check()?, params)?,
+            pending: Vec::with_capacity(attn_core::attention::BATCH_FRAMES),
+        })
+    }
+
+    /// A frame's pose.
+    fn push(&mut self, pose: HeadPose) -> Result<()> {
+        self.pending.push(pose);
+        if self.pending.len() == attn_core::attention::BATCH_FRAMES {
+            self.grown()?;
+        }
+        Ok(())
+    }
+
+    /// The map with every frame pushed so far.
+    fn grown(&mut self) -> Result<&attn_core::AttentionMap> {
+        if !self.pending.is_empty() {
+            self.map.update_many(&self.pending)?;
+            self.pending.clear();
+        }
+        Ok(&self.map)
+    }
+}
+
+/// `--serve`: the Foxglove WebSocket server and the channels of viz.mcap.
 struct Serve {
     viz: attn_io::write::LiveViz,
-    map: attn_core::AttentionMap,
     server: foxglove::WebSocketServerHandle,
     /// Where it serves: `ws://host:port`, the port the one bound.
     url: String,
-    /// Poses not yet added to the map: it grows a batch at a time (one pass over the leaves for
-    /// many frames), when a batch is full or the map is to be sent.
-    pending: Vec<HeadPose>,
     /// How often the map is sent, wall-clock (it is the largest message: 20 bytes a point).
     map_period: Duration,
     map_sent: Option<Instant>,
@@ -64,7 +99,6 @@ impl Serve {
                 format!("--serve {addr}: give host:port, for example 127.0.0.1:8765 (port 0 picks one)")
             })?;
         let viz = attn_io::write::LiveViz::new(live.names(), targets, model, &pipeline.fov, cloud)?;
-        let map = attn_core::AttentionMap::new(cloud.clone(), pipeline.fov.check()?, pipeline.protocol.map)?;
         let server = foxglove::WebSocketServer::new()
             .name("attn live")
             .bind(host, port)
@@ -73,46 +107,26 @@ impl Serve {
             .start_blocking()
             .with_context(|| format!("--serve {addr}: cannot start the Foxglove WebSocket server"))?;
         let url = format!("ws://{host}:{}", server.port());
-        Ok(Serve {
-            viz,
-            map,
-            server,
-            url,
-            pending: Vec::with_capacity(attn_core::attention::BATCH_FRAMES),
-            map_period,
-            map_sent: None,
-        })
+        Ok(Serve { viz, server, url, map_period, map_sent: None })
     }
 
-    /// A pose that the tracker took: the head now, the map grown by it, and sent once a period.
-    fn pose(&mut self, pose: &HeadPose) -> Result<()> {
+    /// A pose that the tracker took: the head now, and once a period the map of the frames
+    /// answered.
+    fn pose(&mut self, pose: &HeadPose, map: &mut GrowingMap) -> Result<()> {
         self.viz.pose(pose);
-        self.pending.push(*pose);
-        let due = self.map_sent.is_none_or(|t| t.elapsed() >= self.map_period);
-        if due || self.pending.len() == attn_core::attention::BATCH_FRAMES {
-            self.grow_map()?;
-        }
-        if due {
+        if self.map_sent.is_none_or(|t| t.elapsed() >= self.map_period) {
             // tried once a period: skipped when nothing listens or the last is still being sent
-            self.viz.map(&self.map, pose.timestamp_ns, false)?;
+            self.viz.map(map.grown()?, pose.timestamp_ns, false)?;
             self.map_sent = Some(Instant::now());
         }
         Ok(())
     }
 
-    /// Adds the pending poses to the map.
-    fn grow_map(&mut self) -> Result<()> {
-        self.map.update_many(&self.pending)?;
-        self.pending.clear();
-        Ok(())
-    }
-
     /// The end of the stream: the final map, a moment for the viewers to receive it, and the
     /// server stopped.
-    fn finish(mut self, ctx: &Ctx) -> Result<()> {
-        self.grow_map()?;
-        if let Some(t) = self.map.last_timestamp_ns() {
-            self.viz.map(&self.map, t, true)?;
+    fn finish(mut self, map: &attn_core::AttentionMap, ctx: &Ctx) -> Result<()> {
+        if let Some(t) = map.last_timestamp_ns() {
+            self.viz.map(map, t, true)?;
         }
         self.viz.finish();
         if self.server.client_count() > 0 {
@@ -171,8 +185,18 @@ impl Lines {
 
 /// Where the poses come from: lines of a pose table, or a log replayed at its recorded rate.
 enum Source {
-    Lines { lines: Lines, parser: Box<PoseLineParser> },
-    Replay { poses: std::vec::IntoIter<HeadPose>, start: Instant, first_ns: Option<u64>, speed: f64, report: Report },
+    Lines {
+        lines: Lines,
+        parser: Box<PoseLineParser>,
+    },
+    Replay {
+        poses: std::vec::IntoIter<HeadPose>,
+        start: Instant,
+        first_ns: Option<u64>,
+        speed: f64,
+        report: Report,
+        read_as: (String, attn_core::HeadAxes),
+    },
 }
 
 impl Source {
@@ -195,14 +219,26 @@ impl Source {
                 }
                 let Some(pose) = poses.next() else { return Ok(None) };
                 let first = *first_ns.get_or_insert(pose.timestamp_ns);
-                if *speed > 0.0 {
-                    let due = Duration::from_secs_f64(pose.timestamp_ns.saturating_sub(first) as f64 * 1e-9 / *speed);
-                    if let Some(wait) = due.checked_sub(start.elapsed()) {
-                        std::thread::sleep(wait);
-                    }
+                if *speed == 0.0 {
+                    return Ok(Some((pose, Instant::now())));
                 }
-                Ok(Some((pose, Instant::now())))
+                let due = Duration::from_secs_f64(pose.timestamp_ns.saturating_sub(first) as f64 * 1e-9 / *speed);
+                if let Some(wait) = due.checked_sub(start.elapsed()) {
+                    std::thread::sleep(wait);
+                }
+                // when the pose was due, not when it was taken: a frame that waits for the one
+                // before counts the wait in its latency
+                Ok(Some((pose, *start + due)))
             }
+        }
+    }
+
+    /// What the poses were read as (summary.json's `poses.source`) and their head axes; `None`
+    /// for a stream with no line.
+    fn read_as(&self) -> Option<(String, attn_core::HeadAxes)> {
+        match self {
+            Source::Lines { parser, .. } => parser.read_as().map(|(kind, axes)| (kind.to_owned(), axes)),
+            Source::Replay { read_as, .. } => Some(read_as.clone()),
         }
     }
 
@@ -261,13 +297,15 @@ struct Output<W: Write> {
     latencies: Latencies,
     window_ns: u64,
     answered: u64,
-    /// With --out: track.csv, a row at a time.
-    csv: Option<attn_io::write::TrackCsvStream>,
+    /// With --out: the files of `attn run`, as the frames come.
+    record: Option<record::Record>,
     /// With --serve: the Foxglove server.
     serve: Option<Serve>,
+    /// With --serve or --out: the map of the frames answered.
+    map: Option<GrowingMap>,
     /// The reader of the output has gone (a broken pipe): stop.
     closed: bool,
-    error: Option<std::io::Error>,
+    error: Option<anyhow::Error>,
 }
 
 impl<W: Write> Output<W> {
@@ -290,18 +328,26 @@ impl<W: Write> Output<W> {
         let mut line = attn_io::write::track_json(&self.names, &row, first);
         let latency_ms = self.read_at.elapsed().as_secs_f64() * 1e3;
         line["latency_ms"] = serde_json::json!(latency_ms);
-        if let Some(csv) = &mut self.csv
-            && let Err(e) = csv.row(&row)
-        {
-            self.closed = true;
-            self.error = Some(std::io::Error::other(e.to_string()));
-            return;
-        }
         if let Err(e) = writeln!(self.out, "{line}").and_then(|()| self.out.flush()) {
             self.closed = true;
             if e.kind() != std::io::ErrorKind::BrokenPipe {
-                self.error = Some(e);
+                self.error = Some(anyhow::Error::new(e).context("writing the answers"));
             }
+            return;
+        }
+        // the files after the answer: the answer goes out first
+        let filed = (|| -> Result<()> {
+            if let Some(map) = &mut self.map {
+                map.push(f.pose)?;
+                if let Some(record) = &mut self.record {
+                    record.frame(f, &row, map)?;
+                }
+            }
+            Ok(())
+        })();
+        if let Err(e) = filed {
+            self.closed = true;
+            self.error = Some(e.context("writing --out"));
             return;
         }
         self.answered += 1;
@@ -327,11 +373,18 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         None => Vec::new(),
     };
     let model = args.model.as_deref().map(attn_io::pipeline::read_model).transpose()?;
-    let (_, index) = attn_io::pipeline::read_scene(&args.scene, args.points_per_m2, &mut ())?;
+    let reading = Instant::now();
+    let (scene, index) = attn_io::pipeline::read_scene(&args.scene, args.points_per_m2, &mut ())?;
+    let read_s = reading.elapsed().as_secs_f64();
     let mut options = RunOptions { train_seconds: args.train_seconds, refit_every: 0.0, ..RunOptions::default() };
     args.fov.apply(&mut options);
     args.track.apply(&mut options);
-    let pipeline = options.build(index.bounds())?;
+    let mut pipeline = options.build(index.bounds())?;
+    // how it runs, as summary.json records it
+    pipeline.protocol.start = match &model {
+        Some(m) => attn_core::Start::Model { model: Box::new(m.clone()) },
+        None => attn_core::Start::NamedTargets,
+    };
     let fov = pipeline.fov.check()?;
     let points = index.len();
     let cloud = index.clone();
@@ -363,6 +416,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         let log = logs.remove(0);
         ctx.note(format!("live: replaying {} at {}× its recorded rate", log.source, args.speed));
         Source::Replay {
+            read_as: (log.source.clone(), log.head_axes),
             poses: log.poses.into_iter(),
             start: Instant::now(),
             first_ns: None,
@@ -405,12 +459,22 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         latencies: Latencies::new(),
         window_ns: if calibrating { (args.train_seconds * 1e9) as u64 } else { 0 },
         answered: 0,
-        csv: match &args.out {
-            Some(dir) => {
-                std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-                Some(attn_io::write::TrackCsvStream::create(dir, live.names())?)
-            }
+        record: match &args.out {
+            Some(dir) => Some(record::Record::create(
+                dir,
+                live.names(),
+                &targets,
+                model.as_ref(),
+                &pipeline.fov,
+                &cloud,
+                !args.no_viz,
+            )?),
             None => None,
+        },
+        map: if args.out.is_some() || args.serve.is_some() {
+            Some(GrowingMap::new(cloud.clone(), &pipeline)?)
+        } else {
+            None
         },
         serve: None,
         closed: false,
@@ -433,16 +497,22 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         out.serve = Some(serve);
     }
     let (mut frames, mut out_of_order) = (0u64, 0u64);
+    let mut tracking = Duration::ZERO;
     STOP.store(false, Ordering::Relaxed);
     STREAMING.store(true, Ordering::Relaxed);
     let streamed = (|| -> Result<()> {
         while let Some((pose, read_at)) = source.next(&args.poses)? {
             frames += 1;
             out.read_at = read_at;
-            match live.push(pose, &mut |f| out.write(f)) {
+            let pushed = live.push(pose, &mut |f| out.write(f));
+            tracking += read_at.elapsed();
+            match pushed {
                 Ok(()) => {
-                    if let Some(serve) = &mut out.serve {
-                        serve.pose(&pose)?;
+                    if let Some(record) = &mut out.record {
+                        record.pose(&pose);
+                    }
+                    if let (Some(serve), Some(map)) = (&mut out.serve, &mut out.map) {
+                        serve.pose(&pose, map)?;
                     }
                 }
                 Err(attn_core::Error::InvalidParameter { name: "timestamp_ns", .. }) => out_of_order += 1,
@@ -455,21 +525,20 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         // the end of the stream (or Ctrl-C): the frames still waiting are answered
         out.read_at = Instant::now();
         live.finish(&mut |f| out.write(f))?;
+        tracking += out.read_at.elapsed();
         Ok(())
     })();
     STREAMING.store(false, Ordering::Relaxed);
-    if let Some(serve) = out.serve.take() {
-        serve.finish(ctx)?;
+    let mut map = out.map.take();
+    let map = map.as_mut().map(GrowingMap::grown).transpose()?;
+    if let (Some(serve), Some(map)) = (out.serve.take(), map) {
+        serve.finish(map, ctx)?;
     }
     streamed?;
     if let Some(e) = out.error.take() {
-        return Err(anyhow::Error::new(e).context("writing the answers"));
+        return Err(e);
     }
-    if let (Some(csv), Some(dir)) = (out.csv.take(), &args.out) {
-        let track = csv.finish()?;
-        attn_io::manifest::write(dir, &[track])?;
-        ctx.note(format!("live: wrote track.csv and manifest.json in {}", dir.display()));
-    }
+    let read_as = source.read_as();
     let (mut report, partial) = source.report();
     if !partial.is_empty() {
         let torn = String::from_utf8_lossy(&partial).into_owned();
@@ -479,6 +548,27 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         report.skip_many("frames older than the frame before", out_of_order, || {
             "a frame's timestamp_ns was below the one before it".to_owned()
         });
+    }
+    if let (Some(record), Some(map), Some(dir)) = (out.record.take(), map, &args.out) {
+        let (source, head_axes) = read_as.unwrap_or_else(|| ("no lines".to_owned(), attn_core::HeadAxes::Optical));
+        let inputs = record::RunInputs {
+            read_s,
+            poses_file: &args.poses,
+            source,
+            head_axes,
+            scene_file: &args.scene,
+            points: &scene.points,
+            fov: &pipeline.fov,
+            config: attn_io::write::RunConfig::new(&options, &pipeline.fov, &pipeline.protocol),
+            report: &report,
+            head_eye: live.head_eye().copied(),
+            tracking_s: tracking.as_secs_f64(),
+            pictures: !args.no_pictures,
+        };
+        let files = record.finish(map, &inputs)?;
+        let names: Vec<String> =
+            files.iter().filter_map(|f| f.file_name()).map(|f| f.to_string_lossy().into_owned()).collect();
+        ctx.note(format!("live: wrote {} in {}", names.join(", "), dir.display()));
     }
     let latencies = &out.latencies;
     let head_eye = live.head_eye().map_or_else(String::new, |m| {

@@ -40,6 +40,12 @@ pub struct LiveFrame<'a> {
     pub confidence: f64,
     /// The posterior per name, in the order of [`LiveTracker::names`].
     pub posterior: &'a [f64],
+    /// Whether each name but `none` had points in the field of view (what the STAM ledger's
+    /// first view records), in the order of [`LiveTracker::names`].
+    pub in_view: &'a [bool],
+    /// The pose the frame was tracked from: the head pose settled by the eye lead and the
+    /// head-turn rule (what the batch run's attention map grows by).
+    pub pose: HeadPose,
 }
 
 /// Head poses in, settled poses out, a fixed lag later ([`settle_poses`] over a window of the
@@ -139,7 +145,11 @@ pub struct LiveTracker {
     names: Vec<String>,
     /// The name index of each tracker state.
     state_name: Vec<usize>,
+    /// The name index of each of the tracker's regions (`none`'s index for a region of no name).
+    region_name: Vec<usize>,
     row: Vec<f64>,
+    /// The frame's names in view (all but `none`).
+    in_view: Vec<bool>,
     /// Settled poses not yet tracked (the training window, while the calibration waits).
     backlog: Vec<HeadPose>,
     settled: Vec<HeadPose>,
@@ -202,6 +212,7 @@ impl LiveTracker {
         names.push("none".to_owned());
         let index = |name: &str| names.iter().position(|n| n == name).unwrap_or(names.len() - 1);
         let state_name = tracker.state_names().iter().map(|s| index(s)).collect();
+        let region_name = tracker.region_names().iter().map(|s| index(s)).collect();
         let calibrate =
             params.tracker.evidence == Evidence::Sight && params.tracker.calibrate_head_eye && !targets.is_empty();
         Ok(LiveTracker {
@@ -209,8 +220,10 @@ impl LiveTracker {
             tracker,
             targets: targets.to_vec(),
             row: vec![0.0; names.len()],
+            in_view: vec![false; names.len() - 1],
             names,
             state_name,
+            region_name,
             backlog: Vec::new(),
             settled: Vec::new(),
             calibrate,
@@ -322,6 +335,13 @@ impl LiveTracker {
         for (p, &k) in self.tracker.posterior().iter().zip(&self.state_name) {
             self.row[k] += p;
         }
+        // the names in view, as the batch run's shaping records them for the ledger
+        self.in_view.fill(false);
+        for (&seen, &k) in self.tracker.in_view().iter().zip(&self.region_name) {
+            if seen && k < self.in_view.len() {
+                self.in_view[k] = true;
+            }
+        }
         // as the batch run: on an `ok` frame the name with the largest posterior (`none` when
         // every posterior is 0), its posterior the confidence
         let target = match super::shaping::tracked(&self.row, frame.status) {
@@ -337,6 +357,8 @@ impl LiveTracker {
             target,
             confidence: frame.confidence,
             posterior: &self.row,
+            in_view: &self.in_view,
+            pose: *pose,
         });
         Ok(())
     }

@@ -278,6 +278,17 @@ impl PoseLineParser {
         }
     }
 
+    /// What the stream is read as, once its first line has told: its kind (summary.json's
+    /// `poses.source`) and the head axes of its poses.
+    pub fn read_as(&self) -> Option<(&'static str, HeadAxes)> {
+        let (kind, axes) = match self.format.as_ref()? {
+            LineFormat::Jsonl => ("pose JSON lines", HeadAxes::Optical),
+            LineFormat::Csv { .. } => ("pose CSV lines", HeadAxes::Optical),
+            LineFormat::OpenFace(_) => ("OpenFace CSV lines", HeadAxes::OpenFace),
+        };
+        Some((kind, self.options.head_axes.unwrap_or(axes)))
+    }
+
     /// The next line (without its line break): `Ok(Some(pose))` for a frame, `Ok(None)` for the
     /// header, a blank line or a bad line (counted in [`PoseLineParser::report`]).
     ///
