@@ -223,12 +223,15 @@ impl Source {
                     return Ok(Some((pose, Instant::now())));
                 }
                 let due = Duration::from_secs_f64(pose.timestamp_ns.saturating_sub(first) as f64 * 1e-9 / *speed);
-                if let Some(wait) = due.checked_sub(start.elapsed()) {
-                    std::thread::sleep(wait);
+                match due.checked_sub(start.elapsed()) {
+                    Some(wait) => {
+                        std::thread::sleep(wait);
+                        Ok(Some((pose, Instant::now())))
+                    }
+                    // late: the pose waited for the frames before it, and its latency counts
+                    // from when it was due (as a line waits in a pipe)
+                    None => Ok(Some((pose, *start + due))),
                 }
-                // when the pose was due, not when it was taken: a frame that waits for the one
-                // before counts the wait in its latency
-                Ok(Some((pose, *start + due)))
             }
         }
     }
@@ -296,6 +299,12 @@ struct Output<W: Write> {
     /// for it to close).
     latencies: Latencies,
     window_ns: u64,
+    /// When the training window's last frame was answered: its frames are answered together
+    /// when it closes, and the frames due meanwhile wait for them.
+    window_closed: Option<Instant>,
+    /// The frames past the window that were due before its frames were all answered, and the
+    /// longest wait among them, ms.
+    held: (u64, f64),
     answered: u64,
     /// With --out: the files of `attn run`, as the frames come.
     record: Option<record::Record>,
@@ -351,7 +360,11 @@ impl<W: Write> Output<W> {
             return;
         }
         self.answered += 1;
-        if f.timestamp_ns >= first.saturating_add(self.window_ns) {
+        if f.timestamp_ns < first.saturating_add(self.window_ns) {
+            self.window_closed = Some(Instant::now());
+        } else if self.window_closed.is_some_and(|closed| self.read_at < closed) {
+            self.held = (self.held.0 + 1, self.held.1.max(latency_ms));
+        } else {
             self.latencies.add(latency_ms);
         }
         // the viewers after the answer: a viewer never delays it
@@ -458,6 +471,8 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         read_at: Instant::now(),
         latencies: Latencies::new(),
         window_ns: if calibrating { (args.train_seconds * 1e9) as u64 } else { 0 },
+        window_closed: None,
+        held: (0, 0.0),
         answered: 0,
         record: match &args.out {
             Some(dir) => Some(record::Record::create(
@@ -585,6 +600,12 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         latencies.quantile(0.5),
         latencies.quantile(0.99),
     ));
+    if out.held.0 > 0 {
+        ctx.note(format!(
+            "live: {} frames were due while the training window's frames were answered, and waited up to {:.0} ms",
+            out.held.0, out.held.1
+        ));
+    }
     let lost = report.lost_data();
     if lost || !report.notes.is_empty() {
         ctx.note(format!("live: {report}"));
