@@ -573,6 +573,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             head_axes,
             scene_file: &args.scene,
             points: &scene.points,
+            finite_points: points,
             fov: &pipeline.fov,
             config: attn_io::write::RunConfig::new(&options, &pipeline.fov, &pipeline.protocol),
             report: &report,

@@ -119,20 +119,10 @@ impl TrackCsvStream {
     ///
     /// # Errors
     /// [`Error::Write`].
-    pub fn finish(self) -> Result<std::path::PathBuf> {
-        let path = self.path.clone();
-        self.finish_as(&path)?;
-        Ok(path)
-    }
-
-    /// Flushes and renames the file to `path` (a staging folder's `track.csv`, renamed into
-    /// place with the rest of a set).
-    ///
-    /// # Errors
-    /// [`Error::Write`].
-    pub fn finish_as(mut self, path: &Path) -> Result<()> {
+    pub fn finish(mut self) -> Result<std::path::PathBuf> {
         self.w.flush().map_err(|e| Error::write(&self.partial, e))?;
-        std::fs::rename(&self.partial, path).map_err(|e| Error::write(path, e))
+        std::fs::rename(&self.partial, &self.path).map_err(|e| Error::write(&self.path, e))?;
+        Ok(self.path)
     }
 }
 

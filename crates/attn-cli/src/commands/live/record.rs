@@ -4,8 +4,9 @@
 //! While the stream runs, DIR holds `track.csv.partial` (a row a frame, flushed) and
 //! `viz.mcap.partial` (the channels of viz.mcap, as the frames come). At the end, the set
 //! (`track.csv`, `visits.csv`, `summary.json`, `attention_map.ply`, `viz.mcap`, `model.json`
-//! with a model, and the pictures) is staged and renamed into place, `manifest.json` last, as
-//! `attn run` writes it ([`attn_io::pipeline::write_set`]).
+//! with a model, and the pictures) is made whole: the two streamed files renamed in place, the
+//! rest staged and renamed, `manifest.json` last, as `attn run` writes a set
+//! ([`attn_io::pipeline::write_set`]).
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -55,6 +56,8 @@ pub(super) struct RunInputs<'a> {
     pub scene_file: &'a Path,
     /// The scene's points, in file order.
     pub points: &'a [[f32; 3]],
+    /// How many of them are finite (the indexed cloud's).
+    pub finite_points: usize,
     pub fov: &'a attn_core::FovParams,
     pub config: attn_io::write::RunConfig,
     pub report: &'a attn_io::Report,
@@ -137,7 +140,6 @@ impl Record {
             FrameStatus::EmptyView => self.frames.empty_view += 1,
             FrameStatus::Ok => {}
         }
-        self.frames.with_pose = self.frames.total - self.frames.no_pose;
         let first = *self.first_ns.get_or_insert(f.timestamp_ns);
         self.last_ns = Some(f.timestamp_ns);
         if let Some(v) = &mut self.viz {
@@ -156,7 +158,8 @@ impl Record {
     /// The end of the stream: the last map, and the whole set renamed into place with its
     /// manifest. Returns the files written.
     pub(super) fn finish(self, map: &AttentionMap, inputs: &RunInputs<'_>) -> Result<Vec<PathBuf>> {
-        let Record { dir, track, ledger, frames, view, viz, model, last_ns, .. } = self;
+        let Record { dir, track, ledger, mut frames, view, viz, model, last_ns, .. } = self;
+        frames.with_pose = frames.total - frames.no_pose;
         let viz_partial = match viz {
             Some(VizFile { mut viz, writer, partial, .. }) => {
                 if let Some(t) = last_ns {
@@ -181,14 +184,13 @@ impl Record {
             person: None,
             report: attn_io::Report::default(),
         };
-        let finite_points = inputs.points.iter().filter(|p| p.iter().all(|c| c.is_finite())).count();
         let run_inputs = Inputs {
             read_s: inputs.read_s,
             poses_file: inputs.poses_file,
             log: &log,
             scene_file: inputs.scene_file,
             points: inputs.points,
-            finite_points,
+            finite_points: inputs.finite_points,
             fov: inputs.fov,
             config: inputs.config.clone(),
             report: inputs.report,
@@ -204,11 +206,19 @@ impl Record {
             times: attn_core::protocol::PhaseTimes { tracking_s: inputs.tracking_s, ..Default::default() },
         };
         let summary = attn_io::pipeline::summary_of(&run_inputs, &facts);
-        let files = attn_io::pipeline::write_set(&dir, |staging| {
+        // the streamed files are renamed in place (a failure below loses neither), the rest is
+        // staged and renamed, and the manifest is written last, as write_set does (the previous
+        // manifest went when the stream started)
+        let mut files = vec![track.finish()?];
+        if let Some(partial) = &viz_partial {
+            let p = dir.join("viz.mcap");
+            std::fs::rename(partial, &p)
+                .with_context(|| format!("cannot rename {} to {}", partial.display(), p.display()))?;
+            files.push(p);
+        }
+        let track_path = files[0].clone();
+        files.extend(attn_io::pipeline::write_staged(&dir, |staging| {
             let mut written = Vec::new();
-            let p = staging.join("track.csv");
-            track.finish_as(&p)?;
-            written.push(p);
             let p = staging.join("visits.csv");
             attn_io::write::write_visits_csv(&p, &ledger.visits)?;
             written.push(p);
@@ -223,13 +233,8 @@ impl Record {
             let p = staging.join("attention_map.ply");
             attn_io::cloud::write_ply_with_attention(&p, inputs.points, &values)?;
             written.push(p);
-            if let Some(partial) = &viz_partial {
-                let p = staging.join("viz.mcap");
-                std::fs::rename(partial, &p).map_err(|source| attn_io::Error::Write { path: p.clone(), source })?;
-                written.push(p);
-            }
             if inputs.pictures {
-                let track = attn_io::write::read_track(&staging.join("track.csv"))?;
+                let track = attn_io::write::read_track(&track_path)?;
                 let pictures = attn_io::render::Pictures {
                     points: inputs.points,
                     attention: &values,
@@ -243,7 +248,8 @@ impl Record {
                 written.extend(attn_io::render::render(staging, &pictures)?);
             }
             Ok(written)
-        })?;
+        })?);
+        files.push(attn_io::manifest::write(&dir, &files)?);
         Ok(files)
     }
 }
