@@ -274,6 +274,64 @@ fn the_defaults_hold_across_draws_of_the_family() {
     assert!(found_small_on_dense, "the draws should include a small object on a dense background");
 }
 
+/// A head that turns only 60 % of the way to each target points beside and short of it. Once
+/// the head–eye model is fitted, the map grows along the eyes' line of sight and puts more of
+/// its attention on the targets than the map of the head's axis (`--map-sight head`), and the
+/// GMM fitted to it finds at least as many targets within 5 cm; summary.json says which line
+/// the map followed.
+#[test]
+fn the_map_follows_the_eyes_once_the_head_eye_model_is_fitted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = simulate(&SimParams { minutes: 2.0, head_share: Some((0.6, 0.6)), ..SimParams::new(Preset::Office, 3) })
+        .unwrap();
+    let dir = tmp.path().join("sim");
+    commands::simulate::write_scenario(&dir, &sc, false, false).unwrap();
+    let on_targets = |sight: &str| -> (f64, usize) {
+        let out = dir.join(sight);
+        let (poses, scene, targets) = (dir.join("poses.mcap"), dir.join("scene.ply"), dir.join("targets.json"));
+        attn(&[
+            "run",
+            "--poses",
+            s(&poses),
+            "--scene",
+            s(&scene),
+            "--targets",
+            s(&targets),
+            "--map-sight",
+            sight,
+            "--no-viz",
+            "--no-pictures",
+            "--out",
+            s(&out),
+        ]);
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(summary["map_sight"], sight);
+        let map = attn_io::cloud::read_cloud(&out.join("attention_map.ply")).unwrap();
+        let attention = map.attention.unwrap();
+        let total: f64 = attention.iter().map(|&a| f64::from(a)).sum();
+        let inside: f64 = map
+            .points
+            .iter()
+            .zip(&attention)
+            .filter(|(p, _)| sc.targets.iter().any(|t| t.shape.contains(p.map(f64::from))))
+            .map(|(_, &a)| f64::from(a))
+            .sum();
+        // the targets with a component named after them within 5 cm of their centroid
+        let model = attn_io::pipeline::read_model(&out.join("model.json")).unwrap();
+        let near = attn_core::eval::mean_displacement(&model, &sc.targets, &sc.points);
+        for d in &near {
+            eprintln!("--map-sight {sight}: {} {d}", d.name);
+        }
+        (inside / total, near.iter().filter(|d| d.nearest_m <= 0.05).count())
+    };
+    let ((eyes, eyes_near), (head, head_near)) = (on_targets("eyes"), on_targets("head"));
+    eprintln!("share of the map's attention on the targets: eyes {eyes:.3}, head {head:.3}");
+    // measured: 0.623 against 0.574, and 3 targets against 2
+    assert!(eyes > 1.05 * head, "eyes {eyes:.3}, head {head:.3}");
+    assert!(eyes_near >= head_near, "eyes {eyes_near}, head {head_near} targets with a component within 5 cm");
+}
+
 /// With named targets, sight evidence reads the targets' volumes and the head–eye model, not
 /// the GMM: tracking with `--no-gmm` gives the same track, which the evaluation bench relies on
 /// to choose among configurations quickly.

@@ -4,7 +4,7 @@
 //! `../shared/data/vr_cafe` is there (reported, never used to choose).
 //!
 //! ```text
-//! cargo run --release -p attn-cli --example evaluate -- [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only] [--vr-only]
+//! cargo run --release -p attn-cli --example evaluate -- [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only] [--select-gmm] [--vr-only]
 //! python3 scripts/plot_evaluation.py DIR/runs.csv docs/img
 //! ```
 //!
@@ -34,7 +34,7 @@ use attn_sim::{Conditions, Preset, SimParams, simulate};
 use rayon::prelude::*;
 
 const USAGE: &str =
-    "evaluate [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only] [--vr-only]
+    "evaluate [--select N] [--select-from SEED] [--report N] [--minutes M] [--out DIR] [--no-vr] [--select-only] [--select-gmm] [--vr-only]
 
   --select N         family draws to choose the defaults on (default 16)
   --select-from SEED the first of them (default 1; the report uses 1001 on)
@@ -43,6 +43,7 @@ const USAGE: &str =
   --out DIR          where runs.csv goes (default target/evaluation)
   --no-vr            leave out the VR café sessions
   --select-only      stop after the selection
+  --select-gmm       fit the GMM in the selection too, for its column of GMM means near the targets
   --vr-only          only the VR café sessions, with the selection's configurations
   ATTN_EVAL_CONFIGS  ';'-separated flag sets to select among instead of the grid";
 
@@ -229,6 +230,11 @@ fn run(case: &Case, config: &Config, fast: bool) -> Option<Score> {
     Some(Score { kappa: e.kappa_valid, tracker_failure: e.tracker_failure_pct, displacement, head_eye })
 }
 
+/// How many of the displacements are within 5 cm, "k/n" ("—" for none).
+fn within_5_cm(d: &[f64]) -> String {
+    if d.is_empty() { "—".to_owned() } else { format!("{}/{}", d.iter().filter(|&&x| x <= 0.05).count(), d.len()) }
+}
+
 fn largest_size(t: &NamedTarget) -> f64 {
     match &t.shape {
         attn_core::TargetShape::Box { size, .. } => size.iter().copied().fold(0.0, f64::max),
@@ -344,12 +350,17 @@ fn main() {
         select.push(simulated("search", Preset::Search, s, minutes));
     }
     let configs = selection_configs();
-    let scores = run_all(&select, &configs, true);
+    // --select-gmm: fit the GMM too (slower; κ is the same with sight evidence), for the
+    // column of GMM means near the targets
+    let with_gmm = std::env::args().any(|a| a == "--select-gmm");
+    let scores = run_all(&select, &configs, !with_gmm);
     write_rows(&mut rows, "select", &select, &configs, &scores);
     println!(
-        "## Selection: family seeds {}–{}, office and search seeds 1–3, {minutes} min each\n\n| configuration | mean κ | worst decile κ | objective |\n|---|---|---|---|",
+        "## Selection: family seeds {}–{}, office and search seeds 1–3, {minutes} min each\n\n| configuration | mean κ | worst decile κ | objective |{}\n|---|---|---|---|{}",
         family_seeds.start,
-        family_seeds.end - 1
+        family_seeds.end - 1,
+        if with_gmm { " GMM means within 5 cm (targets ≥ 10 cm) |" } else { "" },
+        if with_gmm { "---|" } else { "" },
     );
     let mut best = (f64::NEG_INFINITY, 0);
     for (k, c) in configs.iter().enumerate() {
@@ -358,7 +369,14 @@ fn main() {
         if objective > best.0 {
             best = (objective, k);
         }
-        println!("| {} | {:.3} | {:.3} | {:.3} |", c.name, mean(&kappas), worst_decile(&kappas), objective);
+        let gmm = if with_gmm {
+            let d: Vec<f64> =
+                scores.iter().filter_map(|per| per[k].as_ref()).flat_map(|s| s.displacement.clone()).collect();
+            format!(" {} |", within_5_cm(&d))
+        } else {
+            String::new()
+        };
+        println!("| {} | {:.3} | {:.3} | {:.3} |{gmm}", c.name, mean(&kappas), worst_decile(&kappas), objective);
     }
     println!("\nChosen: {}\n", configs[best.1].name);
     drop(select);
@@ -408,11 +426,7 @@ fn main() {
             let kappas: Vec<f64> = runs.iter().map(|s| s.kappa).collect();
             let failures: Vec<f64> = runs.iter().map(|s| s.tracker_failure).collect();
             let d: Vec<f64> = runs.iter().flat_map(|s| s.displacement.iter().copied()).collect();
-            let within = if d.is_empty() {
-                "—".to_owned()
-            } else {
-                format!("{}/{}", d.iter().filter(|&&x| x <= 0.05).count(), d.len())
-            };
+            let within = within_5_cm(&d);
             println!(
                 "| {} | {:.3} | {:.3} | {:.2} | {within} |",
                 c.name,

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use attn_core::gmm::WeightModel;
 use attn_core::pipeline::{EnvelopeShape, KernelShape, RunOptions, defaults};
-use attn_core::{Accumulation, Evidence, FovParams, GmmParams, HeadAxes, OcclusionParams};
+use attn_core::{Accumulation, Evidence, FovParams, GmmParams, HeadAxes, MapSight, OcclusionParams};
 use attn_io::poses::{PoseOptions, TimeSource};
 use clap::{Args, ValueEnum};
 
@@ -390,6 +390,24 @@ impl From<Evidence> for EvidenceArg {
     }
 }
 
+/// `--map-sight`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MapSightArg {
+    /// The eyes' line of sight from the head–eye calibration.
+    Eyes,
+    /// The head's axis.
+    Head,
+}
+
+impl From<MapSight> for MapSightArg {
+    fn from(m: MapSight) -> Self {
+        match m {
+            MapSight::Eyes => MapSightArg::Eyes,
+            MapSight::Head => MapSightArg::Head,
+        }
+    }
+}
+
 /// The per-frame tracker and the protocol.
 #[derive(Debug, Clone, Args)]
 pub struct TrackArgs {
@@ -424,6 +442,13 @@ pub struct TrackArgs {
     /// the eyes look where the head points. The fit is in summary.json (`head_eye`).
     #[arg(long, default_value_t = defaults::CALIBRATE_HEAD_EYE, action = clap::ArgAction::Set, value_name = "BOOL")]
     pub calibrate_head_eye: bool,
+    /// The line of sight the attention map, and the GMM fitted to it, follow: `eyes`, the eyes'
+    /// line from the head–eye calibration (where the eyes went: a head that turns only part of
+    /// the way puts its attention beside the objects), or `head`, the head's axis (the paper's
+    /// field of view). Without a calibration the map follows the head either way; summary.json
+    /// says which it followed (`map_sight`).
+    #[arg(long, value_enum, default_value_t = MapSightArg::from(defaults::MAP_SIGHT))]
+    pub map_sight: MapSightArg,
     /// Use the GMM's background component as a "none" state (needs --background).
     #[arg(long)]
     pub background_state: bool,
@@ -457,6 +482,10 @@ impl TrackArgs {
         o.gaze_sd_deg = self.gaze_sd_deg;
         o.none_sd = self.none_sd;
         o.calibrate_head_eye = self.calibrate_head_eye;
+        o.map_sight = match self.map_sight {
+            MapSightArg::Eyes => MapSight::Eyes,
+            MapSightArg::Head => MapSight::Head,
+        };
         o.background_state = self.background_state;
         o.eye_lead = self.eye_lead;
         o.settle_speed_deg_s = self.settle_speed_deg_s;

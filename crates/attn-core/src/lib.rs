@@ -56,7 +56,8 @@ pub use fov::{Envelope, FieldOfView, FovParams, HeadAxes, HeadPose, Kernel, lead
 pub use gmm::{Components, GaussianMixture, GmmParams, fit_gmm};
 pub use pipeline::{Pipeline, RunOptions};
 pub use protocol::{
-    LiveFrame, LiveTracker, ProtocolParams, ProtocolResult, Refit, Start, run_protocol, run_protocol_with_progress,
+    LiveFrame, LiveTracker, MapSight, ProtocolParams, ProtocolResult, Refit, Start, run_protocol,
+    run_protocol_with_progress,
 };
 pub use targets::{NamedTarget, TargetShape};
 pub use tracker::{AttentionLedger, Evidence, HeadEyeModel, HmmParams, TrackFrame, Tracker, TrackerParams};

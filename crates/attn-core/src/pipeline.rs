@@ -55,6 +55,8 @@ pub mod defaults {
     pub const NONE_SD: f64 = crate::TrackerParams::DEFAULT_NONE_SD;
     /// Sight evidence: calibrate the head–eye model.
     pub const CALIBRATE_HEAD_EYE: bool = true;
+    /// The map grows along the eyes' line of sight once the head–eye model is calibrated.
+    pub const MAP_SIGHT: crate::MapSight = crate::MapSight::Eyes;
     /// The field of view's full aperture, degrees.
     pub const APERTURE_DEG: f64 = 60.0;
     /// The cylinder envelope's radius, metres.
@@ -148,6 +150,8 @@ pub struct RunOptions {
     pub none_sd: f64,
     /// Sight evidence: fit the head–eye model on the training window.
     pub calibrate_head_eye: bool,
+    /// The line of sight the map and the mixture follow (the eyes' needs the head–eye model).
+    pub map_sight: crate::MapSight,
     /// The GMM's background component as a `none` state.
     pub background_state: bool,
     /// How far the eyes lead the head, seconds.
@@ -191,6 +195,7 @@ impl Default for RunOptions {
             gaze_sd_deg: d::GAZE_SD_DEG,
             none_sd: d::NONE_SD,
             calibrate_head_eye: d::CALIBRATE_HEAD_EYE,
+            map_sight: d::MAP_SIGHT,
             background_state: false,
             eye_lead: d::EYE_LEAD,
             settle_speed_deg_s: d::SETTLE_SPEED,
@@ -313,6 +318,7 @@ impl RunOptions {
                 if self.refit_every > 0.0 { Refit::Every { seconds: self.refit_every } } else { Refit::Once };
             protocol.eye_lead_s = self.eye_lead;
             protocol.settle_speed_deg_s = self.settle_speed_deg_s;
+            protocol.map_sight = self.map_sight;
         }
         Ok(Pipeline { fov, protocol })
     }

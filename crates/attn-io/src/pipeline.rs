@@ -630,6 +630,7 @@ pub fn summary(inputs: &Inputs<'_>, r: &ProtocolResult) -> RunSummary {
             slices: r.slices.clone(),
             refits: r.refits.clone(),
             head_eye: r.head_eye,
+            map_sight: r.map_sight,
             view: mean_view(&inputs.log.poses),
             times: r.times,
         },
@@ -652,6 +653,8 @@ pub struct RunFacts<'a> {
     pub refits: Vec<attn_core::protocol::RefitRecord>,
     /// The head–eye model, if one was fitted.
     pub head_eye: Option<attn_core::HeadEyeModel>,
+    /// The line of sight the map followed.
+    pub map_sight: attn_core::MapSight,
     /// The mean head pose ([`mean_view`]).
     pub view: Option<crate::render::Viewpoint>,
     /// The protocol's phases.
@@ -694,6 +697,7 @@ pub fn summary_of(inputs: &Inputs<'_>, facts: &RunFacts<'_>) -> RunSummary {
         slices: facts.slices.clone(),
         refits: facts.refits.clone(),
         head_eye: facts.head_eye,
+        map_sight: facts.map_sight,
         view: facts.view,
         times: crate::write::Times { read_s: inputs.read_s, protocol: facts.times },
         config: inputs.config.clone(),

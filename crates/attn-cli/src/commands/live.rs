@@ -347,7 +347,7 @@ impl<W: Write> Output<W> {
         // the files after the answer: the answer goes out first
         let filed = (|| -> Result<()> {
             if let Some(map) = &mut self.map {
-                map.push(f.pose)?;
+                map.push(f.map_pose)?;
                 if let Some(record) = &mut self.record {
                     record.frame(f, &row, map)?;
                 }
@@ -578,6 +578,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             config: attn_io::write::RunConfig::new(&options, &pipeline.fov, &pipeline.protocol),
             report: &report,
             head_eye: live.head_eye().copied(),
+            map_sight: live.map_sight(),
             tracking_s: tracking.as_secs_f64(),
             pictures: !args.no_pictures,
         };

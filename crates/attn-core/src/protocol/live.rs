@@ -44,8 +44,12 @@ pub struct LiveFrame<'a> {
     /// first view records), in the order of [`LiveTracker::names`].
     pub in_view: &'a [bool],
     /// The pose the frame was tracked from: the head pose settled by the eye lead and the
-    /// head-turn rule (what the batch run's attention map grows by).
+    /// head-turn rule.
     pub pose: HeadPose,
+    /// The pose the batch run's attention map grows by for this frame: `pose`, turned onto the
+    /// eyes' line of sight once the head–eye model is calibrated and the map follows the eyes
+    /// ([`MapSight::Eyes`](super::MapSight::Eyes)).
+    pub map_pose: HeadPose,
 }
 
 /// Head poses in, settled poses out, a fixed lag later ([`settle_poses`] over a window of the
@@ -155,6 +159,8 @@ pub struct LiveTracker {
     settled: Vec<HeadPose>,
     calibrate: bool,
     calibrated: bool,
+    /// The map follows the eyes' line of sight (with the calibration).
+    map_eyes: bool,
     train_ns: u64,
     /// The first frame's time, once a frame has arrived.
     first_ns: Option<u64>,
@@ -163,7 +169,7 @@ pub struct LiveTracker {
 
 impl LiveTracker {
     /// A tracker of `targets` in `cloud` with a run's `params` (its tracker, eye lead, head-turn
-    /// rule and training window; the GMM and map parameters are not used).
+    /// rule, training window and map sight; the GMM and the other map parameters are not used).
     ///
     /// # Errors
     /// The tracker's and the head-turn rule's parameter errors; no targets, or more than 64.
@@ -228,6 +234,7 @@ impl LiveTracker {
             settled: Vec::new(),
             calibrate,
             calibrated: !calibrate,
+            map_eyes: calibrate && params.map_sight == super::MapSight::Eyes,
             train_ns: (params.train_seconds * 1e9) as u64,
             first_ns: None,
             last_ns: None,
@@ -257,6 +264,11 @@ impl LiveTracker {
     /// without the calibration).
     pub fn head_eye(&self) -> Option<&HeadEyeModel> {
         (self.calibrate && self.calibrated).then(|| self.tracker.head_eye())
+    }
+
+    /// The line of sight the attention map follows ([`LiveFrame::map_pose`]).
+    pub fn map_sight(&self) -> super::MapSight {
+        if self.map_eyes { super::MapSight::Eyes } else { super::MapSight::Head }
     }
 
     /// Adds the next pose and calls `answer` for each frame it completes, in time order.
@@ -359,6 +371,7 @@ impl LiveTracker {
             posterior: &self.row,
             in_view: &self.in_view,
             pose: *pose,
+            map_pose: if self.map_eyes { self.tracker.head_eye().eyes_pose(pose) } else { *pose },
         });
         Ok(())
     }

@@ -33,6 +33,22 @@ pub enum Refit {
     },
 }
 
+/// Which line of sight the attention map grows along.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MapSight {
+    /// The head's axis (the paper's field of view).
+    #[default]
+    Head,
+    /// The eyes' line of sight from the calibrated head–eye model
+    /// ([`HeadEyeModel::eyes_pose`](crate::tracker::HeadEyeModel::eyes_pose)), where there is
+    /// one (sight evidence with the calibration and named targets); the head's axis otherwise.
+    /// A head that turns only part of the way to what the eyes look at puts its attention
+    /// beside and short of the objects; along the eyes' line it lands on them, and so do the
+    /// mixture's components.
+    Eyes,
+}
+
 /// How tracking starts.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "start", rename_all = "snake_case")]
@@ -81,6 +97,9 @@ pub struct ProtocolParams {
     /// [`MAX_SNAPSHOT_POINTS`] points, to bound the memory.
     #[serde(default = "default_snapshots")]
     pub map_snapshots: usize,
+    /// Which line of sight the map, and so the mixture, follows (the paper's: the head's).
+    #[serde(default)]
+    pub map_sight: MapSight,
 }
 
 /// Above this many points, no map snapshots are kept ([`ProtocolParams::map_snapshots`]).
@@ -111,6 +130,7 @@ impl ProtocolParams {
             settle_speed_deg_s: 0.0,
             settle_max_s: default_settle_max(),
             map_snapshots: default_snapshots(),
+            map_sight: MapSight::Head,
         }
     }
 }
@@ -174,6 +194,10 @@ pub struct ProtocolResult {
     /// [`Evidence::Sight`](crate::Evidence::Sight) with calibration: the head–eye model of the
     /// last fit.
     pub head_eye: Option<crate::tracker::HeadEyeModel>,
+    /// The line of sight the map followed ([`MapSight::Eyes`] only where there was a
+    /// head–eye model to follow).
+    #[serde(default)]
+    pub map_sight: MapSight,
     /// Where the time went.
     #[serde(default)]
     pub times: PhaseTimes,
@@ -244,6 +268,27 @@ pub fn run_protocol_with_progress(
     // whether the map at time t is the next snapshot, `taken` of them taken so far
     let snapshot_due = |taken: usize, t: u64| taken < snapshots && t >= snapshot_at(taken + 1);
     let mut map_snapshots: Vec<(u64, Vec<f32>)> = Vec::with_capacity(snapshots);
+    // Sight evidence: the eyes' line of sight from the head's, fitted to the frames so far
+    // (first on the training window, before its map: the map may grow along the eyes' line)
+    let calibrate = params.tracker.evidence == crate::tracker::Evidence::Sight
+        && params.tracker.calibrate_head_eye
+        && !targets.is_empty();
+    let fit_head_eye = |frames: &[HeadPose]| crate::tracker::HeadEyeModel::calibrate(frames, targets);
+    let train_frames = poses.iter().take_while(|p| p.timestamp_ns < train_end).count().max(1);
+    let clock = std::time::Instant::now();
+    let mut head_eye = if calibrate { fit_head_eye(&poses[..train_frames]) } else { Default::default() };
+    since(&mut times.calibration_s, clock);
+    // the poses the map grows by: the head's, or along the eyes' line of sight
+    let eyes = params.map_sight == MapSight::Eyes && calibrate;
+    let mut sighted: Vec<HeadPose> = Vec::with_capacity(crate::attention::BATCH_FRAMES);
+    let mut grow = |map: &mut AttentionMap, batch: &[HeadPose], head_eye: &crate::tracker::HeadEyeModel| {
+        if !eyes {
+            return map.update_many(batch);
+        }
+        sighted.clear();
+        sighted.extend(batch.iter().map(|p| head_eye.eyes_pose(p)));
+        map.update_many(&sighted)
+    };
     let clock = std::time::Instant::now();
     if matches!(params.start, Start::Train) {
         // a batch of frames at a time (AttentionMap::update_many), each batch ending at the
@@ -253,7 +298,7 @@ pub fn run_protocol_with_progress(
             let taken = map_snapshots.len();
             let batch =
                 &batch[..batch.iter().position(|p| snapshot_due(taken, p.timestamp_ns)).map_or(batch.len(), |k| k + 1)];
-            map.update_many(batch)?;
+            grow(&mut map, batch, &head_eye)?;
             let last = batch[batch.len() - 1].timestamp_ns;
             if snapshot_due(taken, last) {
                 map_snapshots.push((last, map.values()));
@@ -294,16 +339,7 @@ pub fn run_protocol_with_progress(
         }
         Ok(t)
     };
-    // Sight evidence: the eyes' line of sight from the head's, fitted to the frames so far
-    let calibrate = params.tracker.evidence == crate::tracker::Evidence::Sight
-        && params.tracker.calibrate_head_eye
-        && !targets.is_empty();
-    let fit_head_eye = |frames: &[HeadPose]| crate::tracker::HeadEyeModel::calibrate(frames, targets);
-    let train_frames = poses.iter().take_while(|p| p.timestamp_ns < train_end).count().max(1);
     since(&mut times.fit_s, clock);
-    let clock = std::time::Instant::now();
-    let mut head_eye = if calibrate { fit_head_eye(&poses[..train_frames]) } else { Default::default() };
-    since(&mut times.calibration_s, clock);
     let mut tracker = new_tracker(model.as_ref())?;
     tracker.set_head_eye(head_eye);
 
@@ -336,7 +372,7 @@ pub fn run_protocol_with_progress(
                     .take(crate::attention::BATCH_FRAMES)
                     .position(reads_map)
                     .map_or((i + crate::attention::BATCH_FRAMES).min(poses.len()), |k| i + k + 1);
-                map.update_many(&poses[i..end])?;
+                grow(&mut map, &poses[i..end], &head_eye)?;
                 mapped_to = end;
             }
             if snapshot_due(map_snapshots.len(), pose.timestamp_ns) {
@@ -402,6 +438,7 @@ pub fn run_protocol_with_progress(
         slices,
         refits,
         head_eye: calibrate.then_some(head_eye),
+        map_sight: if eyes { MapSight::Eyes } else { MapSight::Head },
         times: PhaseTimes { finish_s: clock.elapsed().as_secs_f64(), ..times },
     })
 }

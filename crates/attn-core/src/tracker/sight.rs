@@ -240,6 +240,25 @@ impl HeadEyeModel {
         Self::direction(&basis, yaw, pitch)
     }
 
+    /// The pose that looks along the eyes' line of sight: the head pose turned by the least
+    /// rotation that takes the head's axis (+z of H) onto [`gaze`](Self::gaze), the position
+    /// kept. This is what the attention map grows by once the model is calibrated, so that the
+    /// map, and the mixture fitted to it, show where the eyes went rather than where the head
+    /// pointed. A frame without a pose, and the identity model, give the pose unchanged.
+    pub fn eyes_pose(&self, pose: &HeadPose) -> HeadPose {
+        let Some(world_from_head) = pose.world_from_head.filter(|_| !self.is_identity()) else {
+            return *pose;
+        };
+        let head = world_from_head.rotation * crate::math::Vec3::z();
+        let sight = self.gaze(&head.cast::<f64>()).cast::<crate::math::Real>();
+        // a line of sight opposite the head's axis (a head turned far from its rest, a low
+        // gain) has no least rotation: the head's pose is kept
+        let turn =
+            crate::math::UnitQuat::rotation_between(&head, &sight).unwrap_or_else(crate::math::UnitQuat::identity);
+        let rotation = turn * world_from_head.rotation;
+        HeadPose::new(pose.timestamp_ns, crate::math::Iso3::from_parts(world_from_head.translation, rotation))
+    }
+
     /// Fits the model to `poses` (no labels): the up direction and the rest direction from
     /// the head poses, then the gains and offsets, from a grid and a pattern search, that
     /// maximise the likelihood of the head's angles under [`fixation_likelihood`] less a small
@@ -589,6 +608,33 @@ mod tests {
         let m = HeadEyeModel { pitch_offset_deg: -10.0, ..HeadEyeModel::identity() };
         let g = m.gaze(&Vector3::x());
         assert!((g.z.asin().to_degrees() + 10.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_eyes_pose_looks_along_the_models_line_of_sight_from_the_heads_position() {
+        use crate::math::{Iso3, UnitQuat, Vec3};
+        // a head at (1, 2, 1.5) turned 20° left of +x and 5° down (H's +z is its axis)
+        let (yaw, pitch) = (20f32.to_radians(), (-5f32).to_radians());
+        let axis = Vec3::new(yaw.cos() * pitch.cos(), yaw.sin() * pitch.cos(), pitch.sin());
+        let rotation = UnitQuat::rotation_between(&Vec3::z(), &axis).unwrap();
+        let head = HeadPose::new(7, Iso3::from_parts(nalgebra::Translation3::new(1.0, 2.0, 1.5), rotation));
+        let m = HeadEyeModel { gain_yaw: 0.5, gain_pitch: 0.8, pitch_offset_deg: -10.0, ..HeadEyeModel::identity() };
+        let eyes = m.eyes_pose(&head);
+        assert_eq!(eyes.timestamp_ns, 7);
+        let (h, e) = (head.world_from_head.unwrap(), eyes.world_from_head.unwrap());
+        assert_eq!(e.translation, h.translation);
+        // the eyes' yaw doubles the head's 20° (rest along +x); their pitch is −5 / 0.8 − 10
+        let sight = eyes.line_of_sight().unwrap().cast::<f64>();
+        assert!((sight.y.atan2(sight.x).to_degrees() - 40.0).abs() < 1e-3, "{sight:?}");
+        assert!((sight.z.asin().to_degrees() - (-5.0 / 0.8 - 10.0)).abs() < 1e-3, "{sight:?}");
+        assert!((sight - m.gaze(&axis.cast::<f64>())).norm() < 1e-6);
+        // the least rotation: the head's right axis stays perpendicular to the turn's axis
+        let turn_axis = axis.cross(&(e.rotation * Vec3::z())).normalize();
+        let moved = (e.rotation * Vec3::x()) - (h.rotation * Vec3::x());
+        assert!(moved.dot(&turn_axis).abs() < 1e-5);
+        // the identity and a frame without a pose are left alone
+        assert_eq!(HeadEyeModel::identity().eyes_pose(&head), head);
+        assert_eq!(m.eyes_pose(&HeadPose::no_pose(3)), HeadPose::no_pose(3));
     }
 
     const EYE: Vector3<f64> = Vector3::new(0.0, 0.0, 1.2);

@@ -6,7 +6,7 @@
 //! visits, share); `none_s`, `unknown_s`, `no_pose_s`, `gaps`,
 //! `duration_s`; `transitions` (names, counts[from][to]);
 //! `slices` (STAM gradient slices of the whole-log map); `refits`; `head_eye` (the fitted
-//! head–eye model, with sight evidence); `config` (the command, the options as given, and the
+//! head–eye model, with sight evidence); `map_sight` (the line of sight the map followed); `config` (the command, the options as given, and the
 //! parameters they became); `data_loss` (lost, skipped records by kind with examples, notes).
 //! `crates/attn-cli/tests/summary_schema.txt` lists every key path and its type; the CLI test
 //! keeps the two in step.
@@ -193,6 +193,10 @@ pub struct RunSummary {
     /// eyes' elevation), if one was.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub head_eye: Option<attn_core::HeadEyeModel>,
+    /// The line of sight the attention map and the GMM followed: `eyes` (along the head–eye
+    /// model's line of sight) or `head`.
+    #[serde(default)]
+    pub map_sight: attn_core::MapSight,
     /// The mean head pose (position and line of sight), from which map_view.png looks.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub view: Option<crate::render::Viewpoint>,

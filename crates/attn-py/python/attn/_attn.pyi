@@ -456,6 +456,7 @@ def run(
     gaze_sd_deg: float = 6.0,
     none_sd: float = 2.0,
     calibrate_head_eye: bool = True,
+    map_sight: Literal["head", "eyes"] = "eyes",
     background_state: bool = False,
     eye_lead: float = 0.1,
     settle_speed_deg_s: float = 60.0,

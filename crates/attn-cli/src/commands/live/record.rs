@@ -62,6 +62,7 @@ pub(super) struct RunInputs<'a> {
     pub config: attn_io::write::RunConfig,
     pub report: &'a attn_io::Report,
     pub head_eye: Option<attn_core::HeadEyeModel>,
+    pub map_sight: attn_core::MapSight,
     pub tracking_s: f64,
     pub pictures: bool,
 }
@@ -202,6 +203,7 @@ impl Record {
             slices: Vec::new(),
             refits: Vec::new(),
             head_eye: inputs.head_eye,
+            map_sight: inputs.map_sight,
             view: view.view(),
             times: attn_core::protocol::PhaseTimes { tracking_s: inputs.tracking_s, ..Default::default() },
         };
