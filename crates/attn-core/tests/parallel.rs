@@ -62,12 +62,19 @@ fn a_batch_of_frames_gives_the_map_of_its_frames_one_by_one_to_the_bit() {
             params = params.occlusion(OcclusionParams::default());
         }
         let mut one_by_one = AttentionMap::new(cloud.clone(), fov, params).unwrap();
-        for p in &poses {
-            one_by_one.update(p).unwrap();
-        }
+        let single: Vec<_> = poses.iter().map(|p| one_by_one.update(p).unwrap()).collect();
         let mut batched = AttentionMap::new(cloud.clone(), fov, params).unwrap();
-        pool.install(|| batched.update_many(&poses[..40]).unwrap());
+        let mut stats = Vec::new();
+        pool.install(|| batched.update_many_with(&poses[..40], |s| stats.push(*s)).unwrap());
         pool.install(|| batched.update_many(&poses[40..]).unwrap());
+        // the first call's frames, reported as update reports them (the mass summed in another
+        // order: within 1e-5 relative)
+        assert_eq!(stats.len(), 40);
+        for (a, b) in single.iter().zip(&stats) {
+            assert_eq!((a.timestamp_ns, a.status, a.points_in_view), (b.timestamp_ns, b.status, b.points_in_view));
+            assert_eq!(a.leaves_visited, b.leaves_visited);
+            assert!((a.attention_mass - b.attention_mass).abs() <= 1e-5 * a.attention_mass.max(1e-12));
+        }
         let (a, b) = (one_by_one.values(), batched.values());
         assert!(a.iter().any(|&v| v > 0.0));
         assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "occlusion {occlusion}");

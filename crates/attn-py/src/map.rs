@@ -115,7 +115,9 @@ impl PyAttentionMap {
     /// Adds many frames: ``poses`` (T, 7) rows ``[x, y, z, qx, qy, qz, qw]`` (a row with a NaN
     /// is a frame without a pose), ``timestamps_ns`` (T,). The GIL is released while the engine
     /// runs. Returns a dict of (T,) arrays: ``points_in_view``, ``attention_mass``, ``ok`` (the
-    /// frame had a pose and something in view).
+    /// frame had a pose and something in view). A cumulative map takes the frames in batches, one
+    /// pass over the cloud per 32 frames, and ends as ``update`` on each frame would leave it, to
+    /// the bit. Timestamps that go backwards raise ``ValueError`` before any frame is added.
     #[pyo3(signature = (poses, timestamps_ns, *, head_axes = "rep103"))]
     fn update_many<'py>(
         &mut self,
@@ -133,12 +135,13 @@ impl PyAttentionMap {
                     let mut in_view = Vec::with_capacity(frames.len());
                     let mut mass = Vec::with_capacity(frames.len());
                     let mut ok = Vec::with_capacity(frames.len());
-                    for f in &frames {
-                        let s = inner.update(f)?;
+                    // in batches of frames (one pass over the cloud per batch, in cumulative
+                    // mode), each frame's statistics as update gives them
+                    inner.update_many_with(&frames, |s| {
                         in_view.push(s.points_in_view);
                         mass.push(s.attention_mass);
                         ok.push(s.status == attn_core::FrameStatus::Ok);
-                    }
+                    })?;
                     Ok::<_, attn_core::Error>((in_view, mass, ok))
                 })
             })

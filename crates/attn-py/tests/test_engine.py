@@ -85,11 +85,19 @@ def test_update_many_equals_repeated_update(mode, extra):
     a = attn.AttentionMap(attn.PointCloud(pts), attn.Pyramid(50), mode=mode, **extra)
     b = attn.AttentionMap(attn.PointCloud(pts), attn.Pyramid(50), mode=mode, **extra)
     out = a.update_many(poses, ts, head_axes="optical")
-    in_view = [b.update(p[:3], p[3:], int(t), head_axes="optical").points_in_view for p, t in zip(poses, ts)]
-    np.testing.assert_array_equal(out["points_in_view"], in_view)
+    stats = [b.update(p[:3], p[3:], int(t), head_axes="optical") for p, t in zip(poses, ts)]
+    np.testing.assert_array_equal(out["points_in_view"], [s.points_in_view for s in stats])
+    np.testing.assert_allclose(out["attention_mass"], [s.attention_mass for s in stats], rtol=1e-5)
     assert not out["ok"][5]
     np.testing.assert_allclose(a.values(), b.values(), rtol=1e-6)
     assert a.frames == b.frames == (40, 1, 0)
+    # timestamps that go backwards: an error, and no frame of the call added
+    before = a.values()
+    late = ts[-1] + np.array([10, 5, 20])
+    with pytest.raises(ValueError):
+        a.update_many(poses[:3], late, head_axes="optical")
+    np.testing.assert_array_equal(a.values(), before)
+    assert a.frames == (40, 1, 0)
 
 
 def test_float64_and_non_contiguous_inputs_are_accepted():

@@ -281,7 +281,8 @@ impl AttentionMap {
             status,
             points_in_view: stats.in_view,
             attention_mass: stats.mass,
-            leaves_visited: self.ws.visible_leaves().len() as u32,
+            // (a frame without a pose scores no leaf; the workspace may still hold the last cull)
+            leaves_visited: if pose.has_pose() { self.ws.visible_leaves().len() as u32 } else { 0 },
             compute_time: start.elapsed(),
         })
     }
@@ -302,6 +303,16 @@ impl AttentionMap {
     /// The first call allocates a workspace per frame of a batch (a byte per leaf, and the
     /// depth buffer with occlusion); later calls allocate nothing.
     pub fn update_many(&mut self, poses: &[HeadPose]) -> Result<()> {
+        self.update_many_with(poses, |_| {})
+    }
+
+    /// [`update_many`](Self::update_many), calling `each` with every frame's statistics in frame
+    /// order, as [`update`](Self::update) returns them; a batched frame's `compute_time` is its
+    /// share of its batch's.
+    ///
+    /// # Errors
+    /// As [`update_many`](Self::update_many); `each` is then not called.
+    pub fn update_many_with(&mut self, poses: &[HeadPose], mut each: impl FnMut(&FrameStats)) -> Result<()> {
         let mut prev = self.last_ns;
         for p in poses {
             if let Some(prev) = prev
@@ -313,7 +324,7 @@ impl AttentionMap {
         }
         if !matches!(self.store, Store::Cumulative(_)) {
             for p in poses {
-                self.update(p)?;
+                each(&self.update(p)?);
             }
             return Ok(());
         }
@@ -322,6 +333,7 @@ impl AttentionMap {
         }
         let parallel = self.params.parallel;
         for frames in poses.chunks(BATCH_FRAMES) {
+            let start = Instant::now();
             let (cloud, fov) = (&*self.cloud, &self.fov);
             let workspaces = &mut self.batch[..frames.len()];
             let mut views = [None; BATCH_FRAMES];
@@ -352,8 +364,21 @@ impl AttentionMap {
                     }
                 }
             });
-            for (pose, s) in frames.iter().zip(&stats) {
-                self.count_frame(pose, s);
+            let mut leaves = [0u32; BATCH_FRAMES];
+            for (n, ws) in leaves.iter_mut().zip(workspaces) {
+                *n = ws.visible_leaves().len() as u32;
+            }
+            let share = start.elapsed() / frames.len() as u32;
+            for ((pose, s), &leaves_visited) in frames.iter().zip(&stats).zip(&leaves) {
+                let status = self.count_frame(pose, s);
+                each(&FrameStats {
+                    timestamp_ns: pose.timestamp_ns,
+                    status,
+                    points_in_view: s.in_view,
+                    attention_mass: s.mass,
+                    leaves_visited,
+                    compute_time: share,
+                });
             }
         }
         Ok(())
