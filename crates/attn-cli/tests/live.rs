@@ -208,6 +208,52 @@ fn ctrl_c_answers_the_frames_waiting_and_leaves_whole_lines() {
 }
 
 #[test]
+fn ctrl_c_ends_a_stream_on_standard_input_that_waits_for_a_line() {
+    use std::io::Read;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 0.5);
+    let all = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
+    let lines: Vec<&str> = all.lines().collect();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_attn"))
+        .args(["live", "--poses", "-"])
+        .args(["--scene", s(&dir.join("scene.ply")), "--targets", s(&dir.join("targets.json"))])
+        .args(["--calibrate-head-eye", "false", "--eye-lead", "0", "--settle-speed-deg-s", "0"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the header and 100 frames, then standard input stays open with nothing more on it
+    let mut stdin = child.stdin.take().unwrap();
+    stdin.write_all((lines[..101].join("\n") + "\n").as_bytes()).unwrap();
+    stdin.flush().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    // it ends without the end of its input
+    let asked = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if asked.elapsed() > std::time::Duration::from_secs(20) {
+            child.kill().unwrap();
+            panic!("attn live still waits for a line 20 s after Ctrl-C");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let (mut stdout, mut stderr) = (String::new(), String::new());
+    child.stdout.take().unwrap().read_to_string(&mut stdout).unwrap();
+    child.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+    assert_eq!(status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert!(stdout.ends_with('\n'));
+    assert_eq!(rows(&stdout).len(), 100, "{stderr}");
+    drop(stdin);
+}
+
+#[test]
 fn replay_paces_a_recorded_log_and_answers_as_attn_track() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();

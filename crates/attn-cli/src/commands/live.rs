@@ -3,6 +3,7 @@
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
@@ -24,8 +25,11 @@ pub static STREAMING: AtomicBool = AtomicBool::new(false);
 /// Set by Ctrl-C during a live stream.
 pub static STOP: AtomicBool = AtomicBool::new(false);
 
-/// How often a followed file is looked at again when it has nothing new.
+/// How often a followed file is looked at again when it has nothing new (and how often a
+/// stream waiting for a line looks for Ctrl-C).
 const POLL: Duration = Duration::from_millis(20);
+/// Lines read ahead of the tracker from standard input or a file not followed.
+const INPUT_QUEUE: usize = 4096;
 
 /// With --serve: the messages a viewer may fall behind by before it loses the oldest.
 const SERVE_BACKLOG: usize = 8192;
@@ -140,38 +144,77 @@ impl Serve {
 
 /// The lines of a stream: standard input or a file, followed as it grows.
 struct Lines {
-    reader: BufReader<Box<dyn Read>>,
-    follow: bool,
+    input: Input,
     idle_exit: Option<Duration>,
     /// A line read so far (a followed file's last line may be partly written).
     partial: Vec<u8>,
 }
 
+/// How [`Lines`] reads.
+enum Input {
+    /// A file another program is still writing, read again every [`POLL`] when it has nothing
+    /// new (`--follow`).
+    Follow(BufReader<Box<dyn Read + Send>>),
+    /// Standard input or a file read to its end, on a thread of its own: a read that waits for
+    /// a line does not keep Ctrl-C from ending the stream. Each line comes with when it was read.
+    Thread(mpsc::Receiver<std::io::Result<(Vec<u8>, Instant)>>),
+}
+
+impl Input {
+    /// Reads `reader` to its end on a thread of its own, a line at a time, into a queue of
+    /// [`INPUT_QUEUE`] lines.
+    fn thread(reader: Box<dyn Read + Send>) -> Result<Input> {
+        let (tx, rx) = mpsc::sync_channel(INPUT_QUEUE);
+        std::thread::Builder::new()
+            .name("attn-live-input".into())
+            .spawn(move || {
+                let mut reader = BufReader::new(reader);
+                loop {
+                    let mut line = Vec::new();
+                    let sent = match reader.read_until(b'\n', &mut line) {
+                        Ok(0) => return,
+                        Ok(_) => tx.send(Ok((line, Instant::now()))),
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                        Err(e) => tx.send(Err(e)),
+                    };
+                    if sent.is_err() {
+                        return;
+                    }
+                }
+            })
+            .context("cannot start the thread that reads the poses")?;
+        Ok(Input::Thread(rx))
+    }
+}
+
 impl Lines {
     /// The next whole line, without its line break, and when it was read; `None` at the end
-    /// (the end of the input, or with --follow Ctrl-C or --idle-exit).
+    /// (the end of the input, Ctrl-C, or with --follow --idle-exit). The input's last line may
+    /// lack a line break; a followed file's may be still being written, and is kept in
+    /// `partial`.
     fn next(&mut self) -> Result<Option<(String, Instant)>> {
+        let line = |bytes: &[u8]| String::from_utf8_lossy(bytes).trim_end_matches(['\n', '\r']).to_owned();
         let mut idle_since = Instant::now();
         loop {
             if STOP.load(Ordering::Relaxed) {
                 return Ok(None);
             }
-            let n = self.reader.read_until(b'\n', &mut self.partial).context("reading the poses")?;
+            let reader = match &mut self.input {
+                Input::Thread(inbox) => match inbox.recv_timeout(POLL) {
+                    Ok(Ok((bytes, read_at))) => return Ok(Some((line(&bytes), read_at))),
+                    Ok(Err(e)) => return Err(anyhow::Error::new(e).context("reading the poses")),
+                    Err(mpsc::RecvTimeoutError::Timeout) => continue,
+                    Err(mpsc::RecvTimeoutError::Disconnected) => return Ok(None),
+                },
+                Input::Follow(reader) => reader,
+            };
+            let n = reader.read_until(b'\n', &mut self.partial).context("reading the poses")?;
             if self.partial.ends_with(b"\n") {
-                let line = String::from_utf8_lossy(&self.partial).trim_end_matches(['\n', '\r']).to_owned();
+                let text = line(&self.partial);
                 self.partial.clear();
-                return Ok(Some((line, Instant::now())));
+                return Ok(Some((text, Instant::now())));
             }
             // the end of what is there so far
-            if !self.follow {
-                if self.partial.is_empty() {
-                    return Ok(None);
-                }
-                // the input's last line, without a line break
-                let line = String::from_utf8_lossy(&self.partial).into_owned();
-                self.partial.clear();
-                return Ok(Some((line, Instant::now())));
-            }
             if n > 0 {
                 idle_since = Instant::now();
             }
@@ -437,17 +480,13 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             report: log.report,
         }
     } else {
-        let reader: Box<dyn Read> = if args.poses.as_os_str() == "-" {
+        let reader: Box<dyn Read + Send> = if args.poses.as_os_str() == "-" {
             Box::new(std::io::stdin())
         } else {
             Box::new(std::fs::File::open(&args.poses).with_context(|| format!("cannot open {}", args.poses.display()))?)
         };
-        let lines = Lines {
-            reader: BufReader::new(reader),
-            follow: args.follow,
-            idle_exit: args.idle_exit.map(Duration::from_secs_f64),
-            partial: Vec::new(),
-        };
+        let input = if args.follow { Input::Follow(BufReader::new(reader)) } else { Input::thread(reader)? };
+        let lines = Lines { input, idle_exit: args.idle_exit.map(Duration::from_secs_f64), partial: Vec::new() };
         Source::Lines { lines, parser: Box::new(PoseLineParser::new(pose_options)) }
     };
     let calibrating = live.calibrates();
