@@ -211,3 +211,44 @@ fn no_reader_panics_or_hangs_on_mutated_files() {
     let (read, refused) = totals.iter().fold((0, 0), |(a, b), (ok, n)| (a + ok, b + n - ok));
     assert!(read > 0 && refused > 0, "{lines:#?}");
 }
+
+/// The seed corpora of the libFuzzer targets in `fuzz/` (docs/reliability.md): with
+/// `ATTN_FUZZ_CORPUS=DIR`, the seed files above are written to `DIR/<target>/`, prefixed by the
+/// byte with which the target picks the format, the pose tables and labels cut to their first
+/// 40 lines.
+/// Without it, nothing is written; the mapping is checked either way.
+#[test]
+fn the_seed_files_map_onto_the_libfuzzer_targets() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::env::var_os("ATTN_FUZZ_CORPUS").map(PathBuf::from);
+    for (name, seed) in seeds(dir.path()) {
+        // (target, the byte that picks the format; None for a target of one format)
+        let (target, pick): (&str, Option<u8>) = match name {
+            n if n.contains("mcap") => ("poses_mcap", None),
+            "pose csv" => ("poses_text", Some(0)),
+            "pose jsonl" => ("poses_text", Some(1)),
+            "openface csv" => ("poses_text", Some(2)),
+            n if n.starts_with("ply") => ("cloud", Some(0)),
+            n if n.starts_with("pcd") => ("cloud", Some(1)),
+            "xyz" => ("cloud", Some(2)),
+            "targets json" => ("json_inputs", Some(0)),
+            "model json" => ("json_inputs", Some(1)),
+            "labels csv" => ("tables", Some(0)),
+            "track csv" => ("tables", Some(1)),
+            "calibration csv" => ("tables", Some(2)),
+            other => panic!("{other}: no fuzz target reads it"),
+        };
+        let Some(out) = &out else { continue };
+        let mut data = std::fs::read(&seed).unwrap();
+        // the long tables cut to a header and some rows (a cloud's header counts its points)
+        if matches!(name, "pose csv" | "pose jsonl" | "openface csv" | "labels csv") {
+            let cut = data.iter().enumerate().filter(|(_, b)| **b == b'\n').nth(39).map_or(data.len(), |(i, _)| i + 1);
+            data.truncate(cut);
+        }
+        let mut file: Vec<u8> = pick.into_iter().collect();
+        file.extend_from_slice(&data);
+        let folder = out.join(target);
+        std::fs::create_dir_all(&folder).unwrap();
+        std::fs::write(folder.join(name.replace([' ', '(', ')'], "_")), file).unwrap();
+    }
+}
