@@ -6,10 +6,13 @@
 //! - `screen`: screen mode's files (OpenFace gaze, calib.csv, heat-map PNGs).
 //! - `bad_input`: corrupt, truncated, lying and empty files give one clear error or a report.
 //! - `fuzz`: every reader on randomly mutated files: an answer or an error, never a panic or a hang.
+//! - `largest_allocation`: the largest single allocation a reader asks for, on files whose length
+//!   fields lie (this binary's allocator records it per thread).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod bad_input;
 mod fuzz;
+mod largest_allocation;
 mod pictures;
 mod real_data;
 mod reference;

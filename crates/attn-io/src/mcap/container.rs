@@ -21,6 +21,8 @@ pub const RECORD_LIMIT: usize = 1 << 30;
 pub fn read_summary(path: &Path) -> Result<Option<mcap::Summary>> {
     let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
     let len = file.metadata().map_err(|e| Error::read(path, e))?.len();
+    check_summary_lengths(path, &mut file, len)?;
+    file.seek(std::io::SeekFrom::Start(0)).map_err(|e| Error::read(path, e))?;
     let mut reader = SummaryReader::new_with_options(SummaryReaderOptions::default().with_file_size(len));
     while let Some(event) = reader.next_event() {
         match event.map_err(|source| Error::Mcap { path: path.to_path_buf(), source })? {
@@ -35,6 +37,52 @@ pub fn read_summary(path: &Path) -> Result<Option<mcap::Summary>> {
         }
     }
     Ok(reader.finish())
+}
+
+/// Checks the length fields of every record of the summary section
+/// ([`super::lengths::overlong_field`]) before the summary reader parses them. A footer or
+/// section that does not add up is left for the reader to report.
+///
+/// # Errors
+/// [`Error::Parse`] at the byte of the first field that claims more than its record holds.
+fn check_summary_lengths(path: &Path, file: &mut File, len: u64) -> Result<()> {
+    // the footer record (opcode, length, summary start, summary offset start, CRC), then the magic
+    const FOOTER: u64 = 1 + 8 + 8 + 8 + 4 + 8;
+    if len < FOOTER + 8 {
+        return Ok(());
+    }
+    let footer_at = len - FOOTER;
+    let mut footer = [0u8; 29];
+    file.seek(std::io::SeekFrom::Start(footer_at)).map_err(|e| Error::read(path, e))?;
+    file.read_exact(&mut footer).map_err(|e| Error::read(path, e))?;
+    let summary_start = u64::from_le_bytes(footer[9..17].try_into().unwrap_or_default());
+    if footer[0] != 0x02 || summary_start == 0 || summary_start >= footer_at {
+        return Ok(());
+    }
+    let mut section = vec![0u8; (footer_at - summary_start) as usize];
+    file.seek(std::io::SeekFrom::Start(summary_start)).map_err(|e| Error::read(path, e))?;
+    file.read_exact(&mut section).map_err(|e| Error::read(path, e))?;
+    let mut at = 0usize;
+    while section.len() - at >= 9 {
+        let opcode = section[at];
+        let record = u64::from_le_bytes(section[at + 1..at + 9].try_into().unwrap_or_default());
+        let body = at + 9;
+        if record > (section.len() - body) as u64 {
+            return Ok(());
+        }
+        let end = body + record as usize;
+        if let Some((field, claimed)) = super::lengths::overlong_field(opcode, &section[body..end]) {
+            return Err(Error::Parse {
+                path: path.to_path_buf(),
+                place: crate::error::Place::Offset(summary_start + (body + field) as u64),
+                message: format!(
+                    "corrupt MCAP summary: a field of a record (opcode 0x{opcode:02x}, {record} bytes) claims {claimed} bytes"
+                ),
+            });
+        }
+        at = end;
+    }
+    Ok(())
 }
 
 /// Checks the magic bytes, so that a file that is not MCAP at all fails with a clear message.

@@ -2,6 +2,7 @@
 
 mod container;
 pub mod db3;
+mod lengths;
 mod messages;
 mod poses;
 pub mod ros2;
