@@ -115,7 +115,7 @@ pub fn for_each_message(path: &Path, report: &mut Report, mut f: impl FnMut(&mca
         ..LinearReaderOptions::default()
     };
     let mut count = 0u64;
-    for message in mcap::io::MessageReader::new_with_options(BufReader::new(file), options) {
+    for message in Messages::new(BufReader::new(file), options) {
         match message {
             Ok(m) => {
                 count += 1;
@@ -141,6 +141,105 @@ pub fn for_each_message(path: &Path, report: &mut Report, mut f: impl FnMut(&mca
         }
     }
     Ok(count)
+}
+
+/// The messages of an MCAP file in file order, as `mcap::io::MessageReader` gives them, with
+/// each record's length fields checked ([`super::lengths::overlong_field`]) before the mcap crate
+/// parses it. The summary's schemas and channels, after the data end, are not added again.
+struct Messages<R> {
+    source: R,
+    reader: mcap::sans_io::LinearReader,
+    channels: mcap::read::ChannelAccumulator<'static>,
+    past_data_end: bool,
+    done: bool,
+}
+
+impl<R: Read> Messages<R> {
+    fn new(source: R, options: LinearReaderOptions) -> Self {
+        Messages {
+            source,
+            reader: mcap::sans_io::LinearReader::new_with_options(options.with_emit_chunks(false)),
+            channels: mcap::read::ChannelAccumulator::default(),
+            past_data_end: false,
+            done: false,
+        }
+    }
+
+    fn next_message(&mut self) -> Option<std::result::Result<mcap::Message<'static>, String>> {
+        use mcap::records::Record;
+        use mcap::sans_io::LinearReadEvent;
+        use std::borrow::Cow;
+        loop {
+            match self.reader.next_event()? {
+                Err(e) => return Some(Err(e.to_string())),
+                Ok(LinearReadEvent::ReadRequest(need)) => {
+                    let read = loop {
+                        match self.source.read(self.reader.insert(need)) {
+                            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                            other => break other,
+                        }
+                    };
+                    match read {
+                        Ok(n) => self.reader.notify_read(n),
+                        Err(e) => return Some(Err(e.to_string())),
+                    }
+                }
+                // the summary, after the data end, repeats the schemas and channels
+                Ok(LinearReadEvent::Record { opcode: mcap::records::op::DATA_END, .. }) => self.past_data_end = true,
+                Ok(LinearReadEvent::Record { opcode, data }) => {
+                    if let Some((field, claimed)) = super::lengths::overlong_field(opcode, data) {
+                        return Some(Err(format!(
+                            "a record (opcode 0x{opcode:02x}, {} bytes) has a length field at its byte {field} that claims {claimed} bytes",
+                            data.len()
+                        )));
+                    }
+                    let record = match mcap::parse_record(opcode, data) {
+                        Ok(record) => record,
+                        Err(e) => return Some(Err(e.to_string())),
+                    };
+                    let added = match record {
+                        // (not again from the summary: the crate's reader does not check them there)
+                        Record::Schema { .. } | Record::Channel(_) if self.past_data_end => Ok(()),
+                        Record::Schema { header, data } => {
+                            self.channels.add_schema(header, Cow::Owned(data.into_owned()))
+                        }
+                        Record::Channel(channel) => self.channels.add_channel(channel),
+                        Record::Message { header, data } => {
+                            let Some(channel) = self.channels.get(header.channel_id) else {
+                                let e = mcap::McapError::UnknownChannel(header.sequence, header.channel_id);
+                                return Some(Err(e.to_string()));
+                            };
+                            return Some(Ok(mcap::Message {
+                                channel,
+                                sequence: header.sequence,
+                                log_time: header.log_time,
+                                publish_time: header.publish_time,
+                                data: Cow::Owned(data.into_owned()),
+                            }));
+                        }
+                        _ => Ok(()),
+                    };
+                    if let Err(e) = added {
+                        return Some(Err(e.to_string()));
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl<R: Read> Iterator for Messages<R> {
+    type Item = std::result::Result<mcap::Message<'static>, String>;
+
+    /// The next message; after an error, none.
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        let item = self.next_message();
+        self.done = !matches!(item, Some(Ok(_)));
+        item
+    }
 }
 
 /// What an MCAP file holds: every topic with its schema, encoding and message count, sorted by
