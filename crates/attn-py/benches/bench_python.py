@@ -108,7 +108,7 @@ def bench(n, frames, numpy_frames, python_frames):
 
 if __name__ == "__main__":
     print(f"attn {attn.__version__}, {attn.num_threads()} threads, numpy {np.__version__}\n")
-    print("| points | frames | `update` from Python | `update_many` (Rust loop) | Python overhead | numpy | numpy / attn |")
+    print("| points | frames | `update` from Python | `update_many` (batched in Rust) | Python overhead | numpy | numpy / attn |")
     print("|---|---|---|---|---|---|---|")
     bench(100_000, 10_000, numpy_frames=50, python_frames=10_000)
     bench(1_000_000, 10_000, numpy_frames=10, python_frames=2_000)
