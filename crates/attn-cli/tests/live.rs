@@ -20,6 +20,25 @@ fn session(dir: &Path, minutes: f64) {
         .unwrap();
 }
 
+/// [`session`] of half a minute, and its pose table's text.
+fn session_table(dir: &Path) -> String {
+    session(dir, 0.5);
+    std::fs::read_to_string(dir.join("poses.csv")).unwrap()
+}
+
+/// `attn live ARGS… --scene … --targets …` over the session in `dir`.
+fn live_in(dir: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_attn"));
+    c.arg("live").args(args).args(["--scene", s(&dir.join("scene.ply")), "--targets", s(&dir.join("targets.json"))]);
+    c
+}
+
+/// Ctrl-C (SIGINT) to a child process.
+fn interrupt(child: &std::process::Child) {
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -170,23 +189,19 @@ fn follow_reads_a_file_written_in_bursts_with_a_torn_last_line() {
 fn ctrl_c_answers_the_frames_waiting_and_leaves_whole_lines() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    session(dir, 0.5);
-    let all = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
+    let all = session_table(dir);
     let lines: Vec<&str> = all.lines().collect();
     // the header and 300 frames, then the stream stalls (the file is followed)
     let growing = dir.join("growing.csv");
     std::fs::write(&growing, lines[..301].join("\n") + "\n").unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_attn"))
-        .args(["live", "--poses", s(&growing), "--follow", "--out", s(&dir.join("out"))])
-        .args(["--scene", s(&dir.join("scene.ply")), "--targets", s(&dir.join("targets.json"))])
+    let child = live_in(dir, &["--poses", s(&growing), "--follow", "--out", s(&dir.join("out"))])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     // the default lag and training window: nothing can be answered yet, all 300 frames wait
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    assert!(kill.success());
+    interrupt(&child);
     let out = child.wait_with_output().unwrap();
     let stderr = text(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
@@ -212,12 +227,9 @@ fn ctrl_c_ends_a_stream_on_standard_input_that_waits_for_a_line() {
     use std::io::Read;
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    session(dir, 0.5);
-    let all = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
+    let all = session_table(dir);
     let lines: Vec<&str> = all.lines().collect();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_attn"))
-        .args(["live", "--poses", "-"])
-        .args(["--scene", s(&dir.join("scene.ply")), "--targets", s(&dir.join("targets.json"))])
+    let mut child = live_in(dir, &["--poses", "-"])
         .args(["--calibrate-head-eye", "false", "--eye-lead", "0", "--settle-speed-deg-s", "0"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -229,8 +241,7 @@ fn ctrl_c_ends_a_stream_on_standard_input_that_waits_for_a_line() {
     stdin.write_all((lines[..101].join("\n") + "\n").as_bytes()).unwrap();
     stdin.flush().unwrap();
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    assert!(kill.success());
+    interrupt(&child);
     // it ends without the end of its input
     let asked = std::time::Instant::now();
     let status = loop {
