@@ -17,6 +17,10 @@ use attn_io::poses::{PoseOptions, read_poses};
 
 use crate::util::{reference, turning_head};
 
+/// The largest single allocation a reader may ask for on one small mutant: the MCAP reader's
+/// record limit.
+const MEMORY_BOUND: usize = attn_io::mcap::RECORD_LIMIT;
+
 /// The longest a reader may take on one small mutant.
 const BOUND: Duration = Duration::from_secs(10);
 
@@ -103,7 +107,7 @@ fn fuzz(name: &str, seed: &Path, iterations: usize, rng: &mut Rng, read: &dyn Fn
         let mutant = mutate(&data, rng);
         std::fs::write(&file, &mutant).unwrap();
         let start = Instant::now();
-        let result = catch_unwind(AssertUnwindSafe(|| read(&file)));
+        let (asked, result) = crate::largest_allocation::largest(|| catch_unwind(AssertUnwindSafe(|| read(&file))));
         let took = start.elapsed();
         if result.is_err() {
             let keep = std::env::temp_dir().join(format!("attn-fuzz-crash-{name}-{i}"));
@@ -111,6 +115,17 @@ fn fuzz(name: &str, seed: &Path, iterations: usize, rng: &mut Rng, read: &dyn Fn
             panic!("{name}: mutant {i} panicked the reader (kept as {})", keep.display());
         }
         assert!(took < BOUND, "{name}: mutant {i} took {took:?}");
+        // a length field that lies must not make a reader ask for more than MEMORY_BOUND at once,
+        // the limit on a record whose length says more than the file holds (a 17 kB mutant asks
+        // for 120 MB: the record's buffer)
+        if asked > MEMORY_BOUND {
+            let keep = std::env::temp_dir().join(format!("attn-fuzz-memory-{name}-{i}"));
+            std::fs::write(&keep, &mutant).unwrap();
+            // (the test's panic hook is silent: say it first)
+            let message = format!("{name}: mutant {i} asked for {asked} bytes at once (kept as {})", keep.display());
+            eprintln!("{message}");
+            panic!("{message}");
+        }
         ok += usize::from(result.unwrap_or(false));
     }
     ok

@@ -39,7 +39,7 @@ unsafe impl GlobalAlloc for Recording {
 static ALLOCATOR: Recording = Recording;
 
 /// The largest single allocation `f` asks for on this thread, and its result.
-fn largest<T>(f: impl FnOnce() -> T) -> (usize, T) {
+pub(crate) fn largest<T>(f: impl FnOnce() -> T) -> (usize, T) {
     LARGEST.with(|l| l.set(0));
     let out = f();
     (LARGEST.with(Cell::get), out)
