@@ -3,7 +3,7 @@
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc;
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
@@ -38,39 +38,95 @@ const SERVE_BACKLOG: usize = 8192;
 const SERVE_LINGER: Duration = Duration::from_secs(1);
 
 /// The attention map of the frames answered (grown by the poses they were tracked from, as the
-/// batch run's), for --serve and --out: it grows a batch of frames at a time (one pass over the
-/// leaves for many frames), when a batch is full or the map is wanted.
+/// batch run's), for --serve and --out. It grows on a thread of its own, a batch of
+/// [`BATCH_FRAMES`](attn_core::attention::BATCH_FRAMES) frames at a time (one pass over the
+/// leaves for the batch), so that the frame path only hands over poses: a batch over a large
+/// scene takes about a frame period.
 struct GrowingMap {
-    map: attn_core::AttentionMap,
+    map: Arc<Mutex<attn_core::AttentionMap>>,
     pending: Vec<HeadPose>,
+    /// Full batches to the map's thread; emptied batches come back for reuse.
+    to_map: Option<mpsc::Sender<Vec<HeadPose>>>,
+    emptied: mpsc::Receiver<Vec<HeadPose>>,
+    thread: Option<std::thread::JoinHandle<attn_core::Result<()>>>,
 }
 
 impl GrowingMap {
-    fn new(cloud: std::sync::Arc<attn_core::PointCloud>, pipeline: &attn_core::Pipeline) -> Result<Self> {
+    fn new(cloud: Arc<attn_core::PointCloud>, pipeline: &attn_core::Pipeline) -> Result<Self> {
         let params =
             attn_core::MapParams { accumulation: attn_core::Accumulation::Cumulative, ..pipeline.protocol.map };
+        let map = Arc::new(Mutex::new(attn_core::AttentionMap::new(cloud, pipeline.fov.check()?, params)?));
+        let (to_map, batches) = mpsc::channel::<Vec<HeadPose>>();
+        let (give_back, emptied) = mpsc::channel();
+        let grown = map.clone();
+        let thread = std::thread::Builder::new()
+            .name("attn-live-map".into())
+            .spawn(move || {
+                for mut batch in batches {
+                    grown.lock().unwrap_or_else(std::sync::PoisonError::into_inner).update_many(&batch)?;
+                    batch.clear();
+                    let _ = give_back.send(batch);
+                }
+                Ok(())
+            })
+            .context("cannot start the thread that grows the map")?;
         Ok(GrowingMap {
-            map: attn_core::AttentionMap::new(cloud, pipeline.fov.check()?, params)?,
+            map,
             pending: Vec::with_capacity(attn_core::attention::BATCH_FRAMES),
+            to_map: Some(to_map),
+            emptied,
+            thread: Some(thread),
         })
     }
 
-    /// A frame's pose.
+    /// A frame's pose: a full batch goes to the map's thread.
     fn push(&mut self, pose: HeadPose) -> Result<()> {
         self.pending.push(pose);
         if self.pending.len() == attn_core::attention::BATCH_FRAMES {
-            self.grown()?;
+            self.hand_over()?;
         }
         Ok(())
     }
 
-    /// The map with every frame pushed so far.
-    fn grown(&mut self) -> Result<&attn_core::AttentionMap> {
-        if !self.pending.is_empty() {
-            self.map.update_many(&self.pending)?;
-            self.pending.clear();
+    fn hand_over(&mut self) -> Result<()> {
+        let next = self.emptied.try_recv().unwrap_or_else(|_| Vec::with_capacity(attn_core::attention::BATCH_FRAMES));
+        let batch = std::mem::replace(&mut self.pending, next);
+        match &self.to_map {
+            Some(tx) if tx.send(batch).is_ok() => Ok(()),
+            // the thread has stopped: its error, when it is joined
+            _ => {
+                drop(self.finish()?);
+                anyhow::bail!("the thread that grows the map stopped")
+            }
         }
-        Ok(&self.map)
+    }
+
+    /// The map as grown so far (up to a batch and the one in hand behind the frames pushed), or
+    /// `None` while the map's thread is adding a batch; a viewer takes the next.
+    fn try_current(&self) -> Option<std::sync::MutexGuard<'_, attn_core::AttentionMap>> {
+        self.map.try_lock().ok()
+    }
+
+    /// The map as grown so far, waiting for a batch being added.
+    fn current(&self) -> std::sync::MutexGuard<'_, attn_core::AttentionMap> {
+        self.map.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// The map of every frame pushed: the last batch added, and the thread stopped.
+    fn finish(&mut self) -> Result<std::sync::MutexGuard<'_, attn_core::AttentionMap>> {
+        if let Some(thread) = self.thread.take() {
+            if !self.pending.is_empty()
+                && let Some(tx) = &self.to_map
+            {
+                let _ = tx.send(std::mem::take(&mut self.pending));
+            }
+            self.to_map = None;
+            match thread.join() {
+                Ok(grown) => grown?,
+                Err(_) => anyhow::bail!("the thread that grows the map stopped"),
+            }
+        }
+        Ok(self.current())
     }
 }
 
@@ -120,7 +176,9 @@ impl Serve {
         self.viz.pose(pose);
         if self.map_sent.is_none_or(|t| t.elapsed() >= self.map_period) {
             // tried once a period: skipped when nothing listens or the last is still being sent
-            self.viz.map(map.grown()?, pose.timestamp_ns, false)?;
+            if let Some(map) = map.try_current() {
+                self.viz.map(&map, pose.timestamp_ns, false)?;
+            }
             self.map_sent = Some(Instant::now());
         }
         Ok(())
@@ -584,8 +642,8 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     })();
     STREAMING.store(false, Ordering::Relaxed);
     let mut map = out.map.take();
-    let map = map.as_mut().map(GrowingMap::grown).transpose()?;
-    if let (Some(serve), Some(map)) = (out.serve.take(), map) {
+    let map = map.as_mut().map(GrowingMap::finish).transpose()?;
+    if let (Some(serve), Some(map)) = (out.serve.take(), &map) {
         serve.finish(map, ctx)?;
     }
     streamed?;
@@ -621,7 +679,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             tracking_s: tracking.as_secs_f64(),
             pictures: !args.no_pictures,
         };
-        let files = record.finish(map, &inputs)?;
+        let files = record.finish(&map, &inputs)?;
         let names: Vec<String> =
             files.iter().filter_map(|f| f.file_name()).map(|f| f.to_string_lossy().into_owned()).collect();
         ctx.note(format!("live: wrote {} in {}", names.join(", "), dir.display()));

@@ -121,7 +121,7 @@ impl Record {
 
     /// An answered frame and its row; `map` is the map of the frames answered so far, for
     /// viz.mcap's maps.
-    pub(super) fn frame(&mut self, f: &LiveFrame<'_>, row: &TrackRow, map: &mut super::GrowingMap) -> Result<()> {
+    pub(super) fn frame(&mut self, f: &LiveFrame<'_>, row: &TrackRow, map: &super::GrowingMap) -> Result<()> {
         self.track.row(row)?;
         let tracked = self.tracked;
         // the ledger's target: a name but `none`, on a frame with evidence (as the batch run's)
@@ -147,7 +147,8 @@ impl Record {
             v.viz.frame(row);
             let into = f.timestamp_ns.saturating_sub(first);
             if into >= v.next_map_ns {
-                v.viz.map(map.grown()?, f.timestamp_ns, true)?;
+                // the map as grown so far (its thread trails the frames by up to two batches)
+                v.viz.map(&map.current(), f.timestamp_ns, true)?;
                 while v.next_map_ns <= into {
                     v.next_map_ns = v.next_map_ns.saturating_mul(2);
                 }
