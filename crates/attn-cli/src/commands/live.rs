@@ -45,9 +45,8 @@ const SERVE_LINGER: Duration = Duration::from_secs(1);
 struct GrowingMap {
     map: Arc<Mutex<attn_core::AttentionMap>>,
     pending: Vec<HeadPose>,
-    /// Full batches to the map's thread; emptied batches come back for reuse.
+    /// Full batches to the map's thread (a batch of 32 poses allocated per 32 frames).
     to_map: Option<mpsc::Sender<Vec<HeadPose>>>,
-    emptied: mpsc::Receiver<Vec<HeadPose>>,
     thread: Option<std::thread::JoinHandle<attn_core::Result<()>>>,
 }
 
@@ -57,24 +56,19 @@ impl GrowingMap {
             attn_core::MapParams { accumulation: attn_core::Accumulation::Cumulative, ..pipeline.protocol.map };
         let map = Arc::new(Mutex::new(attn_core::AttentionMap::new(cloud, pipeline.fov.check()?, params)?));
         let (to_map, batches) = mpsc::channel::<Vec<HeadPose>>();
-        let (give_back, emptied) = mpsc::channel();
         let grown = map.clone();
         let thread = std::thread::Builder::new()
             .name("attn-live-map".into())
             .spawn(move || {
-                for mut batch in batches {
-                    grown.lock().unwrap_or_else(std::sync::PoisonError::into_inner).update_many(&batch)?;
-                    batch.clear();
-                    let _ = give_back.send(batch);
-                }
-                Ok(())
+                batches.into_iter().try_for_each(|batch| {
+                    grown.lock().unwrap_or_else(std::sync::PoisonError::into_inner).update_many(&batch)
+                })
             })
             .context("cannot start the thread that grows the map")?;
         Ok(GrowingMap {
             map,
             pending: Vec::with_capacity(attn_core::attention::BATCH_FRAMES),
             to_map: Some(to_map),
-            emptied,
             thread: Some(thread),
         })
     }
@@ -89,16 +83,13 @@ impl GrowingMap {
     }
 
     fn hand_over(&mut self) -> Result<()> {
-        let next = self.emptied.try_recv().unwrap_or_else(|_| Vec::with_capacity(attn_core::attention::BATCH_FRAMES));
-        let batch = std::mem::replace(&mut self.pending, next);
-        match &self.to_map {
-            Some(tx) if tx.send(batch).is_ok() => Ok(()),
-            // the thread has stopped: its error, when it is joined
-            _ => {
-                drop(self.finish()?);
-                anyhow::bail!("the thread that grows the map stopped")
-            }
+        let batch = std::mem::replace(&mut self.pending, Vec::with_capacity(attn_core::attention::BATCH_FRAMES));
+        if self.to_map.as_ref().is_some_and(|tx| tx.send(batch).is_ok()) {
+            return Ok(());
         }
+        // the thread has stopped: its error, when it is joined
+        drop(self.finish()?);
+        bail!("the thread that grows the map stopped")
     }
 
     /// The map as grown so far (up to a batch and the one in hand behind the frames pushed), or
@@ -123,7 +114,7 @@ impl GrowingMap {
             self.to_map = None;
             match thread.join() {
                 Ok(grown) => grown?,
-                Err(_) => anyhow::bail!("the thread that grows the map stopped"),
+                Err(_) => bail!("the thread that grows the map stopped"),
             }
         }
         Ok(self.current())

@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose, SPEED_WINDOW_NS, settle_poses, settle_poses_into};
 use crate::gmm::GaussianMixture;
 use crate::targets::{NamedTarget, label_points};
-use crate::tracker::{Evidence, HeadEyeModel, Tracker};
+use crate::tracker::{HeadEyeModel, Tracker};
 
 use super::ProtocolParams;
 
@@ -159,8 +159,8 @@ pub struct LiveTracker {
     settled: Vec<HeadPose>,
     calibrate: bool,
     calibrated: bool,
-    /// The map follows the eyes' line of sight (with the calibration).
-    map_eyes: bool,
+    /// The line of sight the map follows ([`LiveFrame::map_pose`]).
+    map_sight: super::MapSight,
     train_ns: u64,
     /// The first frame's time, once a frame has arrived.
     first_ns: Option<u64>,
@@ -219,8 +219,7 @@ impl LiveTracker {
         let index = |name: &str| names.iter().position(|n| n == name).unwrap_or(names.len() - 1);
         let state_name = tracker.state_names().iter().map(|s| index(s)).collect();
         let region_name = tracker.region_names().iter().map(|s| index(s)).collect();
-        let calibrate =
-            params.tracker.evidence == Evidence::Sight && params.tracker.calibrate_head_eye && !targets.is_empty();
+        let calibrate = params.calibrates(targets);
         Ok(LiveTracker {
             settler: Settler::new(params)?,
             tracker,
@@ -234,7 +233,7 @@ impl LiveTracker {
             settled: Vec::new(),
             calibrate,
             calibrated: !calibrate,
-            map_eyes: calibrate && params.map_sight == super::MapSight::Eyes,
+            map_sight: params.map_sight_for(targets),
             train_ns: (params.train_seconds * 1e9) as u64,
             first_ns: None,
             last_ns: None,
@@ -268,7 +267,7 @@ impl LiveTracker {
 
     /// The line of sight the attention map follows ([`LiveFrame::map_pose`]).
     pub fn map_sight(&self) -> super::MapSight {
-        if self.map_eyes { super::MapSight::Eyes } else { super::MapSight::Head }
+        self.map_sight
     }
 
     /// Adds the next pose and calls `answer` for each frame it completes, in time order.
@@ -371,7 +370,10 @@ impl LiveTracker {
             posterior: &self.row,
             in_view: &self.in_view,
             pose: *pose,
-            map_pose: if self.map_eyes { self.tracker.head_eye().eyes_pose(pose) } else { *pose },
+            map_pose: match self.map_sight {
+                super::MapSight::Eyes => self.tracker.head_eye().eyes_pose(pose),
+                super::MapSight::Head => *pose,
+            },
         });
         Ok(())
     }

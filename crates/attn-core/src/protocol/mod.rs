@@ -114,6 +114,20 @@ fn default_settle_max() -> f64 {
 }
 
 impl ProtocolParams {
+    /// Whether a run over `targets` fits the head–eye model: sight evidence with the
+    /// calibration on, and named targets to calibrate on.
+    pub fn calibrates(&self, targets: &[NamedTarget]) -> bool {
+        self.tracker.evidence == crate::tracker::Evidence::Sight
+            && self.tracker.calibrate_head_eye
+            && !targets.is_empty()
+    }
+
+    /// The line of sight a run over `targets` grows its map along: the eyes' only where there is
+    /// a head–eye model to follow.
+    pub fn map_sight_for(&self, targets: &[NamedTarget]) -> MapSight {
+        if self.map_sight == MapSight::Eyes && self.calibrates(targets) { MapSight::Eyes } else { MapSight::Head }
+    }
+
     /// Default training window, seconds.
     pub const DEFAULT_TRAIN_SECONDS: f64 = 60.0;
 
@@ -270,16 +284,15 @@ pub fn run_protocol_with_progress(
     let mut map_snapshots: Vec<(u64, Vec<f32>)> = Vec::with_capacity(snapshots);
     // Sight evidence: the eyes' line of sight from the head's, fitted to the frames so far
     // (first on the training window, before its map: the map may grow along the eyes' line)
-    let calibrate = params.tracker.evidence == crate::tracker::Evidence::Sight
-        && params.tracker.calibrate_head_eye
-        && !targets.is_empty();
+    let calibrate = params.calibrates(targets);
     let fit_head_eye = |frames: &[HeadPose]| crate::tracker::HeadEyeModel::calibrate(frames, targets);
     let train_frames = poses.iter().take_while(|p| p.timestamp_ns < train_end).count().max(1);
     let clock = std::time::Instant::now();
     let mut head_eye = if calibrate { fit_head_eye(&poses[..train_frames]) } else { Default::default() };
     since(&mut times.calibration_s, clock);
     // the poses the map grows by: the head's, or along the eyes' line of sight
-    let eyes = params.map_sight == MapSight::Eyes && calibrate;
+    let map_sight = params.map_sight_for(targets);
+    let eyes = map_sight == MapSight::Eyes;
     let mut sighted: Vec<HeadPose> = Vec::with_capacity(crate::attention::BATCH_FRAMES);
     let mut grow = |map: &mut AttentionMap, batch: &[HeadPose], head_eye: &crate::tracker::HeadEyeModel| {
         if !eyes {
@@ -438,7 +451,7 @@ pub fn run_protocol_with_progress(
         slices,
         refits,
         head_eye: calibrate.then_some(head_eye),
-        map_sight: if eyes { MapSight::Eyes } else { MapSight::Head },
+        map_sight,
         times: PhaseTimes { finish_s: clock.elapsed().as_secs_f64(), ..times },
     })
 }

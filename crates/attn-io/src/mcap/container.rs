@@ -71,13 +71,11 @@ fn check_summary_lengths(path: &Path, file: &mut File, len: u64) -> Result<()> {
             return Ok(());
         }
         let end = body + record as usize;
-        if let Some((field, claimed)) = super::lengths::overlong_field(opcode, &section[body..end]) {
+        if let Some(what) = super::lengths::overlong_record(opcode, &section[body..end]) {
             return Err(Error::Parse {
                 path: path.to_path_buf(),
-                place: crate::error::Place::Offset(summary_start + (body + field) as u64),
-                message: format!(
-                    "corrupt MCAP summary: a field of a record (opcode 0x{opcode:02x}, {record} bytes) claims {claimed} bytes"
-                ),
+                place: crate::error::Place::Offset(summary_start + body as u64),
+                message: format!("corrupt MCAP summary: {what}"),
             });
         }
         at = end;
@@ -187,11 +185,8 @@ impl<R: Read> Messages<R> {
                 // the summary, after the data end, repeats the schemas and channels
                 Ok(LinearReadEvent::Record { opcode: mcap::records::op::DATA_END, .. }) => self.past_data_end = true,
                 Ok(LinearReadEvent::Record { opcode, data }) => {
-                    if let Some((field, claimed)) = super::lengths::overlong_field(opcode, data) {
-                        return Some(Err(format!(
-                            "a record (opcode 0x{opcode:02x}, {} bytes) has a length field at its byte {field} that claims {claimed} bytes",
-                            data.len()
-                        )));
+                    if let Some(what) = super::lengths::overlong_record(opcode, data) {
+                        return Some(Err(what));
                     }
                     let record = match mcap::parse_record(opcode, data) {
                         Ok(record) => record,

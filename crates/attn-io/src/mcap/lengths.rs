@@ -15,34 +15,82 @@
 /// and records without such fields pass; a record may end with fields added by a later version
 /// of the format.
 pub(crate) fn overlong_field(opcode: u8, body: &[u8]) -> Option<(usize, u64)> {
-    let mut f = Fields { body, at: 0 };
-    let checked = match opcode {
+    walk(opcode, &mut Fields { body, at: 0 }).err()
+}
+
+/// [`overlong_field`], said in a line: the record, the field's place in it, and its claim.
+pub(crate) fn overlong_record(opcode: u8, body: &[u8]) -> Option<String> {
+    overlong_field(opcode, body).map(|(field, claimed)| {
+        format!(
+            "a record (opcode 0x{opcode:02x}, {} bytes) has a length field at its byte {field} that claims {claimed} bytes",
+            body.len()
+        )
+    })
+}
+
+/// The record's fields in the MCAP specification's order, fixed-size ones skipped.
+fn walk(opcode: u8, f: &mut Fields<'_>) -> Result<(), (usize, u64)> {
+    match opcode {
         // Header: profile, library
         0x01 => f.strings(2),
         // Schema: id, name, encoding, data
-        0x03 => f.skip(2).and_then(|()| f.strings(3)),
+        0x03 => {
+            f.skip(2);
+            f.strings(3)
+        }
         // Channel: id, schema id, topic, message encoding, metadata
-        0x04 => f.skip(4).and_then(|()| f.strings(2)).and_then(|()| f.string_map()),
+        0x04 => {
+            f.skip(4);
+            f.strings(2)?;
+            f.string_map()
+        }
         // Chunk: start and end times, uncompressed size, CRC, compression, records
-        0x06 => f.skip(28).and_then(|()| f.string()).and_then(|()| f.long_bytes()),
+        0x06 => {
+            f.skip(28);
+            f.string()?;
+            f.long_bytes()
+        }
         // MessageIndex: channel id, (log time, offset) pairs
-        0x07 => f.skip(2).and_then(|()| f.string()),
+        0x07 => {
+            f.skip(2);
+            f.string()
+        }
         // ChunkIndex: times, chunk offset and length, message index offsets, their length,
         // compression, sizes
-        0x08 => f.skip(32).and_then(|()| f.string()).and_then(|()| f.skip(8)).and_then(|()| f.string()),
+        0x08 => {
+            f.skip(32);
+            f.string()?;
+            f.skip(8);
+            f.string()
+        }
         // Attachment: times, name, media type, data
-        0x09 => f.skip(16).and_then(|()| f.strings(2)).and_then(|()| f.long_bytes()),
+        0x09 => {
+            f.skip(16);
+            f.strings(2)?;
+            f.long_bytes()
+        }
         // AttachmentIndex: offset, length, times, data size, name, media type
-        0x0a => f.skip(40).and_then(|()| f.strings(2)),
+        0x0a => {
+            f.skip(40);
+            f.strings(2)
+        }
         // Statistics: counts and times, then the message count per channel
-        0x0b => f.skip(42).and_then(|()| f.string()),
+        0x0b => {
+            f.skip(42);
+            f.string()
+        }
         // Metadata: name, metadata
-        0x0c => f.string().and_then(|()| f.string_map()),
+        0x0c => {
+            f.string()?;
+            f.string_map()
+        }
         // MetadataIndex: offset, length, name
-        0x0d => f.skip(16).and_then(|()| f.string()),
+        0x0d => {
+            f.skip(16);
+            f.string()
+        }
         _ => Ok(()),
-    };
-    checked.err()
+    }
 }
 
 /// A cursor over a record's body that stops at the first field the body cannot hold: the
@@ -59,11 +107,12 @@ impl Fields<'_> {
     }
 
     /// Fixed-size fields of `n` bytes; a body that ends among them is the crate's to report.
-    fn skip(&mut self, n: usize) -> Result<(), (usize, u64)> {
+    fn skip(&mut self, n: usize) {
         self.at = (self.at + n).min(self.body.len());
-        Ok(())
     }
 
+    /// A little-endian length of `width` bytes, checked against the bytes after it; `None` when
+    /// the body ends first (the crate's to report).
     fn length(&mut self, width: usize) -> Result<Option<u64>, (usize, u64)> {
         if self.left() < width as u64 {
             self.at = self.body.len();
