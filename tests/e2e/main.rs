@@ -286,8 +286,8 @@ fn the_map_follows_the_eyes_once_the_head_eye_model_is_fitted() {
         .unwrap();
     let dir = tmp.path().join("sim");
     commands::simulate::write_scenario(&dir, &sc, false, false).unwrap();
-    let on_targets = |sight: &str| -> (f64, usize) {
-        let out = dir.join(sight);
+    let on_targets = |sight: &str, seeds: &str| -> (f64, usize) {
+        let out = dir.join(format!("{sight}-{seeds}"));
         let (poses, scene, targets) = (dir.join("poses.mcap"), dir.join("scene.ply"), dir.join("targets.json"));
         attn(&[
             "run",
@@ -299,6 +299,8 @@ fn the_map_follows_the_eyes_once_the_head_eye_model_is_fitted() {
             s(&targets),
             "--map-sight",
             sight,
+            "--seed-at-targets",
+            seeds,
             "--no-viz",
             "--no-pictures",
             "--out",
@@ -321,15 +323,21 @@ fn the_map_follows_the_eyes_once_the_head_eye_model_is_fitted() {
         let model = attn_io::pipeline::read_model(&out.join("model.json")).unwrap();
         let near = attn_core::eval::mean_displacement(&model, &sc.targets, &sc.points);
         for d in &near {
-            eprintln!("--map-sight {sight}: {} {d}", d.name);
+            eprintln!("--map-sight {sight} --seed-at-targets {seeds}: {} {d}", d.name);
         }
         (inside / total, near.iter().filter(|d| d.nearest_m <= 0.05).count())
     };
-    let ((eyes, eyes_near), (head, head_near)) = (on_targets("eyes"), on_targets("head"));
+    let ((eyes, eyes_near), (head, head_near)) = (on_targets("eyes", "false"), on_targets("head", "false"));
     eprintln!("share of the map's attention on the targets: eyes {eyes:.3}, head {head:.3}");
     // measured: 0.623 against 0.574, and 3 targets against 2
     assert!(eyes > 1.05 * head, "eyes {eyes:.3}, head {head:.3}");
     assert!(eyes_near >= head_near, "eyes {eyes_near}, head {head_near} targets with a component within 5 cm");
+    // components started at the attended targets (the default) stay on them (measured: 4
+    // targets within 5 cm against 3; the mouse gains a component 2.8 cm from it)
+    let (seeded, seeded_near) = on_targets("eyes", "true");
+    assert_eq!(seeded, eyes, "the seeds change the mixture, not the map");
+    eprintln!("targets with a component within 5 cm: {seeded_near} seeded, {eyes_near} by k-means++");
+    assert!(seeded_near > eyes_near, "seeded {seeded_near}, k-means++ {eyes_near}");
 }
 
 /// With named targets, sight evidence reads the targets' volumes and the head–eye model, not

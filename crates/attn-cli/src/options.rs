@@ -339,6 +339,14 @@ pub struct GmmArgs {
     /// cloud; the components move by millimetres (docs/performance.md).
     #[arg(long, value_name = "N", default_value_t = attn_core::GmmParams::DEFAULT_MAX_POINTS)]
     pub fit_points: usize,
+    /// Start the GMM with a component on every named target that the map has attended (1 % of
+    /// its attention, or a mean per point 5 times the map's mean per attended point), shaped like
+    /// the target's volume, and try K by BIC from their count up (the other components start
+    /// by k-means++). A refit adds the targets attended since without a component. false:
+    /// k-means++ alone, as the paper. Ignored without targets and with --paper.
+    #[arg(long, default_value_t = defaults::SEED_AT_TARGETS,
+          action = clap::ArgAction::Set, value_name = "BOOL")]
+    pub seed_at_targets: bool,
 }
 
 impl GmmArgs {
@@ -356,6 +364,7 @@ impl GmmArgs {
         o.n_init = self.n_init as usize;
         o.background = self.background;
         o.fit_points = self.fit_points;
+        o.seed_at_targets = self.seed_at_targets;
     }
 
     /// The mixture's parameters over a scene with these bounds.

@@ -57,6 +57,8 @@ pub mod defaults {
     pub const CALIBRATE_HEAD_EYE: bool = true;
     /// The map grows along the eyes' line of sight once the head–eye model is calibrated.
     pub const MAP_SIGHT: crate::MapSight = crate::MapSight::Eyes;
+    /// The mixture starts at the named targets that hold attention.
+    pub const SEED_AT_TARGETS: bool = true;
     /// The field of view's full aperture, degrees.
     pub const APERTURE_DEG: f64 = 60.0;
     /// The cylinder envelope's radius, metres.
@@ -136,6 +138,9 @@ pub struct RunOptions {
     /// Fit the mixture on a weighted subsample of at most this many attended points (0: all
     /// of them); see [`GmmParams::max_points`].
     pub fit_points: usize,
+    /// Start the mixture at the named targets that hold attention
+    /// ([`ProtocolParams::seed_at_targets`](crate::ProtocolParams::seed_at_targets)).
+    pub seed_at_targets: bool,
     /// How a frame's attention becomes evidence.
     pub evidence: Evidence,
     /// The sticky HMM filter.
@@ -188,6 +193,7 @@ impl Default for RunOptions {
             n_init: 1,
             background: false,
             fit_points: GmmParams::DEFAULT_MAX_POINTS,
+            seed_at_targets: d::SEED_AT_TARGETS,
             evidence: d::EVIDENCE,
             hmm: d::HMM,
             dwell: d::DWELL,
@@ -319,6 +325,7 @@ impl RunOptions {
             protocol.eye_lead_s = self.eye_lead;
             protocol.settle_speed_deg_s = self.settle_speed_deg_s;
             protocol.map_sight = self.map_sight;
+            protocol.seed_at_targets = self.seed_at_targets;
         }
         Ok(Pipeline { fov, protocol })
     }

@@ -78,6 +78,15 @@ impl TargetShape {
         }
     }
 
+    /// The radius of the smallest sphere about the centre that holds the volume: half a box's
+    /// diagonal, a sphere's radius.
+    pub fn bounding_radius(&self) -> f64 {
+        match self {
+            TargetShape::Box { size, .. } => size.iter().map(|s| s * s).sum::<f64>().sqrt() / 2.0,
+            TargetShape::Sphere { radius, .. } => *radius,
+        }
+    }
+
     /// Checks sizes and the quaternion.
     ///
     /// # Errors
@@ -174,6 +183,148 @@ pub fn label_points(cloud: &PointCloud, targets: &[NamedTarget]) -> Vec<u16> {
             order.iter().find(|&&t| targets[t].shape.contains(p)).map_or(NO_TARGET, |&t| t as u16)
         })
         .collect()
+}
+
+/// A component for each named target that the attention `weights` (leaf order, as `labels` from
+/// [`label_points`]) call attended: one that holds at least `min_share` of the whole map's
+/// attention, or whose points' mean attention is at least `min_ratio` times the mean over every
+/// attended point (a small object has too few points for a share of the map, a large one too
+/// many unattended ones behind it for the mean). With the target's index, in the
+/// targets' order: the mean and covariance of its volume ([`TargetShape::gaussian`]), where a
+/// mixture's components may start ([`crate::gmm::GmmParams::seeds`]).
+///
+/// # Errors
+/// [`Error::BufferLength`] when `weights` or `labels` does not match the other.
+pub fn attended_seeds(
+    targets: &[NamedTarget],
+    labels: &[u16],
+    weights: &[f32],
+    min_share: f64,
+    min_ratio: f64,
+) -> Result<Vec<(usize, crate::gmm::Seed)>> {
+    crate::attention::check_len(labels.len(), weights.len())?;
+    // per target (and one slot for the rest): attention and points
+    let mut sums = vec![(0.0f64, 0usize); targets.len()];
+    let (mut total, mut attended) = (0.0f64, 0usize);
+    for (&l, &w) in labels.iter().zip(weights) {
+        let w = if w.is_finite() { f64::from(w).max(0.0) } else { 0.0 };
+        if let Some(s) = sums.get_mut(usize::from(l)) {
+            s.0 += w;
+            s.1 += 1;
+        }
+        if w > 0.0 {
+            total += w;
+            attended += 1;
+        }
+    }
+    let mean = total / attended.max(1) as f64;
+    Ok(targets
+        .iter()
+        .zip(&sums)
+        .enumerate()
+        .filter(|(_, (_, (sum, n)))| {
+            total > 0.0 && *n > 0 && (*sum >= min_share * total || *sum / *n as f64 >= min_ratio * mean)
+        })
+        .map(|(i, (t, _))| {
+            let (mean, covariance) = t.shape.gaussian();
+            (i, crate::gmm::Seed { mean, covariance })
+        })
+        .collect())
+}
+
+/// A named target seeds a component ([`fit_named`]) when it holds at least this share of the
+/// map's attention, or when its points' mean attention is at least [`SEED_MIN_RATIO`] times the
+/// mean over the map's attended points ([`attended_seeds`]).
+pub const SEED_MIN_SHARE: f64 = 0.01;
+
+/// See [`SEED_MIN_SHARE`].
+pub const SEED_MIN_RATIO: f64 = 5.0;
+
+/// Fits the mixture to an attention map and names its components after the targets, as `attn
+/// run` does with its training window: with `seed_at_targets`, the fit starts with a component
+/// on each target the map has attended ([`attended_seeds`] with [`SEED_MIN_SHARE`] and
+/// [`SEED_MIN_RATIO`]; unless `gmm` has seeds of its own), and a target that EM has left
+/// without a component standing for it ([`stands_for`]) gets one again ([`add_seeds`]).
+/// `weights` are the map's values in leaf order.
+///
+/// # Errors
+/// [`Error::BufferLength`] when `weights` does not match the cloud; the errors of
+/// [`fit_gmm`](crate::gmm::fit_gmm).
+///
+/// [`add_seeds`]: crate::gmm::add_seeds
+pub fn fit_named(
+    cloud: &PointCloud,
+    weights: &[f32],
+    targets: &[NamedTarget],
+    gmm: &crate::gmm::GmmParams,
+    seed_at_targets: bool,
+) -> Result<crate::gmm::GaussianMixture> {
+    crate::attention::check_len(cloud.len(), weights.len())?;
+    let points: Vec<[f32; 3]> = cloud.points().map(|p| p.to_array()).collect();
+    let labels = label_points(cloud, targets);
+    Seating { cloud, points: &points, targets, labels: &labels, gmm, seed_at_targets }.fit(weights)
+}
+
+/// What fitting and naming against the targets needs, computed once per run ([`fit_named`]).
+pub(crate) struct Seating<'a> {
+    pub(crate) cloud: &'a PointCloud,
+    /// The cloud's points, leaf order.
+    pub(crate) points: &'a [[f32; 3]],
+    pub(crate) targets: &'a [NamedTarget],
+    /// [`label_points`] of the cloud.
+    pub(crate) labels: &'a [u16],
+    pub(crate) gmm: &'a crate::gmm::GmmParams,
+    pub(crate) seed_at_targets: bool,
+}
+
+impl Seating<'_> {
+    /// The targets attended in `values` that no component of `model` stands for (all the
+    /// attended ones without a model; none without `seed_at_targets`).
+    fn unseated(&self, model: Option<&crate::gmm::GaussianMixture>, values: &[f32]) -> Result<Vec<crate::gmm::Seed>> {
+        if !self.seed_at_targets {
+            return Ok(Vec::new());
+        }
+        Ok(attended_seeds(self.targets, self.labels, values, SEED_MIN_SHARE, SEED_MIN_RATIO)?
+            .into_iter()
+            .filter(|(t, _)| model.is_none_or(|m| !m.components.iter().any(|c| stands_for(c, &self.targets[*t]))))
+            .map(|(_, s)| s)
+            .collect())
+    }
+
+    /// The first fit: seeded at the attended targets, then [`Seating::seat`].
+    pub(crate) fn fit(&self, values: &[f32]) -> Result<crate::gmm::GaussianMixture> {
+        let mut gmm = self.gmm.clone();
+        if gmm.seeds.is_empty() {
+            gmm.seeds = self.unseated(None, values)?;
+        }
+        self.seat(crate::gmm::fit_gmm(self.points, values, &gmm)?, values)
+    }
+
+    /// Names the components; when EM has taken an attended target's component elsewhere (or a
+    /// refit's move has replaced it), gives the target one again and names them anew.
+    pub(crate) fn seat(
+        &self,
+        mut m: crate::gmm::GaussianMixture,
+        values: &[f32],
+    ) -> Result<crate::gmm::GaussianMixture> {
+        name_components_labelled(&mut m, self.cloud, values, self.targets, self.labels)?;
+        let lost = self.unseated(Some(&m), values)?;
+        if !lost.is_empty()
+            && let Some(mut grown) = crate::gmm::add_seeds(self.points, values, &m, &self.gmm.clone().seeds(lost))?
+        {
+            name_components_labelled(&mut grown, self.cloud, values, self.targets, self.labels)?;
+            m = grown;
+        }
+        Ok(m)
+    }
+}
+
+/// Whether a component stands for a target: it is named after it and its mean lies within the
+/// target's bounding sphere ([`TargetShape::bounding_radius`]).
+pub fn stands_for(component: &crate::gmm::Component, target: &NamedTarget) -> bool {
+    let c = target.shape.center();
+    let d2: f64 = (0..3).map(|a| (component.mean[a] - c[a]).powi(2)).sum();
+    component.name == target.name && d2.sqrt() <= target.shape.bounding_radius()
 }
 
 /// Names the GMM's components after the named targets (DESIGN §5): a component takes the name
@@ -282,5 +433,57 @@ mod tests {
         assert!(validate_targets(&[t("a"), t("b")]).is_ok());
         assert!(validate_targets(&[t("a"), t("a")]).is_err());
         assert!(validate_targets(&[t("none")]).is_err());
+    }
+
+    #[test]
+    fn a_target_seeds_a_component_by_its_share_of_the_map_or_its_attention_per_point() {
+        let sphere = |name: &str, x: f64, radius: f64| NamedTarget {
+            name: name.into(),
+            shape: TargetShape::Sphere { center: [x, 0.0, 0.0], radius },
+            action: None,
+        };
+        let targets = [sphere("big", 0.0, 0.5), sphere("small", 2.0, 0.05), sphere("unseen", 4.0, 0.05)];
+        // 100 points on `big`, each with 1; 2 on `small` with 30 each; 1 on `unseen` with 1;
+        // 897 elsewhere, each with 1: 1,058 in all over 1,000 attended points (a mean of 1.058)
+        let mut labels = vec![0u16; 100];
+        labels.extend([1, 1, 2]);
+        labels.extend(std::iter::repeat_n(NO_TARGET, 897));
+        let mut weights = vec![1.0f32; 1000];
+        weights[100] = 30.0;
+        weights[101] = 30.0;
+        let pick = |share, ratio| -> Vec<usize> {
+            attended_seeds(&targets, &labels, &weights, share, ratio).unwrap().iter().map(|(t, _)| *t).collect()
+        };
+        // shares: big 100/1058 = 9.5 %, small 5.7 %, unseen 0.09 %; per point: big 0.95 × the
+        // mean, small 28.4 ×, unseen 0.95 ×
+        assert_eq!(pick(0.01, 5.0), [0, 1]);
+        assert_eq!(pick(0.06, 5.0), [0, 1]); // small by its attention per point
+        assert_eq!(pick(0.06, 30.0), [0]); // big by its share
+        assert_eq!(pick(0.10, 30.0), Vec::<usize>::new());
+        // the seed is the target's volume: a sphere's centre and r²/5
+        let (_, seed) = attended_seeds(&targets, &labels, &weights, 0.01, 5.0).unwrap()[1];
+        assert_eq!(seed.mean, [2.0, 0.0, 0.0]);
+        assert!((seed.covariance[1][1] - 0.05f64.powi(2) / 5.0).abs() < 1e-15);
+        assert!(attended_seeds(&targets, &labels, &weights[..10], 0.01, 5.0).is_err());
+    }
+
+    #[test]
+    fn a_component_stands_for_a_target_it_is_named_after_and_lies_on() {
+        let t = NamedTarget {
+            name: "box".into(),
+            shape: TargetShape::box_with_yaw([1.0, 0.0, 0.0], [0.2, 0.4, 0.4], 30.0),
+            action: None,
+        };
+        // half the diagonal of 0.2 × 0.4 × 0.4: √0.36 / 2 = 0.3
+        assert!((t.shape.bounding_radius() - 0.3).abs() < 1e-12);
+        let c = |name: &str, x: f64| crate::gmm::Component {
+            name: name.into(),
+            weight: 1.0,
+            mean: [x, 0.0, 0.0],
+            covariance: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        };
+        assert!(stands_for(&c("box", 1.29), &t));
+        assert!(!stands_for(&c("box", 1.31), &t));
+        assert!(!stands_for(&c("none", 1.0), &t));
     }
 }

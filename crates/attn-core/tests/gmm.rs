@@ -1,7 +1,7 @@
 //! The weighted GMM against scikit-learn, its invariants, and bad input.
 
 use attn_core::Error;
-use attn_core::gmm::{Components, GaussianMixture, GmmInit, GmmParams, WeightModel, fit_gmm};
+use attn_core::gmm::{Components, GaussianMixture, GmmInit, GmmParams, Seed, WeightModel, fit_gmm};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
@@ -326,4 +326,82 @@ fn bad_input_gives_typed_errors_or_a_regularised_fit() {
     let m = fit_gmm(&planar, &vec![1.0; 400], &fixed(2)).unwrap();
     m.validate().unwrap();
     assert!(m.components.iter().all(|c| c.covariance[2][2] > 0.0 && c.covariance[2][2] < 1e-5));
+}
+
+/// A large, heavily attended object, a small lightly attended one 20 cm beside it, and a third
+/// far away: with K = 3, k-means++ splits the large one and merges the small one into it;
+/// started at the three objects' centres, each component stays on its object.
+#[test]
+fn seeds_keep_a_small_object_beside_a_large_one_its_own_component() {
+    let mut rng = Pcg64::seed_from_u64(7);
+    let (large, small, far) = ([0.0, 0.0, 1.0], [0.2, 0.0, 1.0], [2.0, 0.0, 1.0]);
+    let mut pts = Vec::new();
+    let mut w = Vec::new();
+    let mut blob = |c: [f64; 3], sd: f64, n: usize, weight: f32| {
+        let noise = Normal::new(0.0, sd).unwrap();
+        for _ in 0..n {
+            pts.push([0, 1, 2].map(|a| (c[a] + noise.sample(&mut rng)) as f32));
+            w.push(weight);
+        }
+    };
+    blob(large, 0.06, 600, 1.0);
+    blob(small, 0.01, 20, 1.0);
+    blob(far, 0.06, 600, 1.0);
+    let nearest = |m: &GaussianMixture, c: [f64; 3]| {
+        m.components
+            .iter()
+            .map(|k| (0..3).map(|a| (k.mean[a] - c[a]).powi(2)).sum::<f64>().sqrt())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let seeds: Vec<Seed> = [(large, 0.06), (small, 0.01), (far, 0.06)]
+        .map(|(mean, sd)| Seed {
+            mean,
+            covariance: [0, 1, 2].map(|a| [0, 1, 2].map(|b| if a == b { sd * sd } else { 0.0 })),
+        })
+        .to_vec();
+    for seed in 0..4 {
+        let plain = fit_gmm(&pts, &w, &GmmParams::new(Components::Fixed(3)).seed(seed)).unwrap();
+        let seeded = fit_gmm(&pts, &w, &GmmParams::new(Components::Fixed(3)).seed(seed).seeds(seeds.clone())).unwrap();
+        assert!(nearest(&plain, small) > 0.1, "seed {seed}: k-means++ found the small object");
+        assert!(nearest(&seeded, small) < 0.01, "seed {seed}: {}", nearest(&seeded, small));
+    }
+    // by BIC, no fewer components than seeds are tried
+    let by_bic = fit_gmm(&pts, &w, &GmmParams::new(Components::Bic { min: 1, max: 5 }).seeds(seeds.clone())).unwrap();
+    let tried: Vec<usize> = by_bic.report.bic_by_k.iter().map(|e| e.k).collect();
+    assert_eq!(tried, [3, 4, 5]);
+    assert!(nearest(&by_bic, small) < 0.01);
+    // a seed that is not finite is refused before fitting
+    let mut bad = seeds;
+    bad[1].mean[0] = f64::NAN;
+    assert!(matches!(
+        fit_gmm(&pts, &w, &GmmParams::new(Components::Fixed(3)).seeds(bad)),
+        Err(Error::InvalidParameter { name: "seeds", .. })
+    ));
+}
+
+/// `add_seeds` keeps every component of the model and gives each seed one of its own: a model
+/// of two of three blobs, given a seed at the third, ends with a component there.
+#[test]
+fn add_seeds_gives_an_unmodelled_blob_a_component() {
+    let (pts, w) = three_blobs(2);
+    let two: Vec<usize> = (0..600).collect();
+    let (p2, w2): (Vec<[f32; 3]>, Vec<f32>) = two.iter().map(|&i| (pts[i], w[i])).unzip();
+    let model = fit_gmm(&p2, &w2, &GmmParams::new(Components::Fixed(2))).unwrap();
+    let third = [0.0, 1.5, 0.5];
+    let seed = Seed { mean: [0.2, 1.3, 0.6], covariance: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]] };
+    let grown = attn_core::gmm::add_seeds(&pts, &w, &model, &GmmParams::new(Components::Fixed(2)).seeds(vec![seed]))
+        .unwrap()
+        .unwrap();
+    assert_eq!(grown.k(), 3);
+    let dist = |m: [f64; 3], c: [f64; 3]| (0..3).map(|a| (m[a] - c[a]).powi(2)).sum::<f64>().sqrt();
+    // the blobs' noise is 5 cm over 300 points: their means lie within 1 cm of the centres
+    for c in [[0.0, 0.0, 1.0], [1.5, 0.0, 1.0], third] {
+        assert!(grown.components.iter().any(|k| dist(k.mean, c) < 0.01), "{c:?}: {:?}", grown.components);
+    }
+    // nothing to fit: no attention
+    assert!(
+        attn_core::gmm::add_seeds(&pts, &vec![0.0; pts.len()], &model, &GmmParams::new(Components::Fixed(2)))
+            .unwrap()
+            .is_none()
+    );
 }

@@ -18,14 +18,16 @@ pub fn run(ctx: &Ctx, args: FitArgs) -> Result<Outcome> {
     let index = PointCloud::new(&cloud.points)?;
     let params = args.gmm.params(index.bounds())?;
     ctx.note(format!("fitting {} weighted points", attention.iter().filter(|v| **v > 0.0).count()));
-    let mut model = fit_gmm(&cloud.points, attention, &params)
-        .with_context(|| format!("fitting the GMM to {}", args.map.display()))?;
-    if let Some(t) = &args.targets {
+    let model = if let Some(t) = &args.targets {
+        // as `attn run` fits its training map: seeded at the attended targets, then named
         let targets = attn_io::targets::read_targets(t).with_context(|| format!("reading targets {}", t.display()))?;
         let mut leaf = vec![0.0f32; index.len()];
         index.gather_from_input_order(attention, &mut leaf)?;
-        attn_core::targets::name_components(&mut model, &index, &leaf, &targets.targets)?;
+        attn_core::targets::fit_named(&index, &leaf, &targets.targets, &params, args.gmm.seed_at_targets)
+    } else {
+        fit_gmm(&cloud.points, attention, &params)
     }
+    .with_context(|| format!("fitting the GMM to {}", args.map.display()))?;
     attn_io::write::write_json(&args.out, &model)?;
     let mut out = std::io::stdout().lock();
     writeln!(

@@ -130,8 +130,10 @@ fn initial_state(data: &WeightedPoints, k: usize, params: &GmmParams) -> EmState
             )
         }
         init @ (GmmInit::KMeans | GmmInit::KMeansIdentity) => {
-            let km = weighted_kmeans(data, k, params.kmeans_iterations, params.seed, params.parallel);
-            let covs = if matches!(init, GmmInit::KMeansIdentity) {
+            let seeds = &params.seeds[..params.seeds.len().min(k)];
+            let starts: Vec<[f64; 3]> = seeds.iter().map(|s| s.mean).collect();
+            let km = weighted_kmeans(data, k, &starts, params.kmeans_iterations, params.seed, params.parallel);
+            let mut covs = if matches!(init, GmmInit::KMeansIdentity) {
                 vec![Matrix3::identity(); k]
             } else {
                 cluster_covariances(data, &km.labels, &km.centers, params.parallel)
@@ -139,6 +141,9 @@ fn initial_state(data: &WeightedPoints, k: usize, params: &GmmParams) -> EmState
                     .map(|c| c + reg)
                     .collect()
             };
+            for (c, s) in covs.iter_mut().zip(seeds) {
+                *c = Matrix3::from_fn(|r, t| (s.covariance[r][t] + s.covariance[t][r]) / 2.0) + reg;
+            }
             (vec![1.0 / slots as f64; k], km.centers.iter().map(|c| Vector3::from(*c)).collect(), covs)
         }
     };

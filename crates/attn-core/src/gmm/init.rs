@@ -33,16 +33,38 @@ pub(crate) struct KMeans {
 }
 
 /// k-means++ seeding (first centre ∝ w, each next ∝ w·D²) and weighted Lloyd iterations,
-/// deterministic for a seed.
-pub(crate) fn weighted_kmeans(data: &WeightedPoints, k: usize, max_iter: usize, seed: u64, parallel: bool) -> KMeans {
-    kmeans_on(&data.x, &data.w, k, max_iter, seed, parallel)
+/// deterministic for a seed. `starts` (world coordinates, at most `k` used) are the first
+/// centres, in place of the first draws, and the Lloyd iterations leave them where they are.
+pub(crate) fn weighted_kmeans(
+    data: &WeightedPoints,
+    k: usize,
+    starts: &[[f64; 3]],
+    max_iter: usize,
+    seed: u64,
+    parallel: bool,
+) -> KMeans {
+    let starts: Vec<[f64; 3]> = starts.iter().take(k).map(|s| data.to_local(*s)).collect();
+    kmeans_on(&data.x, &data.w, k, &starts, max_iter, seed, parallel)
 }
 
-fn kmeans_on(x: &[[f64; 3]], w: &[f64], k: usize, max_iter: usize, seed: u64, parallel: bool) -> KMeans {
+fn kmeans_on(
+    x: &[[f64; 3]],
+    w: &[f64],
+    k: usize,
+    starts: &[[f64; 3]],
+    max_iter: usize,
+    seed: u64,
+    parallel: bool,
+) -> KMeans {
     let mut rng = Pcg64::seed_from_u64(seed);
     let mut centers = Vec::with_capacity(k);
-    centers.push(x[draw(w, &mut rng)]);
-    let mut d2: Vec<f64> = x.iter().map(|p| dist2(p, &centers[0])).collect();
+    if starts.is_empty() {
+        centers.push(x[draw(w, &mut rng)]);
+    } else {
+        centers.extend_from_slice(starts);
+    }
+    let mut d2: Vec<f64> =
+        x.iter().map(|p| centers.iter().map(|c| dist2(p, c)).fold(f64::INFINITY, f64::min)).collect();
     let mut mass = vec![0.0; x.len()];
     let mut trial = vec![0.0; x.len()];
     // Greedy k-means++ (as scikit-learn): draw 2 + ⌊ln k⌋ candidates ∝ w·D², keep the one that
@@ -77,7 +99,7 @@ fn kmeans_on(x: &[[f64; 3]], w: &[f64], k: usize, max_iter: usize, seed: u64, pa
         assign(x, &centers, &mut labels, &mut d2, parallel);
         let before = centers.clone();
         let sum = weighted_sums(x, w, &labels, k, parallel);
-        for (j, s) in sum.iter().enumerate() {
+        for (j, s) in sum.iter().enumerate().skip(starts.len()) {
             if s[3] > 0.0 {
                 centers[j] = [s[0] / s[3], s[1] / s[3], s[2] / s[3]];
             } else {

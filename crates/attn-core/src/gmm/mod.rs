@@ -17,5 +17,5 @@ mod refit;
 
 pub use algorithm::fit_gmm;
 pub use model::{Background, BicEntry, Component, FitReport, GaussianMixture, PreparedMixture};
-pub use params::{Components, GmmInit, GmmParams, MAX_COMPONENTS, WeightModel};
-pub use refit::{MapChange, REFIT_MAP_CHANGE, REFIT_UNEXPLAINED, map_change, refit_gmm};
+pub use params::{Components, GmmInit, GmmParams, MAX_COMPONENTS, Seed, WeightModel};
+pub use refit::{MapChange, REFIT_MAP_CHANGE, REFIT_UNEXPLAINED, add_seeds, map_change, refit_gmm};

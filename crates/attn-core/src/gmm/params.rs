@@ -83,6 +83,24 @@ pub struct GmmParams {
     /// default here). `attn run` uses [`GmmParams::DEFAULT_MAX_POINTS`].
     #[serde(default)]
     pub max_points: Option<usize>,
+    /// Components EM starts from, before k-means++ draws the rest: for example the named
+    /// targets that hold attention. The k-means holds them where they are while it places the
+    /// other centres, and they keep their covariance. With [`Components::Bic`] every K from
+    /// their count up is tried (so at least as many components as seeds); with
+    /// [`Components::Fixed`] only the first K are used. Empty: k-means++ alone (the default).
+    /// Ignored by [`GmmInit::Given`].
+    #[serde(default)]
+    pub seeds: Vec<Seed>,
+}
+
+/// A component EM starts from ([`GmmParams::seeds`]), world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Seed {
+    /// Its mean μ.
+    pub mean: [f64; 3],
+    /// Its covariance Σ (symmetric to 1e-9 of its largest variance, and symmetrised; positive
+    /// definite after `reg_covar` is added).
+    pub covariance: [[f64; 3]; 3],
 }
 
 impl GmmParams {
@@ -101,6 +119,7 @@ impl GmmParams {
             background: None,
             parallel: true,
             max_points: None,
+            seeds: Vec::new(),
         }
     }
 
@@ -156,17 +175,24 @@ impl GmmParams {
         self
     }
 
+    /// Sets the centres the k-means initialisation starts from ([`GmmParams::seeds`]).
+    pub fn seeds(mut self, seeds: Vec<Seed>) -> Self {
+        self.seeds = seeds;
+        self
+    }
+
     /// Serial or parallel E-step.
     pub fn parallel(mut self, parallel: bool) -> Self {
         self.parallel = parallel;
         self
     }
 
-    /// The component counts to try.
+    /// The component counts to try (by BIC, none below the number of seeds).
     pub(crate) fn k_range(&self) -> std::ops::RangeInclusive<usize> {
+        let s = if matches!(self.init, GmmInit::Given { .. }) { 0 } else { self.seeds.len() };
         match self.components {
             Components::Fixed(k) => k..=k,
-            Components::Bic { min, max } => min..=max,
+            Components::Bic { min, max } => min.max(s)..=max.max(s),
         }
     }
 
@@ -203,6 +229,20 @@ impl GmmParams {
             }
             if weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) || weights.iter().sum::<f64>() <= 0.0 {
                 return bad("init.weights", weights.iter().sum(), "finite, ≥ 0, not all 0");
+            }
+        }
+        if self.seeds.len() > MAX_COMPONENTS {
+            return bad("seeds", self.seeds.len() as f64, "at most 32");
+        }
+        for s in &self.seeds {
+            let c = &s.covariance;
+            let scale = (0..3).map(|a| c[a][a].abs()).fold(0.0, f64::max);
+            let symmetric = (0..3).all(|a| (0..3).all(|b| (c[a][b] - c[b][a]).abs() <= 1e-9 * scale));
+            if s.mean.iter().chain(c.iter().flatten()).any(|v| !v.is_finite())
+                || !symmetric
+                || (0..3).any(|a| c[a][a] < 0.0)
+            {
+                return bad("seeds", f64::NAN, "finite means and symmetric covariances");
             }
         }
         if let Some((mins, maxs)) = &self.background {

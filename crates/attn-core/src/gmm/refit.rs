@@ -127,9 +127,50 @@ enum Candidate {
     Split([Component; 2]),
 }
 
-/// Warm-started refit of `model` to new attention `values`; also tries a component seeded where the model explains the attention
-/// worst and a split of its broadest component (as one more component with BIC, or in place of
-/// the lightest). `None` when no fit is possible (for example no new attention).
+/// EM started from these components.
+fn given(components: &[Component]) -> GmmInit {
+    GmmInit::Given {
+        weights: components.iter().map(|c| c.weight.max(1e-6)).collect(),
+        means: components.iter().map(|c| c.mean).collect(),
+        covariances: components.iter().map(|c| c.covariance).collect(),
+    }
+}
+
+/// EM on attention `values`, warm-started from `model`'s components and `gmm`'s seeds
+/// ([`GmmParams::seeds`], up to [`MAX_COMPONENTS`](crate::gmm::MAX_COMPONENTS) in all) as
+/// components of weight 1/(K + 1) each: every component and seed stays one component (K is
+/// fixed). `None` when there is nothing to fit (no attention).
+///
+/// # Errors
+/// The errors of [`fit_gmm`] other than "nothing to fit".
+pub fn add_seeds(
+    points: &[[f32; 3]],
+    values: &[f32],
+    model: &GaussianMixture,
+    gmm: &GmmParams,
+) -> Result<Option<GaussianMixture>> {
+    let mut start = model.components.clone();
+    let room = crate::gmm::MAX_COMPONENTS.saturating_sub(start.len());
+    start.extend(gmm.seeds.iter().take(room).enumerate().map(|(j, s)| Component {
+        name: format!("target_{}", model.k() + j),
+        weight: 1.0 / (model.k() + 1) as f64,
+        mean: s.mean,
+        covariance: s.covariance,
+    }));
+    let warm =
+        GmmParams { components: Components::Fixed(start.len()), init: given(&start), seeds: Vec::new(), ..gmm.clone() };
+    match fit_gmm(points, values, &warm) {
+        Ok(m) => Ok(Some(m)),
+        Err(Error::ZeroWeights | Error::TooFewPoints { .. }) => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
+/// Warm-started refit of `model` to new attention `values`, with `gmm`'s seeds
+/// ([`GmmParams::seeds`]) as components added to the model's; also tries a component seeded
+/// where the model explains the attention worst and a split of its broadest component (as one
+/// more component with BIC, or in place of the lightest). `None` when no fit is possible (for
+/// example no new attention).
 ///
 /// # Errors
 /// The errors of [`fit_gmm`] other than "nothing to fit".
@@ -139,18 +180,8 @@ pub fn refit_gmm(
     model: &GaussianMixture,
     gmm: &GmmParams,
 ) -> Result<Option<GaussianMixture>> {
-    let given = |components: &[Component]| GmmInit::Given {
-        weights: components.iter().map(|c| c.weight.max(1e-6)).collect(),
-        means: components.iter().map(|c| c.mean).collect(),
-        covariances: components.iter().map(|c| c.covariance).collect(),
-    };
-    let k = model.k();
-    let warm = GmmParams { components: Components::Fixed(k), init: given(&model.components), ..gmm.clone() };
-    let mut best = match fit_gmm(points, values, &warm) {
-        Ok(m) => m,
-        Err(Error::ZeroWeights | Error::TooFewPoints { .. }) => return Ok(None),
-        Err(e) => return Err(e),
-    };
+    let Some(mut best) = add_seeds(points, values, model, gmm)? else { return Ok(None) };
+    let k = best.k();
     let bic = GaussianMixture::bic;
     // A new target (one first looked at after the training window) needs a component of its
     // own, and EM from a warm start rarely moves one there: the nearest component stretches

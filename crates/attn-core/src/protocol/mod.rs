@@ -8,8 +8,8 @@ use std::sync::Arc;
 use crate::attention::{Accumulation, AttentionMap, MapParams, PointCloud, SLICE_LEVELS, Slice, gradient_slices};
 use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose};
-use crate::gmm::{Components, GaussianMixture, GmmParams, fit_gmm, map_change, refit_gmm};
-use crate::targets::{NamedTarget, label_points, name_components_labelled, validate_targets};
+use crate::gmm::{Components, GaussianMixture, GmmParams, map_change, refit_gmm};
+use crate::targets::{NamedTarget, Seating, label_points, validate_targets};
 use crate::tracker::{LedgerSummary, TrackFrame, Tracker, TrackerParams};
 
 mod live;
@@ -100,6 +100,12 @@ pub struct ProtocolParams {
     /// Which line of sight the map, and so the mixture, follows (the paper's: the head's).
     #[serde(default)]
     pub map_sight: MapSight,
+    /// Start the mixture at the named targets (their volumes' means and covariances) that the
+    /// map has attended ([`fit_named`](crate::targets::fit_named)), so that K by
+    /// BIC is tried from their count up; the other components are drawn by k-means++ as before.
+    /// Off in the paper's protocol.
+    #[serde(default)]
+    pub seed_at_targets: bool,
 }
 
 /// Above this many points, no map snapshots are kept ([`ProtocolParams::map_snapshots`]).
@@ -145,6 +151,7 @@ impl ProtocolParams {
             settle_max_s: default_settle_max(),
             map_snapshots: default_snapshots(),
             map_sight: MapSight::Head,
+            seed_at_targets: false,
         }
     }
 }
@@ -326,12 +333,16 @@ pub fn run_protocol_with_progress(
     let training_map = map.values();
     let points: Vec<[f32; 3]> = cloud.points().map(|p| p.to_array()).collect();
     let labels = label_points(&cloud, targets);
+    let seating = Seating {
+        cloud: &cloud,
+        points: &points,
+        targets,
+        labels: &labels,
+        gmm: &params.gmm,
+        seed_at_targets: params.seed_at_targets,
+    };
     let mut model = match &params.start {
-        Start::Train => {
-            let mut m = fit_gmm(&points, &training_leaf, &params.gmm)?;
-            name_components_labelled(&mut m, &cloud, &training_leaf, targets, &labels)?;
-            Some(m)
-        }
+        Start::Train => Some(seating.fit(&training_leaf)?),
         Start::Model { model } => {
             model.validate()?;
             Some((**model).clone())
@@ -359,6 +370,8 @@ pub fn run_protocol_with_progress(
     let mut shaped = Shaper::new(targets, poses.len());
     shaped.register(model.as_ref());
 
+    // the seeds, if any, start the first fit only
+    let refit_gmm_params = GmmParams { seeds: Vec::new(), ..params.gmm.clone() };
     let mut refits = Vec::new();
     let refit_start = if matches!(params.start, Start::Train) { train_end } else { first };
     // with refits, the head–eye model is refitted on all the frames so far each time their
@@ -409,9 +422,10 @@ pub fn run_protocol_with_progress(
             // component, since the last fit (gmm::map_change)
             if let Some(current) = &model
                 && map_change(current, &points, &fitted_values, &values)?.calls_for_refit()
-                && let Some(mut refitted) = refit_gmm(&points, &values, current, &params.gmm)?
+                && let Some(refitted) = refit_gmm(&points, &values, current, &refit_gmm_params)?
             {
-                name_components_labelled(&mut refitted, &cloud, &values, targets, &labels)?;
+                // a target first looked at after the last fit gets a component here
+                let refitted = seating.seat(refitted, &values)?;
                 shaped.register(Some(&refitted));
                 let mut rebuilt = new_tracker(Some(&refitted))?;
                 rebuilt.carry_over(&tracker);

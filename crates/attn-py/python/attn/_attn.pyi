@@ -449,6 +449,7 @@ def run(
     n_init: int = 1,
     background: bool = False,
     fit_points: int = 20000,
+    seed_at_targets: bool = True,
     evidence: Literal["raw", "normalized", "vote", "sight"] = "sight",
     hmm: bool = True,
     dwell: float = 0.25,
