@@ -363,18 +363,31 @@ pub(crate) fn name_components_labelled(
     }
     let k = model.k();
     let m = k + usize::from(model.background.is_some());
-    let mut mass = vec![vec![0.0f64; targets.len() + 1]; k];
-    let mut r = vec![0.0; m];
+    let slots = targets.len() + 1;
     let prepared = model.prepared()?;
-    for (i, p) in cloud.points().enumerate() {
-        let w = f64::from(weights[i]);
-        if w <= 0.0 {
-            continue;
+    // each component's attention mass per target (and outside all), summed over fixed chunks of
+    // points in parallel and reduced in chunk order (the same bits on any number of threads)
+    let parts = crate::gmm::chunks::map_chunks(cloud.len(), true, |range| -> Result<Vec<f64>> {
+        let mut mass = vec![0.0f64; k * slots];
+        let mut r = vec![0.0; m];
+        for i in range {
+            let w = f64::from(weights[i]);
+            if w <= 0.0 {
+                continue;
+            }
+            let p = cloud.point(i);
+            prepared.predict_proba_into([f64::from(p.x), f64::from(p.y), f64::from(p.z)], &mut r)?;
+            let slot = if labels[i] == NO_TARGET { targets.len() } else { usize::from(labels[i]) };
+            for j in 0..k {
+                mass[j * slots + slot] += w * r[j];
+            }
         }
-        prepared.predict_proba_into([f64::from(p.x), f64::from(p.y), f64::from(p.z)], &mut r)?;
-        let slot = if labels[i] == NO_TARGET { targets.len() } else { usize::from(labels[i]) };
-        for j in 0..k {
-            mass[j][slot] += w * r[j];
+        Ok(mass)
+    });
+    let mut mass = vec![vec![0.0f64; slots]; k];
+    for part in parts {
+        for (i, v) in part?.into_iter().enumerate() {
+            mass[i / slots][i % slots] += v;
         }
     }
     let gaussians = model.gaussians()?;

@@ -6,7 +6,7 @@
 //! ∝ w·D², fixed seed); EM runs in log space with `f64` reductions; K is given or chosen by BIC.
 
 mod algorithm;
-mod chunks;
+pub(crate) mod chunks;
 mod data;
 mod em_step;
 pub(crate) mod gaussian;

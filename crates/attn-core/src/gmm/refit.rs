@@ -36,20 +36,24 @@ fn split_broadest(components: &[Component]) -> Option<[Component; 2]> {
 
 /// The attended point the model explains worst: the largest attention × −log density.
 fn worst_explained(model: &GaussianMixture, points: &[[f32; 3]], values: &[f32]) -> Result<Option<[f64; 3]>> {
-    let mut worst = (f64::NEG_INFINITY, None);
     let prepared = model.prepared()?;
-    let mut scratch = vec![0.0; model.k()];
-    for (p, &w) in points.iter().zip(values) {
-        if w <= 0.0 {
-            continue;
+    // the worst of each fixed chunk, in parallel; the first of equal scores wins, as in one pass
+    let parts = crate::gmm::chunks::map_chunks(points.len(), true, |range| {
+        let mut worst = (f64::NEG_INFINITY, None);
+        let mut scratch = vec![0.0; model.k()];
+        for i in range {
+            if values[i] <= 0.0 {
+                continue;
+            }
+            let x = points[i].map(f64::from);
+            let score = f64::from(values[i]) * -prepared.log_components_density(x, &mut scratch);
+            if score > worst.0 {
+                worst = (score, Some(x));
+            }
         }
-        let x = p.map(f64::from);
-        let score = f64::from(w) * -prepared.log_components_density(x, &mut scratch);
-        if score > worst.0 {
-            worst = (score, Some(x));
-        }
-    }
-    Ok(worst.1)
+        worst
+    });
+    Ok(parts.into_iter().fold((f64::NEG_INFINITY, None), |best, w| if w.0 > best.0 { w } else { best }).1)
 }
 
 /// A refit is due when the normalised map has moved by at least this much since the model was
@@ -101,20 +105,27 @@ pub fn map_change(model: &GaussianMixture, points: &[[f32; 3]], fitted: &[f32], 
         return Ok(MapChange { moved: 1.0, unexplained: 1.0 });
     }
     let prepared = model.prepared()?;
-    let (mut moved, mut outside_fitted, mut outside_new, mut new) = (0.0, 0.0, 0.0, 0.0);
-    for ((p, &f), &n) in points.iter().zip(fitted).zip(now) {
-        let (f, n) = (f64::from(f.max(0.0)), f64::from(n.max(0.0)));
-        if n == 0.0 && f == 0.0 {
-            continue;
+    // [moved, outside_fitted, outside_new, new] over fixed chunks of points in parallel, reduced
+    // in chunk order (the same bits on any number of threads)
+    let parts = crate::gmm::chunks::map_chunks(points.len(), true, |range| {
+        let mut acc = [0.0f64; 4];
+        for i in range {
+            let (f, n) = (f64::from(fitted[i].max(0.0)), f64::from(now[i].max(0.0)));
+            if n == 0.0 && f == 0.0 {
+                continue;
+            }
+            acc[0] += (n / total_now - f / total_fitted).abs();
+            let added = (n - f).max(0.0);
+            acc[3] += added;
+            if !prepared.covers(points[i].map(f64::from), CHI2_3_99) {
+                acc[1] += f;
+                acc[2] += added;
+            }
         }
-        moved += (n / total_now - f / total_fitted).abs();
-        let added = (n - f).max(0.0);
-        new += added;
-        if !prepared.covers(p.map(f64::from), CHI2_3_99) {
-            outside_fitted += f;
-            outside_new += added;
-        }
-    }
+        acc
+    });
+    let [moved, outside_fitted, outside_new, new] =
+        parts.iter().fold([0.0; 4], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2], a[3] + p[3]]);
     let unexplained = if new > 0.0 { outside_new / new - outside_fitted / total_fitted } else { 0.0 };
     Ok(MapChange { moved: 0.5 * moved, unexplained })
 }

@@ -426,6 +426,7 @@ pub fn run_protocol_with_progress(
             {
                 // a target first looked at after the last fit gets a component here
                 let refitted = seating.seat(refitted, &values)?;
+
                 shaped.register(Some(&refitted));
                 let mut rebuilt = new_tracker(Some(&refitted))?;
                 rebuilt.carry_over(&tracker);
