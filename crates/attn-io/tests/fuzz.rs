@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use attn_io::poses::{PoseOptions, read_poses};
 
-use crate::util::{reference, turning_head};
+use crate::util::{reference, turning_head, write_sqlite_bag};
 
 /// The largest single allocation a reader may ask for on one small mutant: the MCAP reader's
 /// record limit.
@@ -136,6 +136,9 @@ fn seeds(dir: &Path) -> Vec<(&'static str, PathBuf)> {
     let poses = turning_head(120);
     let w = |name: &str| dir.join(name);
     attn_io::write::write_tf_chain(&w("tf.mcap"), "world", "base", "head", &poses).unwrap();
+    // a rosbag2 SQLite bag of 40 PoseStamped messages
+    attn_io::write::write_pose_stamped(&w("head.mcap"), "/head/pose", "world", &poses[..40], 0).unwrap();
+    write_sqlite_bag(&w("head.mcap"), &w("bag.db3"));
     attn_io::poses::write_pose_jsonl(&w("poses.jsonl"), &poses, attn_core::HeadAxes::Optical).unwrap();
     attn_io::write::write_openface_csv(&w("openface.csv"), &poses, &nalgebra::Isometry3::identity()).unwrap();
     let points: Vec<[f32; 3]> = (0..300).map(|i| [i as f32 * 0.01, (i % 7) as f32 * 0.1, 1.0]).collect();
@@ -163,6 +166,7 @@ fn seeds(dir: &Path) -> Vec<(&'static str, PathBuf)> {
     .unwrap();
     vec![
         ("pose mcap", good.join("poses.mcap")),
+        ("rosbag2 db3", w("bag.db3")),
         ("pose reference mcap", reference("ros2_reference.mcap")),
         ("tf mcap", w("tf.mcap")),
         ("pose csv", good.join("poses.csv")),
@@ -196,7 +200,12 @@ fn no_reader_panics_or_hangs_on_mutated_files() {
         let read = |p: &Path| -> bool {
             match name {
                 "tf mcap" => read_poses(p, &PoseOptions { frame: Some("head".into()), ..Default::default() }).is_ok(),
-                n if n.contains("mcap") || n == "pose csv" || n.contains("jsonl") || n.starts_with("openface") => {
+                n if n.contains("mcap")
+                    || n == "pose csv"
+                    || n.contains("jsonl")
+                    || n.starts_with("openface")
+                    || n.contains("db3") =>
+                {
                     read_poses(p, &PoseOptions::default()).is_ok()
                 }
                 n if n.starts_with("ply") || n.starts_with("pcd") || n == "xyz" => {
@@ -240,6 +249,7 @@ fn the_seed_files_map_onto_the_libfuzzer_targets() {
         // (target, the byte that picks the format; None for a target of one format)
         let (target, pick): (&str, Option<u8>) = match name {
             n if n.contains("mcap") => ("poses_mcap", None),
+            "rosbag2 db3" => ("rosbag2", None),
             "pose csv" => ("poses_text", Some(0)),
             "pose jsonl" => ("poses_text", Some(1)),
             "openface csv" => ("poses_text", Some(2)),

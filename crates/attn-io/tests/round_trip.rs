@@ -10,7 +10,7 @@ use attn_io::write::{
 };
 use proptest::prelude::*;
 
-use crate::util::{same_poses, turning_head};
+use crate::util::{same_poses, turning_head, write_sqlite_bag};
 
 fn without_gaps(p: &[attn_core::HeadPose]) -> Vec<attn_core::HeadPose> {
     p.iter().filter(|p| p.has_pose()).copied().collect()
@@ -74,29 +74,7 @@ fn a_sqlite_bag_reads_as_the_mcap_it_was_made_from() {
     let bag = dir.path().join("bag");
     std::fs::create_dir(&bag).unwrap();
     let db3 = bag.join("bag_0.db3");
-    let db = rusqlite::Connection::open(&db3).unwrap();
-    db.execute_batch(
-        "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
-         CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
-                             serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
-         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL,
-                               data BLOB NOT NULL);
-         CREATE INDEX timestamp_idx ON messages (timestamp ASC);
-         INSERT INTO schema VALUES (3, 'jazzy');
-         INSERT INTO topics VALUES (1, '/head/pose', 'geometry_msgs/msg/PoseStamped', 'cdr', '');
-         INSERT INTO topics VALUES (2, '/rosout', 'rcl_interfaces/msg/Log', 'cdr', '');",
-    )
-    .unwrap();
-    let bytes = std::fs::read(&mcap_file).unwrap();
-    for (i, m) in mcap::MessageStream::new(&bytes).unwrap().enumerate() {
-        let m = m.unwrap();
-        db.execute(
-            "INSERT INTO messages (id, topic_id, timestamp, data) VALUES (?1, 1, ?2, ?3)",
-            rusqlite::params![i as i64 + 1, m.log_time as i64, &m.data[..]],
-        )
-        .unwrap();
-    }
-    drop(db);
+    write_sqlite_bag(&mcap_file, &db3);
     std::fs::write(bag.join("metadata.yaml"), "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n").unwrap();
     let from_mcap = read_poses(&mcap_file, &PoseOptions::default()).unwrap().remove(0);
     let renamed = dir.path().join("recording");

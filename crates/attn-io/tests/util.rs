@@ -62,3 +62,30 @@ pub fn same_poses(a: &[HeadPose], b: &[HeadPose], eps: f32) -> Result<(), String
     }
     Ok(())
 }
+
+/// Writes a rosbag2 SQLite file (rusqlite writing rosbag2's tables) holding the messages of a
+/// one-topic MCAP as the topic `/head/pose` of type PoseStamped, beside a `/rosout` topic.
+pub fn write_sqlite_bag(mcap_file: &std::path::Path, db3: &std::path::Path) {
+    let db = rusqlite::Connection::open(db3).unwrap();
+    db.execute_batch(
+        "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
+         CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+                             serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
+         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL,
+                               data BLOB NOT NULL);
+         CREATE INDEX timestamp_idx ON messages (timestamp ASC);
+         INSERT INTO schema VALUES (3, 'jazzy');
+         INSERT INTO topics VALUES (1, '/head/pose', 'geometry_msgs/msg/PoseStamped', 'cdr', '');
+         INSERT INTO topics VALUES (2, '/rosout', 'rcl_interfaces/msg/Log', 'cdr', '');",
+    )
+    .unwrap();
+    let bytes = std::fs::read(mcap_file).unwrap();
+    for (i, m) in mcap::MessageStream::new(&bytes).unwrap().enumerate() {
+        let m = m.unwrap();
+        db.execute(
+            "INSERT INTO messages (id, topic_id, timestamp, data) VALUES (?1, 1, ?2, ?3)",
+            rusqlite::params![i as i64 + 1, m.log_time as i64, &m.data[..]],
+        )
+        .unwrap();
+    }
+}

@@ -43,25 +43,14 @@ pub(crate) fn weighted_kmeans(
     seed: u64,
     parallel: bool,
 ) -> KMeans {
+    let (x, w) = (&data.x[..], &data.w[..]);
     let starts: Vec<[f64; 3]> = starts.iter().take(k).map(|s| data.to_local(*s)).collect();
-    kmeans_on(&data.x, &data.w, k, &starts, max_iter, seed, parallel)
-}
-
-fn kmeans_on(
-    x: &[[f64; 3]],
-    w: &[f64],
-    k: usize,
-    starts: &[[f64; 3]],
-    max_iter: usize,
-    seed: u64,
-    parallel: bool,
-) -> KMeans {
     let mut rng = Pcg64::seed_from_u64(seed);
     let mut centers = Vec::with_capacity(k);
     if starts.is_empty() {
         centers.push(x[draw(w, &mut rng)]);
     } else {
-        centers.extend_from_slice(starts);
+        centers.extend_from_slice(&starts);
     }
     let mut d2: Vec<f64> =
         x.iter().map(|p| centers.iter().map(|c| dist2(p, c)).fold(f64::INFINITY, f64::min)).collect();
