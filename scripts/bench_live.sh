@@ -6,7 +6,7 @@
 # the peak resident memory of each run. Then `--serve` (the Foxglove server): 90 s of the same
 # scene replayed at its recorded 30 Hz, without a viewer and with one connected (the
 # foxglove_watch example, on the same two cores). Last, `--out` over the same 90 s at 30 Hz.
-# Needs /usr/bin/time. Takes about eight minutes.
+# Last, --learn with refits in the background. Needs /usr/bin/time. Takes about ten minutes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p attn-cli --bin attn --example foxglove_watch
@@ -44,3 +44,11 @@ done
 echo "== --out, 90 s at 30 Hz"
 grep -E "frames read|peak RSS|wrote" "$dir/out.log"
 du -b "$dir/out/viz.mcap" "$dir/out/track.csv"
+
+# --learn at 30 Hz: the model learned on a 30 s window, then refitted every 5 s on a thread of
+# its own (the same 90 s replayed)
+/usr/bin/time -f "peak RSS %M kB, %e s" "$attn" live --replay --poses "$dir/serve/poses.csv" \
+    --scene "$dir/serve/scene.ply" --targets "$dir/serve/targets.json" --learn --train-seconds 30 \
+    --refit-every 5 > /dev/null 2> "$dir/learn.log"
+echo "== --learn --refit-every 5, 90 s at 30 Hz"
+grep -E "frames read|frames were due|peak RSS" "$dir/learn.log"

@@ -600,15 +600,27 @@ pub struct LiveArgs {
     /// A mesh scene is sampled uniformly by area at this density.
     #[arg(long, value_name = "N", default_value_t = attn_io::cloud::mesh::DEFAULT_POINTS_PER_M2)]
     pub points_per_m2: f64,
-    /// The named targets to track; with --model, the targets its components are named after
-    /// (for the sight evidence's outlines and the head–eye calibration, as `attn run --model
-    /// --targets`).
-    #[arg(long, value_name = "FILE", required_unless_present = "model")]
+    /// The named targets to track; with --model or --learn, the targets the components are
+    /// named after (for the sight evidence's outlines and the head–eye calibration, as `attn
+    /// run --targets`). Without --targets or --model, the model is learned (--learn).
+    #[arg(long, value_name = "FILE")]
     pub targets: Option<PathBuf>,
     /// Track the components of this model (model.json from `attn run` or `attn fit`), with
     /// the answers of `attn track --model FILE` (`attn run --model FILE --refit-every 0`).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "learn")]
     pub model: Option<PathBuf>,
+    /// Learn the model from the stream, as `attn run` does: the GMM fitted to the training
+    /// window's map when the window closes (its frames are answered then), then refitted every
+    /// --refit-every seconds on a thread of its own, the new model taken between two frames
+    /// (the default without --model and --targets).
+    #[arg(long)]
+    pub learn: bool,
+    /// With --learn: refit every SECONDS of the stream after the training window, when the map
+    /// has changed since the last fit (0: fit once, the answers of `attn run --refit-every 0`;
+    /// otherwise at least 1 s).
+    #[arg(long, default_value_t = attn_core::pipeline::defaults::REFIT_EVERY, value_name = "SECONDS",
+          value_parser = crate::options::refit_period)]
+    pub refit_every: f64,
     /// Also write the files of `attn run` here: track.csv, visits.csv, summary.json,
     /// attention_map.ply, viz.mcap (the map at 1, 2, 4, 8 … s and at the end), model.json
     /// with --model, the pictures, and manifest.json. track.csv and viz.mcap are written as the
@@ -634,12 +646,15 @@ pub struct LiveArgs {
     #[arg(long, value_name = "SECONDS", default_value_t = 1.0, requires = "serve",
           value_parser = crate::options::number_in(0.05..=3600.0, "seconds, 0.05 to 3600"))]
     pub serve_map_every: f64,
-    /// The head–eye calibration's training window: its frames are answered when it closes.
+    /// The training window of the head–eye calibration and of --learn: its frames are
+    /// answered when it closes.
     #[arg(long, default_value_t = attn_core::pipeline::defaults::TRAIN_SECONDS, value_name = "SECONDS",
           value_parser = crate::options::number_in(1e-3..=1e9, "a training window in seconds, > 0"))]
     pub train_seconds: f64,
     #[command(flatten)]
     pub fov: FovArgs,
+    #[command(flatten)]
+    pub gmm: crate::options::GmmArgs,
     #[command(flatten)]
     pub track: TrackArgs,
 }

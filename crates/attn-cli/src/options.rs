@@ -174,7 +174,7 @@ pub fn number_in(
 pub const MIN_REFIT_SECONDS: f64 = 1.0;
 
 /// `--refit-every`: 0 (fit once), or a finite period of at least [`MIN_REFIT_SECONDS`].
-fn refit_period(text: &str) -> Result<f64, String> {
+pub(crate) fn refit_period(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(v) if v.is_finite() && (v == 0.0 || v >= MIN_REFIT_SECONDS) => Ok(v),
         _ => Err(format!("`{text}`: expected 0 (fit once) or a period of at least {MIN_REFIT_SECONDS} s")),

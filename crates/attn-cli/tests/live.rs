@@ -674,3 +674,42 @@ fn live_with_a_model_answers_as_attn_track_model_does() {
     assert_eq!(code, Some(0), "{stderr}");
     assert_eq!(rows(&stdout), batch);
 }
+
+#[test]
+fn live_learns_its_model_as_attn_run_does() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    session(dir, 1.5);
+    let (table, scene, targets) = (dir.join("poses.csv"), dir.join("scene.ply"), dir.join("targets.json"));
+    let input = std::fs::read(&table).unwrap();
+    // fitted once on a 30 s window: the answers of attn run, frame for frame; with targets (the
+    // components named after them) and without (the components' own names)
+    for with_targets in [true, false] {
+        let run = dir.join(format!("run_{with_targets}"));
+        let mut args = vec!["run", "--poses", s(&table), "--scene", s(&scene), "--out", s(&run)];
+        args.extend(["--train-seconds", "30", "--refit-every", "0", "--format", "jsonl", "--no-viz", "-q"]);
+        let mut live_args = vec!["--scene", s(&scene), "--train-seconds", "30", "--refit-every", "0"];
+        if with_targets {
+            args.extend(["--targets", s(&targets)]);
+            live_args.extend(["--targets", s(&targets), "--learn"]);
+        }
+        ok(&args);
+        let batch = rows(&std::fs::read_to_string(run.join("track.jsonl")).unwrap());
+        let (stdout, stderr, code) = attn_live(&live_args, &input);
+        assert_eq!(code, Some(0), "{stderr}");
+        assert!(stderr.contains("a model learned on the stream (fitted once)"), "{stderr}");
+        assert_eq!(rows(&stdout), batch, "with targets: {with_targets}");
+        let tracked = batch.iter().filter(|r| r.1.as_deref().is_some_and(|t| t != "none")).count();
+        assert!(tracked > batch.len() / 2, "{tracked} of {} frames on a target", batch.len());
+        if !with_targets {
+            assert!(batch.iter().any(|r| r.1.as_deref().is_some_and(|t| t.starts_with("target_"))));
+        }
+    }
+    // without targets the output names come with the model: --out and --serve say why they
+    // cannot start
+    let out = dir.join("out");
+    let (_, stderr, code) = attn_live(&["--scene", s(&scene), "--out", s(&out)], b"");
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("give --targets"), "{stderr}");
+    assert!(!out.exists());
+}

@@ -84,6 +84,12 @@ pub enum Error {
         /// The length given.
         found: usize,
     },
+    /// A thread could not be started (the system's limit on threads or memory).
+    #[error("cannot start a thread for {what} (the system's limit on threads or memory?)")]
+    Thread {
+        /// What the thread was for.
+        what: &'static str,
+    },
 }
 
 /// `Result` with attn-core's [`Error`].

@@ -290,6 +290,76 @@ fn refitting_finds_a_target_first_attended_after_training() {
     assert!(seen < 14.0 && (14.0..17.0).contains(&attended) && blocks.visits == 2, "{blocks:?}");
 }
 
+#[test]
+fn a_live_tracker_learns_its_model_as_the_batch_run_and_refits_it_in_the_background() {
+    let (pts, centers) = desk_scene();
+    let cloud = Arc::new(PointCloud::new(&pts).unwrap());
+    let fov = FovParams::default().check().unwrap();
+    let targets = desk_targets(&centers);
+    let (poses, _) = late_target_session(&centers);
+    let mut params = ProtocolParams::paper();
+    params.train_seconds = 10.0;
+    params.gmm = GmmParams::new(Components::Bic { min: 1, max: 8 });
+    // (name, confidence, posterior by name) of each frame answered, and the names
+    type Answer = (Option<String>, f64, Vec<(String, f64)>);
+    let push_all = |live: &mut attn_core::LiveTracker, pace: std::time::Duration| {
+        let mut answers: Vec<Answer> = Vec::new();
+        let take = |f: &attn_core::LiveFrame<'_>| -> Answer {
+            let by_name = f.names.iter().cloned().zip(f.posterior.iter().copied()).collect();
+            (f.target.map(|k| f.names[k].clone()), f.confidence, by_name)
+        };
+        for (i, p) in poses.iter().enumerate() {
+            live.push(*p, &mut |f| answers.push(take(f))).unwrap();
+            if i % 32 == 0 {
+                std::thread::sleep(pace);
+            }
+        }
+        live.finish(&mut |f| answers.push(take(f))).unwrap();
+        answers
+    };
+    let batch_answers = |r: &attn_core::ProtocolResult| -> Vec<Answer> {
+        let n = r.names.len();
+        (0..r.frames.len())
+            .map(|i| {
+                let row = &r.posteriors[i * n..(i + 1) * n];
+                let name = Some(r.names[r.target_names[i]].clone());
+                (name, r.frames[i].confidence, r.names.iter().cloned().zip(row.iter().copied()).collect())
+            })
+            .collect()
+    };
+
+    // fitted once: the answers of the batch run, to the bit
+    let once = run_protocol(cloud.clone(), fov, &poses, &targets, &params).unwrap();
+    let mut live = attn_core::LiveTracker::learning(cloud.clone(), fov, &targets, &params).unwrap();
+    assert!(live.learns() && live.model().is_none());
+    let answers = push_all(&mut live, std::time::Duration::ZERO);
+    assert_eq!(live.model(), once.model.as_ref(), "the model learned on the training window");
+    assert_eq!(answers, batch_answers(&once));
+
+    // refitted every 3 s on the map of the frames answered: the blocks, first looked at after
+    // the window, get a component and are tracked on their second visit (20–24 s), as in the
+    // batch run; the targets keep their names. Paced at 1 ms a frame (33× the recording's rate),
+    // so that the refits (milliseconds each here) are ready a few frames after they are due.
+    params.refit = Refit::Every { seconds: 3.0 };
+    let mut live = attn_core::LiveTracker::learning(cloud.clone(), fov, &targets, &params).unwrap();
+    let answers = push_all(&mut live, std::time::Duration::from_millis(32));
+    assert_eq!(answers.len(), poses.len());
+    assert!(!live.refits().is_empty());
+    assert!(live.refits().windows(2).all(|w| w[0].timestamp_ns + 3_000_000_000 <= w[1].timestamp_ns));
+    let model = live.model().unwrap();
+    assert!(model.components.iter().any(|c| c.name == "blocks"), "{:?}", model.names());
+    let second_visit = answers[600..720].iter().filter(|a| a.0.as_deref() == Some("blocks")).count();
+    assert!(second_visit >= 100, "second visit: {second_visit} of 120 frames tracked as the blocks");
+    assert_eq!(&live.names()[..3], &["screen", "sheet", "blocks"]);
+
+    // without targets the components' own names come when the window closes
+    let mut live = attn_core::LiveTracker::learning(cloud, fov, &[], &params).unwrap();
+    assert_eq!(live.names(), ["none"]);
+    let answers = push_all(&mut live, std::time::Duration::ZERO);
+    assert_eq!(answers.len(), poses.len());
+    assert!(live.names().len() >= 3 && live.names()[0].starts_with("target_"), "{:?}", live.names());
+}
+
 fn result_names_index(names: &[String], name: &str) -> usize {
     names.iter().position(|n| n == name).unwrap()
 }

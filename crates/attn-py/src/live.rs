@@ -13,11 +13,15 @@ use crate::geometry::one_pose;
 
 /// Tracks named targets as poses arrive, with the answers of ``attn.run(..., no_gmm=True,
 /// refit_every=0)`` on the same poses (what ``attn live`` runs); with ``model=`` (a model.json),
-/// the model's components, with the answers of ``attn.run(..., model=..., refit_every=0)``.
+/// the model's components, with the answers of ``attn.run(..., model=..., refit_every=0)``;
+/// with ``learn=True`` (the default without targets and model), a model learned as ``attn.run``
+/// learns it: fitted when the training window closes (the answers of ``attn.run(...,
+/// refit_every=0)``), then refitted every ``refit_every`` seconds on a thread of its own, the
+/// new model taken between two frames (``names`` may then grow).
 ///
-/// ``Live(scene, targets=None, *, model=None, head_axes="optical", points_per_m2=2500.0,
-/// **options)`` takes the options of ``attn.run`` (``attn.default_options()``); it needs
-/// ``targets``, ``model`` or both. ``push`` gives the frames a pose
+/// ``Live(scene, targets=None, *, model=None, learn=False, head_axes="optical",
+/// points_per_m2=2500.0, **options)`` takes the options of ``attn.run``
+/// (``attn.default_options()``). ``push`` gives the frames a pose
 /// completes, oldest first: none while the eye lead and the head-turn rule wait for the poses
 /// they look ahead to (``lag_s``, 0.7 s with the defaults), and the whole training window at
 /// once when it closes (``train_seconds``, with the head–eye calibration); ``finish`` gives the
@@ -30,7 +34,6 @@ use crate::geometry::one_pose;
 #[derive(Debug)]
 pub struct PyLive {
     inner: LiveTracker,
-    names: Vec<String>,
     axes: attn_core::HeadAxes,
 }
 
@@ -41,6 +44,8 @@ struct Answer {
     target: Option<usize>,
     confidence: f64,
     status: FrameStatus,
+    /// The output names at the frame (a learned model's refit may add one).
+    names: Vec<String>,
     posterior: Vec<f64>,
 }
 
@@ -51,6 +56,7 @@ impl Answer {
             target: f.target,
             confidence: f.confidence,
             status: f.status,
+            names: f.names.to_vec(),
             posterior: f.posterior.to_vec(),
         }
     }
@@ -62,11 +68,11 @@ impl PyLive {
         for a in answers {
             let d = PyDict::new(py);
             d.set_item("timestamp_ns", a.timestamp_ns)?;
-            d.set_item("target", a.target.map(|k| self.names[k].as_str()))?;
+            d.set_item("target", a.target.map(|k| a.names[k].as_str()))?;
             d.set_item("confidence", a.confidence)?;
             d.set_item("state", a.status.name())?;
             let p = PyDict::new(py);
-            for (name, v) in self.names.iter().zip(&a.posterior) {
+            for (name, v) in a.names.iter().zip(&a.posterior) {
                 p.set_item(name, v)?;
             }
             d.set_item("posterior", p)?;
@@ -79,42 +85,56 @@ impl PyLive {
 #[pymethods]
 impl PyLive {
     #[new]
-    #[pyo3(signature = (scene, targets = None, *, model = None, head_axes = "optical", points_per_m2 = 2500.0, **options))]
+    #[pyo3(signature = (scene, targets = None, *, model = None, learn = false, head_axes = "optical", points_per_m2 = 2500.0, **options))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scene: PathBuf,
         targets: Option<PathBuf>,
         model: Option<PathBuf>,
+        learn: bool,
         head_axes: &str,
         points_per_m2: f64,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let axes = crate::geometry::head_axes(head_axes)?;
         let options = crate::io::run_options(options)?;
-        if targets.is_none() && model.is_none() {
-            return Err(pyo3::exceptions::PyValueError::new_err("Live needs targets, a model, or both"));
+        if learn && model.is_some() {
+            return Err(pyo3::exceptions::PyValueError::new_err(
+                "Live: learn=True learns the model; give it or model=",
+            ));
         }
+        let learn = learn || (targets.is_none() && model.is_none());
         let targets = match &targets {
             Some(path) => attn_io::targets::read_targets(path).map_err(io_err)?.targets,
             None => Vec::new(),
         };
         let model = model.as_deref().map(attn_io::pipeline::read_model).transpose().map_err(io_err)?;
         let (_, index) = py.detach(|| attn_io::pipeline::read_scene(&scene, points_per_m2, &mut ())).map_err(io_err)?;
-        let options = attn_core::RunOptions { refit_every: 0.0, ..options };
+        let refit_every = if learn { options.refit_every } else { 0.0 };
+        let options = attn_core::RunOptions { refit_every, ..options };
         let pipeline = options.build(index.bounds()).map_err(core_err)?;
         let fov = pipeline.fov.check().map_err(core_err)?;
         let inner = match &model {
             Some(model) => LiveTracker::with_model(index, fov, model, &targets, &pipeline.protocol),
+            None if learn => LiveTracker::learning(index, fov, &targets, &pipeline.protocol),
             None => LiveTracker::named(index, fov, &targets, &pipeline.protocol),
         }
         .map_err(core_err)?;
-        Ok(PyLive { names: inner.names().to_vec(), inner, axes })
+        Ok(PyLive { inner, axes })
     }
 
-    /// The output names: the targets, a model's other component names, then ``none``.
+    /// The output names: the targets, a model's other component names, then ``none`` (a
+    /// learned model's come when the training window closes).
     #[getter]
     fn names(&self) -> Vec<String> {
-        self.names.clone()
+        self.inner.names().to_vec()
+    }
+
+    /// The refits a learned model has taken: ``(timestamp_ns, components)`` each.
+    #[getter]
+    fn refits(&self) -> Vec<(u64, usize)> {
+        self.inner.refits().iter().map(|r| (r.timestamp_ns, r.k)).collect()
     }
 
     /// How long after a frame a pose must arrive for the frame to be answered, seconds.
@@ -164,7 +184,7 @@ impl PyLive {
     }
 
     fn __repr__(&self) -> String {
-        format!("Live({} names, lag {:.2} s)", self.names.len(), self.lag_s())
+        format!("Live({} names, lag {:.2} s)", self.inner.names().len(), self.lag_s())
     }
 }
 

@@ -103,5 +103,24 @@ def test_live_tracks_a_model_as_the_batch_run(table: Path, tmp_path: Path):
     assert [f["target"] or "" for f in frames] == list(batch["target"])
     assert [f["confidence"] for f in frames] == list(batch["confidence"])
     assert run.model is not None
-    with pytest.raises(ValueError, match="targets, a model, or both"):
-        attn.Live(table / "scene.ply")
+    with pytest.raises(ValueError, match="learns the model"):
+        attn.Live(table / "scene.ply", model=model, learn=True)
+
+
+def test_live_learns_its_model_as_the_batch_run(table: Path):
+    # fitted once on a 30 s window: the answers of attn.run, frame for frame
+    batch = attn.run(table / "poses.csv", table / "scene.ply", targets=table / "targets.json", train_seconds=30,
+                     refit_every=0)
+    live = attn.Live(table / "scene.ply", table / "targets.json", learn=True, train_seconds=30, refit_every=0)
+    frames = list(live.stream(rows(table / "poses.csv")))
+    track = batch.track
+    assert live.names == [*(n[2:] for n in track if n.startswith("p_"))]
+    assert [f["target"] or "" for f in frames] == list(track["target"])
+    assert [f["confidence"] for f in frames] == list(track["confidence"])
+    assert live.refits == []
+    # without targets or a model the model is learned: its components' own names
+    alone = attn.Live(table / "scene.ply", train_seconds=30, refit_every=0)
+    assert alone.names == ["none"]
+    frames = list(alone.stream(rows(table / "poses.csv")))
+    assert len(frames) == len(track["target"])
+    assert any(n.startswith("target_") for n in alone.names)

@@ -383,7 +383,6 @@ impl Latencies {
 /// Where the answers go: standard output, a JSON line per frame, flushed.
 struct Output<W: Write> {
     out: W,
-    names: Vec<String>,
     first_ns: Option<u64>,
     /// When the line that completed the answers being written was read.
     read_at: Instant,
@@ -418,15 +417,12 @@ impl<W: Write> Output<W> {
         // the row of track.csv and track.jsonl: no target on a frame without evidence
         let row = attn_io::write::TrackRow {
             timestamp_ns: f.timestamp_ns,
-            target: f
-                .target
-                .filter(|_| f.status == FrameStatus::Ok)
-                .map_or_else(String::new, |k| self.names[k].clone()),
+            target: f.target.filter(|_| f.status == FrameStatus::Ok).map_or_else(String::new, |k| f.names[k].clone()),
             confidence: f.confidence,
             state: f.status.name().to_owned(),
             posterior: f.posterior.to_vec(),
         };
-        let mut line = attn_io::write::track_json(&self.names, &row, first);
+        let mut line = attn_io::write::track_json(f.names, &row, first);
         let latency_ms = self.read_at.elapsed().as_secs_f64() * 1e3;
         line["latency_ms"] = serde_json::json!(latency_ms);
         if let Err(e) = writeln!(self.out, "{line}").and_then(|()| self.out.flush()) {
@@ -481,13 +477,26 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     let reading = Instant::now();
     let (scene, index) = attn_io::pipeline::read_scene(&args.scene, args.points_per_m2, &mut ())?;
     let read_s = reading.elapsed().as_secs_f64();
-    let mut options = RunOptions { train_seconds: args.train_seconds, refit_every: 0.0, ..RunOptions::default() };
+    // without a model or targets there is nothing to track but what is learned
+    let learn = args.learn || (model.is_none() && targets.is_empty());
+    if learn && targets.is_empty() && (args.out.is_some() || args.serve.is_some()) {
+        bail!(
+            "--out and --serve with a model learned without --targets: the output names (track.csv's columns, \
+             the viewer's posterior) must be known when the stream starts, and a learned model's components get \
+             theirs when the training window closes; give --targets (the components are named after them), or \
+             a --model from `attn run`"
+        );
+    }
+    let refit_every = if learn { args.refit_every } else { 0.0 };
+    let mut options = RunOptions { train_seconds: args.train_seconds, refit_every, ..RunOptions::default() };
     args.fov.apply(&mut options);
+    args.gmm.apply(&mut options);
     args.track.apply(&mut options);
     let mut pipeline = options.build(index.bounds())?;
     // how it runs, as summary.json records it
     pipeline.protocol.start = match &model {
         Some(m) => attn_core::Start::Model { model: Box::new(m.clone()) },
+        None if learn => attn_core::Start::Train,
         None => attn_core::Start::NamedTargets,
     };
     let fov = pipeline.fov.check()?;
@@ -495,6 +504,7 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     let cloud = index.clone();
     let mut live = match &model {
         Some(model) => LiveTracker::with_model(index, fov, model, &targets, &pipeline.protocol)?,
+        None if learn => LiveTracker::learning(index, fov, &targets, &pipeline.protocol)?,
         None => LiveTracker::named(index, fov, &targets, &pipeline.protocol)?,
     };
     let camera_pose = match &args.camera_pose {
@@ -538,14 +548,26 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
         let lines = Lines { input, idle_exit: args.idle_exit.map(Duration::from_secs_f64), partial: Vec::new() };
         Source::Lines { lines, parser: Box::new(PoseLineParser::new(pose_options)) }
     };
-    let calibrating = live.calibrates();
-    let window = if calibrating {
-        format!("; the first {} s answered together when the head–eye calibration's window closes", args.train_seconds)
-    } else {
-        String::new()
+    let calibrating = live.calibrates() || live.learns();
+    let window = match (live.learns(), live.calibrates()) {
+        (true, _) => {
+            format!("; the first {} s answered together when the model is learned on them", args.train_seconds)
+        }
+        (false, true) => {
+            format!(
+                "; the first {} s answered together when the head–eye calibration's window closes",
+                args.train_seconds
+            )
+        }
+        (false, false) => String::new(),
+    };
+    let refits = match refit_every {
+        0.0 => "fitted once".to_owned(),
+        s => format!("refitted every {s} s in the background"),
     };
     let tracking = match &model {
         Some(m) => format!("a model of {} components, {} targets", m.k(), targets.len()),
+        None if learn => format!("a model learned on the stream ({refits}), {} targets", targets.len()),
         None => format!("{} targets", targets.len()),
     };
     ctx.note(format!(
@@ -554,7 +576,6 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     ));
     let mut out = Output {
         out: std::io::stdout().lock(),
-        names: live.names().to_vec(),
         first_ns: None,
         read_at: Instant::now(),
         latencies: Latencies::new(),
@@ -667,6 +688,8 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             report: &report,
             head_eye: live.head_eye().copied(),
             map_sight: live.map_sight(),
+            model: live.model().cloned(),
+            refits: live.refits().to_vec(),
             tracking_s: tracking.as_secs_f64(),
             pictures: !args.no_pictures,
         };
@@ -682,8 +705,12 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
             m.gain_yaw, m.gain_pitch, m.pitch_offset_deg
         )
     });
+    let learned = match (live.learns(), live.model()) {
+        (true, Some(m)) => format!("; model learned: {} components, {} refits", m.k(), live.refits().len()),
+        _ => String::new(),
+    };
     ctx.note(format!(
-        "live: {frames} frames read, {} answered{head_eye}; from the line that completes a frame to its answer, past \
+        "live: {frames} frames read, {} answered{head_eye}{learned}; from the line that completes a frame to its answer, past \
          the training window ({} frames): p50 {:.3} ms, p99 {:.3} ms",
         out.answered,
         latencies.count,

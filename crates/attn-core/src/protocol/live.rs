@@ -1,6 +1,8 @@
 //! Tracking while it happens: head poses pushed one at a time, each frame answered as soon as
 //! its answer is known, with the answers of [`run_protocol`](super::run_protocol) for named
-//! targets (`attn track --targets`) or a fitted model (`attn run --model --refit-every 0`).
+//! targets (`attn track --targets`), a fitted model (`attn run --model --refit-every 0`), or a
+//! model learned from the stream ([`LiveTracker::learning`]: `attn run --refit-every 0`, and
+//! refits in the background).
 //!
 //! Two things make a frame's answer wait:
 //! - **the eyes lead the head** ([`settle_poses`]): a frame is tracked from the head pose up to
@@ -9,7 +11,8 @@
 //!   once a pose that much later has arrived;
 //! - **the head–eye calibration**: with [`TrackerParams::calibrate_head_eye`](crate::TrackerParams),
 //!   the eyes' model is fitted once to the training window (as `attn track` does, and `attn run
-//!   --refit-every 0`), so the window's frames are answered together when it closes.
+//!   --refit-every 0`), so the window's frames are answered together when it closes; so is a
+//!   model to learn, fitted to the window's map.
 //!
 //! Past both, each pose pushed answers the frames it completes, at once: the tracker's update
 //! is allocation-free, the lag buffer holds a fraction of a second of poses.
@@ -24,7 +27,8 @@ use crate::gmm::GaussianMixture;
 use crate::targets::{NamedTarget, label_points};
 use crate::tracker::{HeadEyeModel, Tracker};
 
-use super::ProtocolParams;
+use super::learn::{FirstFit, Fitting, Learned, Refitter};
+use super::{ProtocolParams, Refit, RefitRecord};
 
 /// One answered frame, borrowed from the [`LiveTracker`] until the next call.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,7 +42,10 @@ pub struct LiveFrame<'a> {
     pub target: Option<usize>,
     /// The posterior of the tracked name (0 without evidence).
     pub confidence: f64,
-    /// The posterior per name, in the order of [`LiveTracker::names`].
+    /// The output names at this frame ([`LiveTracker::names`]: a learned model's refit may
+    /// add one between two frames).
+    pub names: &'a [String],
+    /// The posterior per name, in the order of `names`.
     pub posterior: &'a [f64],
     /// Whether each name but `none` had points in the field of view (what the STAM ledger's
     /// first view records), in the order of [`LiveTracker::names`].
@@ -143,7 +150,16 @@ impl Settler {
 #[derive(Debug)]
 pub struct LiveTracker {
     settler: Settler,
-    tracker: Tracker,
+    /// The tracker; `None` only while a model is still to be learned (the training window).
+    tracker: Option<Tracker>,
+    /// The model tracked: given, or learned and refitted as the stream goes.
+    model: Option<GaussianMixture>,
+    /// With a model to learn: what the fit needs, and how often to refit (ns of stream time).
+    learn: Option<(Arc<Fitting>, Option<u64>)>,
+    /// The refits' thread, once the first fit is made (with refits).
+    refitter: Option<Refitter>,
+    /// The refits taken, in order.
+    refits: Vec<RefitRecord>,
     targets: Vec<NamedTarget>,
     /// The targets' names, then `none`.
     names: Vec<String>,
@@ -158,7 +174,8 @@ pub struct LiveTracker {
     backlog: Vec<HeadPose>,
     settled: Vec<HeadPose>,
     calibrate: bool,
-    calibrated: bool,
+    /// Whether frames wait for the training window to close (to calibrate, or to learn).
+    window_open: bool,
     /// The line of sight the map follows ([`LiveFrame::map_pose`]).
     map_sight: super::MapSight,
     train_ns: u64,
@@ -180,7 +197,40 @@ impl LiveTracker {
         params: &ProtocolParams,
     ) -> Result<LiveTracker> {
         let tracker = Tracker::named(cloud, fov, targets, params.tracker)?;
-        Self::with_tracker(tracker, targets, params)
+        Self::with_tracker(Some(tracker), None, None, targets, params)
+    }
+
+    /// A tracker that learns its model as `attn run` does: the GMM fitted to the training
+    /// window's map when the window closes (the window's frames are answered then), then, with
+    /// [`Refit::Every`], refitted on a thread of its own from the map of the frames answered;
+    /// a refitted model is taken between two frames, the HMM carried over where the states are
+    /// the same. `targets` (may be empty) name the components and seed them, as in the batch
+    /// run.
+    ///
+    /// The answers agree with [`run_protocol`](super::run_protocol)'s with [`Refit::Once`].
+    /// With refits they may not: the batch run refits at the frame the interval ends on, the
+    /// live tracker a few frames later, when the refit is ready; and the head–eye model is
+    /// calibrated on the training window only.
+    ///
+    /// # Errors
+    /// As [`LiveTracker::named`] (no targets is allowed), and a refit interval that is not
+    /// positive.
+    pub fn learning(
+        cloud: Arc<PointCloud>,
+        fov: FieldOfView,
+        targets: &[NamedTarget],
+        params: &ProtocolParams,
+    ) -> Result<LiveTracker> {
+        crate::targets::validate_targets(targets)?;
+        let every_ns = match params.refit {
+            Refit::Once => None,
+            Refit::Every { seconds } => {
+                crate::error::check_positive("refit.seconds", seconds)?;
+                Some(((seconds * 1e9) as u64).max(1))
+            }
+        };
+        let fitting = Arc::new(Fitting::new(cloud, fov, targets, params));
+        Self::with_tracker(None, None, Some((fitting, every_ns)), targets, params)
     }
 
     /// A tracker of the components of `model` (a fitted GMM, as `attn run --model` with
@@ -202,46 +252,91 @@ impl LiveTracker {
         if let Some(labels) = &labels {
             tracker.set_regions_labelled(targets, Some(labels))?;
         }
-        Self::with_tracker(tracker, targets, params)
+        Self::with_tracker(Some(tracker), Some(model.clone()), None, targets, params)
     }
 
     /// The output names as the batch run's: the targets', then the model's other component
     /// names, then `none`.
-    fn with_tracker(tracker: Tracker, targets: &[NamedTarget], params: &ProtocolParams) -> Result<LiveTracker> {
+    fn with_tracker(
+        tracker: Option<Tracker>,
+        model: Option<GaussianMixture>,
+        learn: Option<(Arc<Fitting>, Option<u64>)>,
+        targets: &[NamedTarget],
+        params: &ProtocolParams,
+    ) -> Result<LiveTracker> {
         crate::error::check_positive("train_seconds", params.train_seconds)?;
-        let mut names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
-        for name in tracker.state_names() {
-            if name != "none" && !names.contains(name) {
-                names.push(name.clone());
-            }
-        }
-        names.push("none".to_owned());
-        let index = |name: &str| names.iter().position(|n| n == name).unwrap_or(names.len() - 1);
-        let state_name = tracker.state_names().iter().map(|s| index(s)).collect();
-        let region_name = tracker.region_names().iter().map(|s| index(s)).collect();
         let calibrate = params.calibrates(targets);
-        Ok(LiveTracker {
+        let mut live = LiveTracker {
             settler: Settler::new(params)?,
+            window_open: calibrate || learn.is_some(),
             tracker,
+            model,
+            learn,
+            refitter: None,
+            refits: Vec::new(),
             targets: targets.to_vec(),
-            row: vec![0.0; names.len()],
-            in_view: vec![false; names.len() - 1],
-            names,
-            state_name,
-            region_name,
+            names: targets.iter().map(|t| t.name.clone()).collect(),
+            row: Vec::new(),
+            in_view: Vec::new(),
+            state_name: Vec::new(),
+            region_name: Vec::new(),
             backlog: Vec::new(),
             settled: Vec::new(),
             calibrate,
-            calibrated: !calibrate,
             map_sight: params.map_sight_for(targets),
             train_ns: (params.train_seconds * 1e9) as u64,
             first_ns: None,
             last_ns: None,
-        })
+        };
+        live.names.push("none".to_owned());
+        live.rename();
+        Ok(live)
+    }
+
+    /// Adds the tracker's new state names before `none` (a name once given stays, as in the
+    /// batch run's outputs) and maps its states and regions to the names.
+    fn rename(&mut self) {
+        let none = self.names.pop().unwrap_or_else(|| "none".to_owned());
+        if let Some(tracker) = &self.tracker {
+            for name in tracker.state_names() {
+                if *name != none && !self.names.contains(name) {
+                    self.names.push(name.clone());
+                }
+            }
+        }
+        self.names.push(none);
+        let names = &self.names;
+        let index = |name: &str| names.iter().position(|n| n == name).unwrap_or(names.len() - 1);
+        self.state_name.clear();
+        self.region_name.clear();
+        if let Some(tracker) = &self.tracker {
+            self.state_name.extend(tracker.state_names().iter().map(|s| index(s)));
+            self.region_name.extend(tracker.region_names().iter().map(|s| index(s)));
+        }
+        self.row.resize(self.names.len(), 0.0);
+        self.in_view.resize(self.names.len() - 1, false);
+    }
+
+    /// The model tracked: the one given, or the one learned so far (`None` before the training
+    /// window closes, and when tracking named targets).
+    pub fn model(&self) -> Option<&GaussianMixture> {
+        self.model.as_ref()
+    }
+
+    /// Whether the model is learned from the stream ([`LiveTracker::learning`]).
+    pub fn learns(&self) -> bool {
+        self.learn.is_some()
+    }
+
+    /// The refits taken so far: when (the last frame the refit's map saw) and how many
+    /// components.
+    pub fn refits(&self) -> &[RefitRecord] {
+        &self.refits
     }
 
     /// The output names: the targets in their file's order, a model's other component names,
-    /// then `none`.
+    /// then `none`. A learned model's names come when the training window closes, and a refit
+    /// may add one (names are only ever added, before `none`).
     pub fn names(&self) -> &[String] {
         &self.names
     }
@@ -262,7 +357,7 @@ impl LiveTracker {
     /// The head–eye model in use: `None` while the training window is still open (and always
     /// without the calibration).
     pub fn head_eye(&self) -> Option<&HeadEyeModel> {
-        (self.calibrate && self.calibrated).then(|| self.tracker.head_eye())
+        self.tracker.as_ref().filter(|_| self.calibrate && !self.window_open).map(Tracker::head_eye)
     }
 
     /// The line of sight the attention map follows ([`LiveFrame::map_pose`]).
@@ -309,7 +404,7 @@ impl LiveTracker {
 
     fn track(&mut self, settled: &[HeadPose], end: bool, answer: &mut dyn FnMut(&LiveFrame<'_>)) -> Result<()> {
         for pose in settled {
-            if self.calibrated {
+            if !self.window_open {
                 self.answer(pose, answer)?;
                 continue;
             }
@@ -321,40 +416,97 @@ impl LiveTracker {
                 self.answer(pose, answer)?;
             }
         }
-        if end && !self.calibrated {
+        if end && self.window_open {
             self.close_training(answer)?;
+        }
+        if end && let Some(refitter) = &mut self.refitter {
+            refitter.stop();
         }
         Ok(())
     }
 
-    /// Fits the head–eye model to the training window's frames and answers them.
+    /// Fits the head–eye model to the training window's frames, learns the model on them (as
+    /// the batch run: its map along the line of sight the calibration gives), and answers them.
     fn close_training(&mut self, answer: &mut dyn FnMut(&LiveFrame<'_>)) -> Result<()> {
         let window = std::mem::take(&mut self.backlog);
-        self.tracker.set_head_eye(HeadEyeModel::calibrate(&window, &self.targets));
-        self.calibrated = true;
+        let head_eye =
+            if self.calibrate { HeadEyeModel::calibrate(&window, &self.targets) } else { Default::default() };
+        let mut refits = None;
+        if let Some((fitting, every_ns)) = &self.learn {
+            let sight: Vec<HeadPose> = match self.map_sight {
+                super::MapSight::Eyes => window.iter().map(|p| head_eye.eyes_pose(p)).collect(),
+                super::MapSight::Head => window.clone(),
+            };
+            let FirstFit { map, values, model, tracker } = fitting.first_fit(&sight)?;
+            if let Some(every_ns) = *every_ns {
+                let train_end = self.first_ns.unwrap_or(0).saturating_add(self.train_ns);
+                refits =
+                    Some((fitting.clone(), map, values, model.clone(), every_ns, train_end.saturating_add(every_ns)));
+            }
+            self.tracker = Some(tracker);
+            self.model = Some(model);
+            self.rename();
+        }
+        if self.calibrate
+            && let Some(tracker) = &mut self.tracker
+        {
+            tracker.set_head_eye(head_eye);
+        }
+        self.window_open = false;
         for pose in &window {
             self.answer(pose, answer)?;
         }
+        // the refits' map continues the training map with the frames after the window
+        if let Some((fitting, map, values, model, every_ns, first_ns)) = refits {
+            self.refitter = Some(Refitter::start(fitting, map, values, model, every_ns, first_ns)?);
+        }
+        Ok(())
+    }
+
+    /// Takes a refitted model, if one is ready: between two frames, the HMM carried over.
+    fn take_refit(&mut self) -> Result<()> {
+        let Some(learned) = self.refitter.as_ref().and_then(Refitter::take) else { return Ok(()) };
+        let Learned { timestamp_ns, model, mut tracker } = learned?;
+        if let Some(previous) = &self.tracker {
+            tracker.carry_over(previous);
+            tracker.set_head_eye(*previous.head_eye());
+        }
+        self.refits.push(RefitRecord { timestamp_ns, k: model.k() });
+        self.tracker = Some(tracker);
+        self.model = Some(model);
+        self.rename();
         Ok(())
     }
 
     fn answer(&mut self, pose: &HeadPose, answer: &mut dyn FnMut(&LiveFrame<'_>)) -> Result<()> {
-        let mut frame = self.tracker.update(pose)?;
+        self.take_refit()?;
+        let Some(tracker) = &mut self.tracker else {
+            return Err(Error::InvalidParameter {
+                name: "model",
+                value: f64::NAN,
+                expected: "learned before a frame is answered",
+            });
+        };
+        let mut frame = tracker.update(pose)?;
         self.row.fill(0.0);
         // the posterior by name, states of one name summed in state order (as the batch run's
         // shaping does, so that the numbers agree to the bit)
-        for (p, &k) in self.tracker.posterior().iter().zip(&self.state_name) {
+        for (p, &k) in tracker.posterior().iter().zip(&self.state_name) {
             self.row[k] += p;
         }
         // the names in view, as the batch run's shaping records them for the ledger
         self.in_view.fill(false);
-        for (&seen, &k) in self.tracker.in_view().iter().zip(&self.region_name) {
+        for (&seen, &k) in tracker.in_view().iter().zip(&self.region_name) {
             if seen && k < self.in_view.len() {
                 self.in_view[k] = true;
             }
         }
         // as the batch run: on an `ok` frame the name with the largest posterior (`none` when
         // every posterior is 0), its posterior the confidence
+        let map_pose = match self.map_sight {
+            super::MapSight::Eyes => tracker.head_eye().eyes_pose(pose),
+            super::MapSight::Head => *pose,
+        };
         let target = match super::shaping::tracked(&self.row, frame.status) {
             Some((k, p)) => {
                 frame.confidence = p;
@@ -367,14 +519,15 @@ impl LiveTracker {
             status: frame.status,
             target,
             confidence: frame.confidence,
+            names: &self.names,
             posterior: &self.row,
             in_view: &self.in_view,
             pose: *pose,
-            map_pose: match self.map_sight {
-                super::MapSight::Eyes => self.tracker.head_eye().eyes_pose(pose),
-                super::MapSight::Head => *pose,
-            },
+            map_pose,
         });
+        if let Some(refitter) = &mut self.refitter {
+            refitter.push(map_pose);
+        }
         Ok(())
     }
 }

@@ -12,6 +12,7 @@ use crate::gmm::{Components, GaussianMixture, GmmParams, map_change, refit_gmm};
 use crate::targets::{NamedTarget, Seating, label_points, validate_targets};
 use crate::tracker::{LedgerSummary, TrackFrame, Tracker, TrackerParams};
 
+mod learn;
 mod live;
 mod shaping;
 pub use live::{LiveFrame, LiveTracker};

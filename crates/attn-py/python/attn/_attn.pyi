@@ -281,12 +281,15 @@ class Live:
         targets: Optional[_Path] = None,
         *,
         model: Optional[_Path] = None,
+        learn: bool = False,
         head_axes: Literal["rep103", "optical", "openface"] = "optical",
         points_per_m2: float = 2500.0,
         **options: Any,
     ) -> Live: ...
     @property
     def names(self) -> list[str]: ...
+    @property
+    def refits(self) -> list[tuple[int, int]]: ...
     @property
     def lag_s(self) -> float: ...
     def push(

@@ -41,7 +41,6 @@ pub(super) struct Record {
     frames: FrameCounts,
     view: MeanView,
     viz: Option<VizFile>,
-    model: Option<GaussianMixture>,
     first_ns: Option<u64>,
     last_ns: Option<u64>,
 }
@@ -63,6 +62,10 @@ pub(super) struct RunInputs<'a> {
     pub report: &'a attn_io::Report,
     pub head_eye: Option<attn_core::HeadEyeModel>,
     pub map_sight: attn_core::MapSight,
+    /// The model tracked at the end: given, or learned (model.json, summary.json).
+    pub model: Option<GaussianMixture>,
+    /// A learned model's refits.
+    pub refits: Vec<attn_core::protocol::RefitRecord>,
     pub tracking_s: f64,
     pub pictures: bool,
 }
@@ -105,7 +108,6 @@ impl Record {
             frames: FrameCounts::default(),
             view: MeanView::default(),
             viz,
-            model: model.cloned(),
             first_ns: None,
             last_ns: None,
         })
@@ -160,7 +162,8 @@ impl Record {
     /// The end of the stream: the last map, and the whole set renamed into place with its
     /// manifest. Returns the files written.
     pub(super) fn finish(self, map: &AttentionMap, inputs: &RunInputs<'_>) -> Result<Vec<PathBuf>> {
-        let Record { dir, track, ledger, mut frames, view, viz, model, last_ns, .. } = self;
+        let Record { dir, track, ledger, mut frames, view, viz, last_ns, .. } = self;
+        let model = inputs.model.as_ref();
         frames.with_pose = frames.total - frames.no_pose;
         let viz_partial = match viz {
             Some(VizFile { mut viz, writer, partial, .. }) => {
@@ -199,10 +202,10 @@ impl Record {
         };
         let facts = RunFacts {
             frames,
-            model: model.as_ref(),
+            model,
             ledger: &ledger,
             slices: Vec::new(),
-            refits: Vec::new(),
+            refits: inputs.refits.clone(),
             head_eye: inputs.head_eye,
             map_sight: inputs.map_sight,
             view: view.view(),
@@ -225,7 +228,7 @@ impl Record {
             let p = staging.join("visits.csv");
             attn_io::write::write_visits_csv(&p, &ledger.visits)?;
             written.push(p);
-            if let Some(m) = &model {
+            if let Some(m) = model {
                 let p = staging.join("model.json");
                 attn_io::write::write_json(&p, m)?;
                 written.push(p);
@@ -241,7 +244,7 @@ impl Record {
                 let pictures = attn_io::render::Pictures {
                     points: inputs.points,
                     attention: &values,
-                    model: model.as_ref(),
+                    model,
                     track: &track,
                     targets: &ledger.targets,
                     none_s: ledger.none_s,

@@ -1,0 +1,229 @@
+//! The mixture a [`LiveTracker`](super::LiveTracker) learns as the stream goes: fitted to the
+//! training window's map when the window closes, as [`run_protocol`](super::run_protocol) fits
+//! it, then refitted on a thread of its own ([`Refitter`]) that grows the map from the frames
+//! answered and hands back, now and then, a tracker of a new model for the frame path to take
+//! between two frames.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+use crate::attention::{Accumulation, AttentionMap, BATCH_FRAMES, MapParams, PointCloud};
+use crate::error::{Error, Result};
+use crate::fov::{FieldOfView, HeadPose};
+use crate::gmm::{GaussianMixture, GmmParams, map_change, refit_gmm};
+use crate::targets::{NamedTarget, Seating, label_points};
+use crate::tracker::{Tracker, TrackerParams};
+
+use super::ProtocolParams;
+
+/// What fitting, naming and tracking a model need, owned (the batch run borrows the same from
+/// its stack: [`Seating`]).
+#[derive(Debug)]
+pub(super) struct Fitting {
+    cloud: Arc<PointCloud>,
+    fov: FieldOfView,
+    /// The cloud's points, leaf order.
+    points: Vec<[f32; 3]>,
+    /// [`label_points`] of the cloud.
+    labels: Vec<u16>,
+    targets: Vec<NamedTarget>,
+    gmm: GmmParams,
+    seed_at_targets: bool,
+    tracker: TrackerParams,
+    map: MapParams,
+}
+
+impl Fitting {
+    pub(super) fn new(
+        cloud: Arc<PointCloud>,
+        fov: FieldOfView,
+        targets: &[NamedTarget],
+        params: &ProtocolParams,
+    ) -> Self {
+        Fitting {
+            points: cloud.points().map(|p| p.to_array()).collect(),
+            labels: label_points(&cloud, targets),
+            cloud,
+            fov,
+            targets: targets.to_vec(),
+            gmm: params.gmm.clone(),
+            seed_at_targets: params.seed_at_targets,
+            tracker: params.tracker,
+            // the training map of the batch run: cumulative
+            map: MapParams { accumulation: Accumulation::Cumulative, ..params.map },
+        }
+    }
+
+    fn seating(&self) -> Seating<'_> {
+        Seating {
+            cloud: &self.cloud,
+            points: &self.points,
+            targets: &self.targets,
+            labels: &self.labels,
+            gmm: &self.gmm,
+            seed_at_targets: self.seed_at_targets,
+        }
+    }
+
+    /// A tracker of `model`'s components, with the targets' regions (as the batch run's).
+    fn tracker(&self, model: &GaussianMixture) -> Result<Tracker> {
+        let mut t = Tracker::new(self.cloud.clone(), self.fov, model, self.tracker)?;
+        if !self.targets.is_empty() {
+            t.set_regions_labelled(&self.targets, Some(&self.labels))?;
+        }
+        Ok(t)
+    }
+
+    /// The training window's map (`window`: the poses it grows by, in time order, a batch of
+    /// frames at a time as the batch run grows it) and the model fitted and named on it.
+    pub(super) fn first_fit(&self, window: &[HeadPose]) -> Result<FirstFit> {
+        let mut map = AttentionMap::new(self.cloud.clone(), self.fov, self.map)?;
+        for batch in window.chunks(BATCH_FRAMES) {
+            map.update_many(batch)?;
+        }
+        let values = map.values_leaf_order();
+        let model = self.seating().fit(&values)?;
+        let tracker = self.tracker(&model)?;
+        Ok(FirstFit { map, values, model, tracker })
+    }
+}
+
+/// What [`Fitting::first_fit`] gives.
+pub(super) struct FirstFit {
+    pub(super) map: AttentionMap,
+    /// The map's values, leaf order (what the model was fitted to).
+    pub(super) values: Vec<f32>,
+    pub(super) model: GaussianMixture,
+    pub(super) tracker: Tracker,
+}
+
+/// A model refitted in the background, and a tracker of it.
+pub(super) struct Learned {
+    /// The last frame whose map the refit saw, ns.
+    pub(super) timestamp_ns: u64,
+    pub(super) model: GaussianMixture,
+    pub(super) tracker: Tracker,
+}
+
+/// The thread that grows the map from the frames answered and refits the model every `every_ns`
+/// of stream time when the map has changed ([`map_change`]), as the batch run's loop does.
+pub(super) struct Refitter {
+    /// The map poses since the last batch sent.
+    batch: Vec<HeadPose>,
+    poses: Option<Sender<Vec<HeadPose>>>,
+    /// In a mutex only so that the tracker is `Sync` (for Python's objects); the frame path is
+    /// its one user.
+    learned: Mutex<Receiver<Result<Learned>>>,
+    /// Set when the stream ends: the thread drops what is still queued.
+    stopping: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Refitter {
+    /// Starts the thread from the first fit (its map, the values it was fitted to, its model);
+    /// the first refit is due at `first_ns`.
+    pub(super) fn start(
+        fitting: Arc<Fitting>,
+        mut map: AttentionMap,
+        mut fitted: Vec<f32>,
+        mut model: GaussianMixture,
+        every_ns: u64,
+        first_ns: u64,
+    ) -> Result<Refitter> {
+        let (poses, incoming) = std::sync::mpsc::channel::<Vec<HeadPose>>();
+        let (send, learned) = std::sync::mpsc::channel();
+        // the seeds, if any, start the first fit only (as the batch run's refits)
+        let refit_params = GmmParams { seeds: Vec::new(), ..fitting.gmm.clone() };
+        let mut next_ns = first_ns;
+        let stopping = Arc::new(AtomicBool::new(false));
+        let stop = stopping.clone();
+        let work = move || {
+            for batch in incoming {
+                if stop.load(Ordering::Relaxed) {
+                    return;
+                }
+                let mut step = || -> Result<Option<Learned>> {
+                    map.update_many(&batch)?;
+                    let Some(last) = batch.last().map(|p| p.timestamp_ns) else { return Ok(None) };
+                    if last < next_ns {
+                        return Ok(None);
+                    }
+                    next_ns = last.saturating_add(every_ns);
+                    let values = map.values_leaf_order();
+                    if !map_change(&model, &fitting.points, &fitted, &values)?.calls_for_refit() {
+                        return Ok(None);
+                    }
+                    let Some(refitted) = refit_gmm(&fitting.points, &values, &model, &refit_params)? else {
+                        return Ok(None);
+                    };
+                    // a target first looked at after the last fit gets a component here
+                    let refitted = fitting.seating().seat(refitted, &values)?;
+                    let tracker = fitting.tracker(&refitted)?;
+                    model = refitted.clone();
+                    fitted = values;
+                    Ok(Some(Learned { timestamp_ns: last, model: refitted, tracker }))
+                };
+                let done = match step() {
+                    Ok(None) => continue,
+                    Ok(Some(learned)) => send.send(Ok(learned)),
+                    Err(e) => send.send(Err(e)),
+                };
+                if done.is_err() {
+                    return;
+                }
+            }
+        };
+        let thread = std::thread::Builder::new()
+            .name("attn-refit".into())
+            .spawn(work)
+            .map_err(|_| Error::Thread { what: "the refits" })?;
+        Ok(Refitter {
+            batch: Vec::with_capacity(BATCH_FRAMES),
+            poses: Some(poses),
+            learned: Mutex::new(learned),
+            stopping,
+            thread: Some(thread),
+        })
+    }
+
+    /// A frame's map pose, sent to the thread with the batch it completes.
+    pub(super) fn push(&mut self, pose: HeadPose) {
+        self.batch.push(pose);
+        if self.batch.len() == BATCH_FRAMES {
+            let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_FRAMES));
+            // a thread that has stopped has said why through `learned`
+            if let Some(poses) = &self.poses {
+                let _ = poses.send(batch);
+            }
+        }
+    }
+
+    /// A refitted model, if one is ready (or the error that stopped the thread).
+    pub(super) fn take(&self) -> Option<Result<Learned>> {
+        // empty, or the thread has gone (after it said why)
+        self.learned.lock().unwrap_or_else(std::sync::PoisonError::into_inner).try_recv().ok()
+    }
+
+    /// Stops the thread (the frames still in its queue are dropped: the stream has ended).
+    pub(super) fn stop(&mut self) {
+        self.stopping.store(true, Ordering::Relaxed);
+        self.poses = None;
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+impl Drop for Refitter {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+impl std::fmt::Debug for Refitter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Refitter").field("batch", &self.batch.len()).finish_non_exhaustive()
+    }
+}
