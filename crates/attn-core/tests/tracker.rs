@@ -352,6 +352,23 @@ fn a_live_tracker_learns_its_model_as_the_batch_run_and_refits_it_in_the_backgro
     assert!(second_visit >= 100, "second visit: {second_visit} of 120 frames tracked as the blocks");
     assert_eq!(&live.names()[..3], &["screen", "sheet", "blocks"]);
 
+    // with the defaults (sight evidence, the head–eye calibration) the refits also calibrate
+    // the head–eye model anew once the frames' span has doubled (at 20 s), on the frames so far:
+    // the batch run's model, which is not the window's
+    let options = attn_core::RunOptions { train_seconds: 10.0, refit_every: 3.0, ..Default::default() };
+    let defaults = options.build(cloud.bounds()).unwrap().protocol;
+    assert!(defaults.calibrates(&targets));
+    let batch = run_protocol(cloud.clone(), fov, &poses, &targets, &defaults).unwrap();
+    let mut live = attn_core::LiveTracker::learning(cloud.clone(), fov, &targets, &defaults).unwrap();
+    push_all(&mut live, std::time::Duration::from_millis(32));
+    assert_eq!(live.head_eye(), batch.head_eye.as_ref());
+    let settled =
+        attn_core::settle_poses(&poses, defaults.eye_lead_s, defaults.settle_speed_deg_s, defaults.settle_max_s)
+            .unwrap();
+    let window = settled.iter().take_while(|p| p.timestamp_ns < 10_000_000_000).count();
+    let first = attn_core::HeadEyeModel::calibrate(&settled[..window], &targets);
+    assert_ne!(live.head_eye(), Some(&first), "calibrated anew after the window");
+
     // without targets the components' own names come when the window closes
     let mut live = attn_core::LiveTracker::learning(cloud, fov, &[], &params).unwrap();
     assert_eq!(live.names(), ["none"]);

@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose};
 use crate::gmm::{GaussianMixture, GmmParams, map_change, refit_gmm};
 use crate::targets::{NamedTarget, Seating, label_points};
-use crate::tracker::{Tracker, TrackerParams};
+use crate::tracker::{HeadEyeModel, Tracker, TrackerParams};
 
 use super::ProtocolParams;
 
@@ -99,6 +99,58 @@ pub(super) struct FirstFit {
     pub(super) tracker: Tracker,
 }
 
+/// What the refits' thread hands back, in the order it happened.
+pub(super) enum Update {
+    /// A refitted model and a tracker of it.
+    Model(Box<Learned>),
+    /// The head–eye model calibrated anew on the frames so far.
+    HeadEye(HeadEyeModel),
+}
+
+/// The head–eye calibration as the batch run's refits redo it: on the frames so far, each time
+/// their time span has doubled since the last.
+pub(super) struct Recalibration {
+    /// The training window's frames.
+    pub(super) window: Vec<HeadPose>,
+    /// The stream's first frame, ns.
+    pub(super) first_ns: u64,
+    /// When the first recalibration is due, ns.
+    pub(super) next_ns: u64,
+}
+
+/// An even subsample of a stream's valid poses, at most `2 × cap` of them: every pose until
+/// then, then every other one kept and the stride doubled, so that memory stays flat over a
+/// stream of any length. [`HeadEyeModel::calibrate`] takes at most
+/// [`CALIBRATION_FRAMES`](crate::tracker::CALIBRATION_FRAMES) evenly spaced frames of what it is
+/// given, so the subsample gives it what the whole stream would, up to the spacing.
+#[derive(Debug, Default)]
+struct Subsample {
+    kept: Vec<HeadPose>,
+    stride: usize,
+    seen: usize,
+}
+
+impl Subsample {
+    fn push(&mut self, pose: &HeadPose, cap: usize) {
+        if pose.world_from_head.is_none() {
+            return;
+        }
+        let stride = self.stride.max(1);
+        if self.seen.is_multiple_of(stride) {
+            self.kept.push(*pose);
+        }
+        self.seen += 1;
+        if self.kept.len() >= 2 * cap {
+            let mut k = 0;
+            self.kept.retain(|_| {
+                k += 1;
+                k % 2 == 1
+            });
+            self.stride = stride * 2;
+        }
+    }
+}
+
 /// A model refitted in the background, and a tracker of it.
 pub(super) struct Learned {
     /// The last frame whose map the refit saw, ns.
@@ -110,12 +162,13 @@ pub(super) struct Learned {
 /// The thread that grows the map from the frames answered and refits the model every `every_ns`
 /// of stream time when the map has changed ([`map_change`]), as the batch run's loop does.
 pub(super) struct Refitter {
-    /// The map poses since the last batch sent.
-    batch: Vec<HeadPose>,
-    poses: Option<Sender<Vec<HeadPose>>>,
+    /// The frames since the last batch sent: the pose each was tracked from, and the pose the
+    /// map grows by.
+    batch: Vec<[HeadPose; 2]>,
+    poses: Option<Sender<Vec<[HeadPose; 2]>>>,
     /// In a mutex only so that the tracker is `Sync` (for Python's objects); the frame path is
     /// its one user.
-    learned: Mutex<Receiver<Result<Learned>>>,
+    learned: Mutex<Receiver<Result<Update>>>,
     /// Set when the stream ends: the thread drops what is still queued.
     stopping: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
@@ -123,30 +176,55 @@ pub(super) struct Refitter {
 
 impl Refitter {
     /// Starts the thread from the first fit (its map, the values it was fitted to, its model);
-    /// the first refit is due at `first_ns`.
+    /// the first refit is due at `first_ns`; with `recalibration`, the head–eye model is
+    /// calibrated anew as the batch run's refits do.
     pub(super) fn start(
         fitting: Arc<Fitting>,
-        mut map: AttentionMap,
-        mut fitted: Vec<f32>,
-        mut model: GaussianMixture,
+        (mut map, mut fitted, mut model): (AttentionMap, Vec<f32>, GaussianMixture),
         every_ns: u64,
         first_ns: u64,
+        recalibration: Option<Recalibration>,
     ) -> Result<Refitter> {
-        let (poses, incoming) = std::sync::mpsc::channel::<Vec<HeadPose>>();
+        let (poses, incoming) = std::sync::mpsc::channel::<Vec<[HeadPose; 2]>>();
         let (send, learned) = std::sync::mpsc::channel();
+        let cap = 2 * crate::tracker::CALIBRATION_FRAMES;
+        let mut frames = Subsample::default();
+        let mut calibration = recalibration.map(|r| {
+            for p in &r.window {
+                frames.push(p, cap);
+            }
+            (r.first_ns, r.next_ns)
+        });
         // the seeds, if any, start the first fit only (as the batch run's refits)
         let refit_params = GmmParams { seeds: Vec::new(), ..fitting.gmm.clone() };
         let mut next_ns = first_ns;
         let stopping = Arc::new(AtomicBool::new(false));
         let stop = stopping.clone();
         let work = move || {
+            let mut map_poses = Vec::with_capacity(BATCH_FRAMES);
             for batch in incoming {
                 if stop.load(Ordering::Relaxed) {
                     return;
                 }
+                // the frames so far, and the head–eye model calibrated anew on those before the
+                // first frame past each doubling of their span (as the batch run's refits)
+                for [tracked, _] in &batch {
+                    if let Some((first, next)) = &mut calibration
+                        && tracked.timestamp_ns >= *next
+                    {
+                        *next = tracked.timestamp_ns.saturating_add(tracked.timestamp_ns - *first);
+                        let head_eye = HeadEyeModel::calibrate(&frames.kept, &fitting.targets);
+                        if send.send(Ok(Update::HeadEye(head_eye))).is_err() {
+                            return;
+                        }
+                    }
+                    frames.push(tracked, cap);
+                }
+                map_poses.clear();
+                map_poses.extend(batch.iter().map(|[_, m]| *m));
                 let mut step = || -> Result<Option<Learned>> {
-                    map.update_many(&batch)?;
-                    let Some(last) = batch.last().map(|p| p.timestamp_ns) else { return Ok(None) };
+                    map.update_many(&map_poses)?;
+                    let Some(last) = map_poses.last().map(|p| p.timestamp_ns) else { return Ok(None) };
                     if last < next_ns {
                         return Ok(None);
                     }
@@ -167,7 +245,7 @@ impl Refitter {
                 };
                 let done = match step() {
                     Ok(None) => continue,
-                    Ok(Some(learned)) => send.send(Ok(learned)),
+                    Ok(Some(learned)) => send.send(Ok(Update::Model(Box::new(learned)))),
                     Err(e) => send.send(Err(e)),
                 };
                 if done.is_err() {
@@ -188,9 +266,10 @@ impl Refitter {
         })
     }
 
-    /// A frame's map pose, sent to the thread with the batch it completes.
-    pub(super) fn push(&mut self, pose: HeadPose) {
-        self.batch.push(pose);
+    /// A frame's pose (the one it was tracked from) and map pose, sent to the thread with the
+    /// batch they complete.
+    pub(super) fn push(&mut self, tracked: HeadPose, map_pose: HeadPose) {
+        self.batch.push([tracked, map_pose]);
         if self.batch.len() == BATCH_FRAMES {
             let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_FRAMES));
             // a thread that has stopped has said why through `learned`
@@ -200,8 +279,8 @@ impl Refitter {
         }
     }
 
-    /// A refitted model, if one is ready (or the error that stopped the thread).
-    pub(super) fn take(&self) -> Option<Result<Learned>> {
+    /// The next update, if one is ready (or the error that stopped the thread).
+    pub(super) fn take(&self) -> Option<Result<Update>> {
         // empty, or the thread has gone (after it said why)
         self.learned.lock().unwrap_or_else(std::sync::PoisonError::into_inner).try_recv().ok()
     }
@@ -225,5 +304,28 @@ impl Drop for Refitter {
 impl std::fmt::Debug for Refitter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Refitter").field("batch", &self.batch.len()).finish_non_exhaustive()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Iso3;
+
+    #[test]
+    fn the_subsample_stays_small_and_evenly_spaced() {
+        let mut s = Subsample::default();
+        for k in 0..10_000u64 {
+            // every tenth frame without a pose: not kept, not counted
+            let pose = if k % 10 == 9 { HeadPose::no_pose(k) } else { HeadPose::new(k, Iso3::identity()) };
+            s.push(&pose, 100);
+            assert!(s.kept.len() < 200, "{} kept at frame {k}", s.kept.len());
+        }
+        // 9,000 valid poses, halved at 200 kept: strides 1, 2, 4, …, 64 (128 × 64 > 9,000 / 2)
+        assert_eq!(s.stride, 64);
+        let valid: Vec<u64> = (0..10_000u64).filter(|k| k % 10 != 9).collect();
+        let expected: Vec<u64> = valid.iter().step_by(64).copied().collect();
+        let kept: Vec<u64> = s.kept.iter().map(|p| p.timestamp_ns).collect();
+        assert_eq!(kept, expected);
     }
 }

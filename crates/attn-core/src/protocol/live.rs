@@ -27,7 +27,7 @@ use crate::gmm::GaussianMixture;
 use crate::targets::{NamedTarget, label_points};
 use crate::tracker::{HeadEyeModel, Tracker};
 
-use super::learn::{FirstFit, Fitting, Learned, Refitter};
+use super::learn::{FirstFit, Fitting, Learned, Recalibration, Refitter, Update};
 use super::{ProtocolParams, Refit, RefitRecord};
 
 /// One answered frame, borrowed from the [`LiveTracker`] until the next call.
@@ -207,10 +207,14 @@ impl LiveTracker {
     /// the same. `targets` (may be empty) name the components and seed them, as in the batch
     /// run.
     ///
+    /// With refits the thread also calibrates the head–eye model anew, as the batch run does,
+    /// each time the frames' span has doubled (on an even subsample of the frames so far of at
+    /// most twice the frames the calibration uses, so that memory stays flat).
+    ///
     /// The answers agree with [`run_protocol`](super::run_protocol)'s with [`Refit::Once`].
-    /// With refits they may not: the batch run refits at the frame the interval ends on, the
-    /// live tracker a few frames later, when the refit is ready; and the head–eye model is
-    /// calibrated on the training window only.
+    /// With refits they may differ on a few frames: the batch run refits (and recalibrates) at
+    /// the frame the interval ends on, the live tracker a few frames later, when the thread's
+    /// work is ready.
     ///
     /// # Errors
     /// As [`LiveTracker::named`] (no targets is allowed), and a refit interval that is not
@@ -440,8 +444,21 @@ impl LiveTracker {
             let FirstFit { map, values, model, tracker } = fitting.first_fit(&sight)?;
             if let Some(every_ns) = *every_ns {
                 let train_end = self.first_ns.unwrap_or(0).saturating_add(self.train_ns);
-                refits =
-                    Some((fitting.clone(), map, values, model.clone(), every_ns, train_end.saturating_add(every_ns)));
+                let first_ns = self.first_ns.unwrap_or(0);
+                // with refits the head–eye model is calibrated anew each time the frames' span
+                // has doubled, as in the batch run
+                let recalibration = self.calibrate.then(|| Recalibration {
+                    window: window.clone(),
+                    first_ns,
+                    next_ns: train_end.saturating_add(train_end - first_ns),
+                });
+                refits = Some((
+                    fitting.clone(),
+                    (map, values, model.clone()),
+                    every_ns,
+                    train_end.saturating_add(every_ns),
+                    recalibration,
+                ));
             }
             self.tracker = Some(tracker);
             self.model = Some(model);
@@ -457,29 +474,40 @@ impl LiveTracker {
             self.answer(pose, answer)?;
         }
         // the refits' map continues the training map with the frames after the window
-        if let Some((fitting, map, values, model, every_ns, first_ns)) = refits {
-            self.refitter = Some(Refitter::start(fitting, map, values, model, every_ns, first_ns)?);
+        if let Some((fitting, first, every_ns, first_ns, recalibration)) = refits {
+            self.refitter = Some(Refitter::start(fitting, first, every_ns, first_ns, recalibration)?);
         }
         Ok(())
     }
 
-    /// Takes a refitted model, if one is ready: between two frames, the HMM carried over.
-    fn take_refit(&mut self) -> Result<()> {
-        let Some(learned) = self.refitter.as_ref().and_then(Refitter::take) else { return Ok(()) };
-        let Learned { timestamp_ns, model, mut tracker } = learned?;
-        if let Some(previous) = &self.tracker {
-            tracker.carry_over(previous);
-            tracker.set_head_eye(*previous.head_eye());
+    /// Takes what the refits' thread has ready, between two frames: a refitted model (the HMM
+    /// carried over), a head–eye model calibrated anew.
+    fn take_refits(&mut self) -> Result<()> {
+        while let Some(update) = self.refitter.as_ref().and_then(Refitter::take) {
+            match update? {
+                Update::HeadEye(head_eye) => {
+                    if let Some(tracker) = &mut self.tracker {
+                        tracker.set_head_eye(head_eye);
+                    }
+                }
+                Update::Model(learned) => {
+                    let Learned { timestamp_ns, model, mut tracker } = *learned;
+                    if let Some(previous) = &self.tracker {
+                        tracker.carry_over(previous);
+                        tracker.set_head_eye(*previous.head_eye());
+                    }
+                    self.refits.push(RefitRecord { timestamp_ns, k: model.k() });
+                    self.tracker = Some(tracker);
+                    self.model = Some(model);
+                    self.rename();
+                }
+            }
         }
-        self.refits.push(RefitRecord { timestamp_ns, k: model.k() });
-        self.tracker = Some(tracker);
-        self.model = Some(model);
-        self.rename();
         Ok(())
     }
 
     fn answer(&mut self, pose: &HeadPose, answer: &mut dyn FnMut(&LiveFrame<'_>)) -> Result<()> {
-        self.take_refit()?;
+        self.take_refits()?;
         let Some(tracker) = &mut self.tracker else {
             return Err(Error::InvalidParameter {
                 name: "model",
@@ -526,7 +554,7 @@ impl LiveTracker {
             map_pose,
         });
         if let Some(refitter) = &mut self.refitter {
-            refitter.push(map_pose);
+            refitter.push(*pose, map_pose);
         }
         Ok(())
     }

@@ -11,4 +11,4 @@ pub use algorithm::{MAX_TRACKED_TARGETS, TrackFrame, Tracker};
 pub use ledger::{AttentionLedger, LedgerSummary, TargetState, TargetSummary, Visit};
 pub use params::{Evidence, HmmParams, TrackerParams};
 pub use sight::HeadEyeModel;
-pub(crate) use sight::estimate_up;
+pub(crate) use sight::{CALIBRATION_FRAMES, estimate_up};

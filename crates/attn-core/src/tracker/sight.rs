@@ -129,7 +129,7 @@ const MAX_YAW_OFFSET_DEG: f64 = 10.0;
 /// per unit of gain below 1. Chosen among 0, 0.2 and 0.5 (docs/evaluation.md).
 const PRIOR_PER_GAIN: f64 = 0.2;
 /// Calibration uses at most this many frames (evenly spaced).
-const CALIBRATION_FRAMES: usize = 800;
+pub(crate) const CALIBRATION_FRAMES: usize = 800;
 /// EM iterations of [`fixation_likelihood`] per candidate model.
 const EM_ITERATIONS: usize = 10;
 /// The smallest head scatter about a fixation [`fixation_likelihood`] fits, degrees.
