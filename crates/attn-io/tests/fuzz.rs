@@ -18,7 +18,8 @@ use attn_io::poses::{PoseOptions, read_poses};
 use crate::util::{reference, turning_head, write_sqlite_bag};
 
 /// The largest single allocation a reader may ask for on one small mutant: the MCAP reader's
-/// record limit.
+/// record limit. (Tighter, 64 times the file, fails on a chunk whose uncompressed size claims
+/// 738 MB: the mcap crate reserves it before it decompresses; docs/reliability.md.)
 const MEMORY_BOUND: usize = attn_io::mcap::RECORD_LIMIT;
 
 /// The longest a reader may take on one small mutant.
@@ -115,9 +116,7 @@ fn fuzz(name: &str, seed: &Path, iterations: usize, rng: &mut Rng, read: &dyn Fn
             panic!("{name}: mutant {i} panicked the reader (kept as {})", keep.display());
         }
         assert!(took < BOUND, "{name}: mutant {i} took {took:?}");
-        // a length field that lies must not make a reader ask for more than MEMORY_BOUND at once,
-        // the limit on a record whose length says more than the file holds (a 17 kB mutant asks
-        // for 120 MB: the record's buffer)
+        // a length field that lies must not make a reader ask for more than MEMORY_BOUND at once
         if asked > MEMORY_BOUND {
             let keep = std::env::temp_dir().join(format!("attn-fuzz-memory-{name}-{i}"));
             std::fs::write(&keep, &mutant).unwrap();

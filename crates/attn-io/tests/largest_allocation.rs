@@ -110,3 +110,26 @@ fn a_length_field_that_lies_in_a_whole_files_summary_loses_no_message_and_asks_f
     assert_eq!(log.poses.len(), expected);
     assert!(asked < 64 * data.len().max(1 << 16), "{asked} bytes asked for at once, for a file of {}", data.len());
 }
+
+/// A record in the data section whose length claims 120 MB, in a file of a few kB: the pass over
+/// the messages refuses the read it asks for (more than the file has left) before the reader's
+/// buffer grows to it. The stable mutation harness met this one within its 1 GiB bound.
+#[test]
+fn a_data_record_that_claims_more_than_the_file_asks_for_nothing_large() {
+    let good = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/bad_inputs/good/poses.mcap");
+    let mut data = std::fs::read(&good).unwrap();
+    // the record after the magic and the Header record
+    let header_len = u64::from_le_bytes(data[9..17].try_into().unwrap()) as usize;
+    let at = 8 + 9 + header_len;
+    data[at + 1..at + 9].copy_from_slice(&120_000_000u64.to_le_bytes());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("poses.mcap");
+    std::fs::write(&path, &data).unwrap();
+    let (asked, log) = largest(|| read_poses(&path, &PoseOptions::default()));
+    match log {
+        // the summary's index reaches the chunks; the scan's loss is counted
+        Ok(logs) => assert!(!logs[0].report.notes.is_empty() || !logs[0].poses.is_empty()),
+        Err(e) => assert!(e.to_string().contains("left"), "{e}"),
+    }
+    assert!(asked < 64 * data.len().max(1 << 16), "{asked} bytes asked for at once, for a file of {}", data.len());
+}

@@ -106,6 +106,7 @@ fn check_magic(path: &Path) -> Result<()> {
 pub fn for_each_message(path: &Path, report: &mut Report, mut f: impl FnMut(&mcap::Message<'static>)) -> Result<u64> {
     check_magic(path)?;
     let file = File::open(path).map_err(|e| Error::read(path, e))?;
+    let len = file.metadata().map_err(|e| Error::read(path, e))?.len();
     let options = LinearReaderOptions {
         record_length_limit: Some(RECORD_LIMIT),
         validate_chunk_crcs: true,
@@ -113,7 +114,7 @@ pub fn for_each_message(path: &Path, report: &mut Report, mut f: impl FnMut(&mca
         ..LinearReaderOptions::default()
     };
     let mut count = 0u64;
-    for message in Messages::new(BufReader::new(file), options) {
+    for message in Messages::new(BufReader::new(file), options, Some(len)) {
         match message {
             Ok(m) => {
                 count += 1;
@@ -148,13 +149,18 @@ struct Messages<R> {
     source: R,
     reader: mcap::sans_io::LinearReader,
     channels: mcap::read::ChannelAccumulator<'static>,
+    /// The bytes of the source not yet read, when known: a read request beyond them is a
+    /// record whose length lies (or a file cut short), refused before the reader's buffer
+    /// grows to it.
+    left: Option<u64>,
     past_data_end: bool,
     done: bool,
 }
 
 impl<R: Read> Messages<R> {
-    fn new(source: R, options: LinearReaderOptions) -> Self {
+    fn new(source: R, options: LinearReaderOptions, len: Option<u64>) -> Self {
         Messages {
+            left: len,
             source,
             reader: mcap::sans_io::LinearReader::new_with_options(options.with_emit_chunks(false)),
             channels: mcap::read::ChannelAccumulator::default(),
@@ -171,6 +177,14 @@ impl<R: Read> Messages<R> {
             match self.reader.next_event()? {
                 Err(e) => return Some(Err(e.to_string())),
                 Ok(LinearReadEvent::ReadRequest(need)) => {
+                    if let Some(left) = self.left
+                        && need as u64 > left
+                    {
+                        return Some(Err(format!(
+                            "a record needs {need} more bytes, but the file has {left} left (cut short, or a length \
+                             field that lies)"
+                        )));
+                    }
                     let read = loop {
                         match self.source.read(self.reader.insert(need)) {
                             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
@@ -178,7 +192,10 @@ impl<R: Read> Messages<R> {
                         }
                     };
                     match read {
-                        Ok(n) => self.reader.notify_read(n),
+                        Ok(n) => {
+                            self.left = self.left.map(|left| left.saturating_sub(n as u64));
+                            self.reader.notify_read(n);
+                        }
                         Err(e) => return Some(Err(e.to_string())),
                     }
                 }
