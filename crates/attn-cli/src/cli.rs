@@ -623,7 +623,7 @@ pub struct LiveArgs {
     pub refit_every: f64,
     /// Also write the files of `attn run` here: track.csv, visits.csv, summary.json,
     /// attention_map.ply, viz.mcap (the map at 1, 2, 4, 8 … s and at the end), model.json
-    /// with --model, the pictures, and manifest.json. track.csv and viz.mcap are written as the
+    /// with --model or --learn, the pictures, and manifest.json. track.csv and viz.mcap are written as the
     /// frames come (as .partial files); at the end of the stream, or on Ctrl-C, the set is
     /// made whole and renamed into place.
     #[arg(long, value_name = "DIR")]

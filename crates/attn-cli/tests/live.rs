@@ -705,11 +705,22 @@ fn live_learns_its_model_as_attn_run_does() {
             assert!(batch.iter().any(|r| r.1.as_deref().is_some_and(|t| t.starts_with("target_"))));
         }
     }
-    // without targets the output names come with the model: --out and --serve say why they
-    // cannot start
+    // without targets the output names come with the model, when the window closes: --out's
+    // track.csv takes them (its header written again at the end) and agrees with the lines
     let out = dir.join("out");
-    let (_, stderr, code) = attn_live(&["--scene", s(&scene), "--out", s(&out)], b"");
-    assert_eq!(code, Some(1), "{stderr}");
-    assert!(stderr.contains("give --targets"), "{stderr}");
-    assert!(!out.exists());
+    let args = ["--scene", s(&scene), "--train-seconds", "30", "--out", s(&out), "--no-viz", "--no-pictures"];
+    let (stdout, stderr, code) = attn_live(&args, &input);
+    assert_eq!(code, Some(0), "{stderr}");
+    let streamed = rows(&stdout);
+    let written = attn_io::write::read_track(&out.join("track.csv")).unwrap();
+    assert!(written.names.len() > 2 && written.names[0] == "target_0", "{:?}", written.names);
+    assert_eq!(written.rows.len(), streamed.len());
+    for (w, (t, target, confidence, _, posterior)) in written.rows.iter().zip(&streamed) {
+        assert_eq!((w.timestamp_ns, &w.target, w.confidence), (*t, &target.clone().unwrap_or_default(), *confidence));
+        for (name, p) in posterior {
+            let k = written.names.iter().position(|n| n == name).unwrap();
+            assert_eq!(w.posterior[k], *p, "{name} at {t}");
+        }
+    }
+    assert!(out.join("manifest.json").exists() && !out.join("track.csv.partial").exists());
 }

@@ -457,7 +457,7 @@ impl<W: Write> Output<W> {
         }
         // the viewers after the answer: a viewer never delays it
         if let Some(serve) = &self.serve {
-            serve.viz.frame(&row);
+            serve.viz.frame(&row, f.names);
         }
     }
 }
@@ -479,14 +479,6 @@ pub fn run(ctx: &Ctx, args: LiveArgs) -> Result<Outcome> {
     let read_s = reading.elapsed().as_secs_f64();
     // without a model or targets there is nothing to track but what is learned
     let learn = args.learn || (model.is_none() && targets.is_empty());
-    if learn && targets.is_empty() && (args.out.is_some() || args.serve.is_some()) {
-        bail!(
-            "--out and --serve with a model learned without --targets: the output names (track.csv's columns, \
-             the viewer's posterior) must be known when the stream starts, and a learned model's components get \
-             theirs when the training window closes; give --targets (the components are named after them), or \
-             a --model from `attn run`"
-        );
-    }
     let refit_every = if learn { args.refit_every } else { 0.0 };
     let mut options = RunOptions { train_seconds: args.train_seconds, refit_every, ..RunOptions::default() };
     args.fov.apply(&mut options);

@@ -198,6 +198,34 @@ impl AttentionLedger {
         AttentionLedger { period_ns: (period_ns > 0).then_some(period_ns), ..AttentionLedger::new(names) }
     }
 
+    /// Adds a target after those it has (a learned model's component named mid-stream): no
+    /// dwell, no visits, never seen so far, as if it had been there from the start; `none`'s
+    /// totals and transitions keep theirs.
+    pub fn add_name(&mut self, name: String) {
+        let n = self.names.len();
+        self.names.push(name);
+        // the slots: targets, none, unknown; a transition's: targets, none
+        self.dwell_ns.insert(n, 0);
+        self.visits.push(0);
+        self.first_view_ns.push(None);
+        self.first_attended_ns.push(None);
+        self.in_view_now.push(false);
+        let slot = |i: usize| if i < n { i } else { i + 1 };
+        let mut transitions = vec![0; (n + 2) * (n + 2)];
+        for a in 0..=n {
+            for b in 0..=n {
+                transitions[slot(a) * (n + 2) + slot(b)] = self.transitions[a * (n + 1) + b];
+            }
+        }
+        self.transitions = transitions;
+        self.last_known = self.last_known.map(slot);
+    }
+
+    /// The names it keeps, in order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
     /// The frame period in use, if known.
     pub fn period_ns(&self) -> Option<u64> {
         self.period_ns
@@ -384,6 +412,36 @@ mod tests {
             points_in_view: 1,
             attention_mass: 1.0,
         }
+    }
+
+    #[test]
+    fn a_name_added_mid_stream_counts_as_if_it_had_been_there_from_the_start() {
+        // 10 Hz: A, none, B, then C (named from frame 4 on), none, C, A
+        let frames = [
+            (0, Some(0)),
+            (100, None),
+            (200, Some(1)),
+            (300, Some(1)),
+            (400, Some(2)),
+            (500, None),
+            (600, Some(2)),
+            (700, Some(0)),
+        ];
+        let mut from_start = AttentionLedger::with_period(vec!["A".into(), "B".into(), "C".into()], 100_000_000);
+        let mut grown = AttentionLedger::with_period(vec!["A".into(), "B".into()], 100_000_000);
+        for (k, &(ms, target)) in frames.iter().enumerate() {
+            if k == 4 {
+                grown.add_name("C".into());
+            }
+            let seen = [true, k % 2 == 0, k >= 4];
+            from_start.record(&frame(ms, FrameStatus::Ok, target), &seen);
+            grown.record(&frame(ms, FrameStatus::Ok, target), &seen[..grown.names().len()]);
+        }
+        let (a, b) = (from_start.summary(), grown.summary());
+        assert_eq!(a.transitions, b.transitions);
+        assert_eq!(a.transition_names, b.transition_names);
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        assert_eq!(a.transitions[3][2], 1, "none → C");
     }
 
     #[test]

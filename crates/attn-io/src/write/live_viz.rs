@@ -153,10 +153,12 @@ impl LiveViz {
         }
     }
 
-    /// An answered frame: its posterior.
-    pub fn frame(&self, row: &TrackRow) {
+    /// An answered frame: its posterior over `names` (the frame's output names: those given to
+    /// [`LiveViz::new`], or more when a learned model's refit has named a new component; the
+    /// schema lists the first).
+    pub fn frame(&self, row: &TrackRow, names: &[String]) {
         if self.posterior.has_sinks() {
-            let message = posterior_message(&self.names, row);
+            let message = posterior_message(names, row);
             self.posterior.log_with_meta(&message, foxglove::PartialMetadata::with_log_time(row.timestamp_ns));
         }
     }

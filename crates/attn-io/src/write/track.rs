@@ -82,6 +82,10 @@ pub struct TrackCsvStream {
     partial: std::path::PathBuf,
     path: std::path::PathBuf,
     first: Option<u64>,
+    /// The names of the header written.
+    header: Vec<String>,
+    /// The names now, when some were added after the header ([`TrackCsvStream::widen`]).
+    names: Option<Vec<String>>,
 }
 
 impl TrackCsvStream {
@@ -92,13 +96,24 @@ impl TrackCsvStream {
     pub fn create(dir: &Path, names: &[String]) -> Result<TrackCsvStream> {
         let (path, partial) = (dir.join("track.csv"), dir.join("track.csv.partial"));
         let err = |e: csv::Error| Error::write(&partial, std::io::Error::other(e));
-        let mut w = csv::Writer::from_path(&partial).map_err(err)?;
+        // rows after a name is added are longer than the header (TrackCsvStream::widen)
+        let mut w = csv::WriterBuilder::new().flexible(true).from_path(&partial).map_err(err)?;
         let mut header =
             vec!["timestamp_ns".to_owned(), "time_s".into(), "target".into(), "confidence".into(), "state".into()];
         header.extend(names.iter().map(|n| format!("p_{n}")));
         w.write_record(&header).map_err(err)?;
         w.flush().map_err(|e| Error::write(&partial, e))?;
-        Ok(TrackCsvStream { w, partial, path, first: None })
+        Ok(TrackCsvStream { w, partial, path, first: None, header: names.to_vec(), names: None })
+    }
+
+    /// The output names have grown (a learned model's refit has named a new component): the
+    /// rows from here have a posterior over `names`, which are the header's names with more
+    /// before `none`, and [`TrackCsvStream::finish`] writes the file again with the full header,
+    /// the earlier rows' new columns 0.
+    pub fn widen(&mut self, names: &[String]) {
+        if names.len() > self.names.as_ref().unwrap_or(&self.header).len() {
+            self.names = Some(names.to_vec());
+        }
     }
 
     /// Appends a row, flushed.
@@ -121,8 +136,41 @@ impl TrackCsvStream {
     /// [`Error::Write`].
     pub fn finish(mut self) -> Result<std::path::PathBuf> {
         self.w.flush().map_err(|e| Error::write(&self.partial, e))?;
+        if let Some(names) = &self.names {
+            self.rewrite_wide(names)?;
+        }
         std::fs::rename(&self.partial, &self.path).map_err(|e| Error::write(&self.path, e))?;
         Ok(self.path)
+    }
+
+    /// Writes the partial file again with the header of `names`: each row's posterior padded
+    /// with 0 for the names it did not have, before its last column (`none`).
+    fn rewrite_wide(&self, names: &[String]) -> Result<()> {
+        let wide = self.partial.with_extension("partial.wide");
+        let read_err = |e: csv::Error| Error::write(&self.partial, std::io::Error::other(e));
+        let write_err = |e: csv::Error| Error::write(&wide, std::io::Error::other(e));
+        let mut r = csv::ReaderBuilder::new().flexible(true).from_path(&self.partial).map_err(read_err)?;
+        let mut w = csv::Writer::from_path(&wide).map_err(write_err)?;
+        let mut header = vec!["timestamp_ns", "time_s", "target", "confidence", "state"]
+            .into_iter()
+            .map(str::to_owned)
+            .collect::<Vec<_>>();
+        header.extend(names.iter().map(|n| format!("p_{n}")));
+        w.write_record(&header).map_err(write_err)?;
+        let mut row: Vec<String> = Vec::with_capacity(header.len());
+        for record in r.records() {
+            let record = record.map_err(read_err)?;
+            row.clear();
+            row.extend(record.iter().map(str::to_owned));
+            if row.len() > 5 && row.len() < header.len() {
+                let none = row.pop().unwrap_or_default();
+                row.resize(header.len() - 1, "0".to_owned());
+                row.push(none);
+            }
+            w.write_record(&row).map_err(write_err)?;
+        }
+        w.flush().map_err(|e| Error::write(&wide, e))?;
+        std::fs::rename(&wide, &self.partial).map_err(|e| Error::write(&self.partial, e))
     }
 }
 
@@ -290,4 +338,44 @@ pub fn write_visits_csv(path: &Path, visits: &[attn_core::tracker::Visit]) -> Re
         .map_err(err)?;
     }
     w.flush().map_err(|e| Error::write(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(t: u64, target: &str, posterior: &[f64]) -> TrackRow {
+        let confidence = posterior.iter().copied().fold(0.0, f64::max);
+        TrackRow {
+            timestamp_ns: t,
+            target: target.into(),
+            confidence,
+            state: "ok".into(),
+            posterior: posterior.to_vec(),
+        }
+    }
+
+    #[test]
+    fn a_stream_widened_mid_way_pads_the_earlier_rows_before_none() {
+        let dir = tempfile::tempdir().unwrap();
+        let names = |n: &[&str]| n.iter().map(|s| (*s).to_owned()).collect::<Vec<String>>();
+        let mut stream = TrackCsvStream::create(dir.path(), &names(&["a", "none"])).unwrap();
+        stream.row(&row(1_000, "a", &[0.75, 0.25])).unwrap();
+        stream.widen(&names(&["a", "b", "none"]));
+        stream.row(&row(2_000, "b", &[0.125, 0.625, 0.25])).unwrap();
+        stream.widen(&names(&["a", "b", "c", "none"]));
+        stream.row(&row(3_000, "c", &[0.0, 0.25, 0.5, 0.25])).unwrap();
+        let path = stream.finish().unwrap();
+        let table = read_track(&path).unwrap();
+        assert_eq!(table.names, names(&["a", "b", "c", "none"]));
+        let posteriors: Vec<Vec<f64>> = table.rows.iter().map(|r| r.posterior.clone()).collect();
+        assert_eq!(
+            posteriors,
+            vec![vec![0.75, 0.0, 0.0, 0.25], vec![0.125, 0.625, 0.0, 0.25], vec![0.0, 0.25, 0.5, 0.25]]
+        );
+        assert_eq!(table.rows.iter().map(|r| r.target.as_str()).collect::<Vec<_>>(), ["a", "b", "c"]);
+        // nothing left beside it
+        let files: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(files, ["track.csv"]);
+    }
 }

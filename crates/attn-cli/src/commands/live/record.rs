@@ -124,6 +124,15 @@ impl Record {
     /// An answered frame and its row; `map` is the map of the frames answered so far, for
     /// viz.mcap's maps.
     pub(super) fn frame(&mut self, f: &LiveFrame<'_>, row: &TrackRow, map: &super::GrowingMap) -> Result<()> {
+        // a learned model's components named when the window closes, or by a refit: the
+        // ledger and track.csv take the new names (added before `none`)
+        if f.names.len() - 1 > self.tracked {
+            for name in &f.names[self.tracked..f.names.len() - 1] {
+                self.ledger.add_name(name.clone());
+            }
+            self.tracked = f.names.len() - 1;
+            self.track.widen(f.names);
+        }
         self.track.row(row)?;
         let tracked = self.tracked;
         // the ledger's target: a name but `none`, on a frame with evidence (as the batch run's)
@@ -146,7 +155,7 @@ impl Record {
         let first = *self.first_ns.get_or_insert(f.timestamp_ns);
         self.last_ns = Some(f.timestamp_ns);
         if let Some(v) = &mut self.viz {
-            v.viz.frame(row);
+            v.viz.frame(row, f.names);
             let into = f.timestamp_ns.saturating_sub(first);
             if into >= v.next_map_ns {
                 // the map as grown so far (its thread trails the frames by up to two batches)
