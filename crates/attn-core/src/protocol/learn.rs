@@ -187,7 +187,8 @@ impl Refitter {
     ) -> Result<Refitter> {
         let (poses, incoming) = std::sync::mpsc::channel::<Vec<[HeadPose; 2]>>();
         let (send, learned) = std::sync::mpsc::channel();
-        let cap = 2 * crate::tracker::CALIBRATION_FRAMES;
+        // at most twice the frames the calibration takes (Subsample)
+        let cap = crate::tracker::CALIBRATION_FRAMES;
         let mut frames = Subsample::default();
         let mut calibration = recalibration.map(|r| {
             for p in &r.window {
