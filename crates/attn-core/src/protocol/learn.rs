@@ -1,10 +1,11 @@
-//! The mixture a [`LiveTracker`](super::LiveTracker) learns as the stream goes: fitted to the
-//! training window's map when the window closes, as [`run_protocol`](super::run_protocol) fits
-//! it, then refitted on a thread of its own ([`Refitter`]) that grows the map from the frames
-//! answered and hands back, now and then, a tracker of a new model for the frame path to take
-//! between two frames.
+//! Learning the mixture: [`Fitting`], the first fit, the refits and the trackers of a model, as
+//! [`run_protocol`](super::run_protocol) runs them; and for a
+//! [`LiveTracker`](super::LiveTracker), the first fit on the training window's map when the
+//! window closes, then refits on a thread of its own ([`Refitter`]) that grows the map from the
+//! frames answered and hands back, now and then, a tracker of a new model for the frame path to
+//! take between two frames.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -18,8 +19,8 @@ use crate::tracker::{HeadEyeModel, Tracker, TrackerParams};
 
 use super::ProtocolParams;
 
-/// What fitting, naming and tracking a model need, owned (the batch run borrows the same from
-/// its stack: [`Seating`]).
+/// What fitting, naming, refitting and tracking a model need, computed once per run: the batch
+/// run ([`run_protocol`](super::run_protocol)) and the live tracker's refits both use it.
 #[derive(Debug)]
 pub(super) struct Fitting {
     cloud: Arc<PointCloud>,
@@ -30,6 +31,8 @@ pub(super) struct Fitting {
     labels: Vec<u16>,
     targets: Vec<NamedTarget>,
     gmm: GmmParams,
+    /// The refits' mixture: the first fit's seeds, if any, start the first fit only.
+    refit_gmm: GmmParams,
     seed_at_targets: bool,
     tracker: TrackerParams,
     map: MapParams,
@@ -49,11 +52,17 @@ impl Fitting {
             fov,
             targets: targets.to_vec(),
             gmm: params.gmm.clone(),
+            refit_gmm: GmmParams { seeds: Vec::new(), ..params.gmm.clone() },
             seed_at_targets: params.seed_at_targets,
             tracker: params.tracker,
             // the training map of the batch run: cumulative
             map: MapParams { accumulation: Accumulation::Cumulative, ..params.map },
         }
+    }
+
+    /// The cloud's points, leaf order.
+    pub(super) fn points(&self) -> &[[f32; 3]] {
+        &self.points
     }
 
     fn seating(&self) -> Seating<'_> {
@@ -67,8 +76,37 @@ impl Fitting {
         }
     }
 
-    /// A tracker of `model`'s components, with the targets' regions (as the batch run's).
-    fn tracker(&self, model: &GaussianMixture) -> Result<Tracker> {
+    /// The first fit on the training map `values` (leaf order): seeded at the attended targets,
+    /// then named ([`Seating::fit`]).
+    pub(super) fn fit(&self, values: &[f32]) -> Result<GaussianMixture> {
+        self.seating().fit(values)
+    }
+
+    /// A refit of `model`, fitted to the map `fitted`, on the map `values` (leaf order), when
+    /// the map calls for one ([`map_change`]): warm-started ([`refit_gmm`]), then seated, so that
+    /// a target first looked at after the last fit gets a component. `None` when the map has not
+    /// changed enough, or there is nothing to fit.
+    pub(super) fn refit(
+        &self,
+        model: &GaussianMixture,
+        fitted: &[f32],
+        values: &[f32],
+    ) -> Result<Option<GaussianMixture>> {
+        if !map_change(model, &self.points, fitted, values)?.calls_for_refit() {
+            return Ok(None);
+        }
+        match refit_gmm(&self.points, values, model, &self.refit_gmm)? {
+            Some(refitted) => self.seating().seat(refitted, values).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// A tracker of `model`'s components, with the targets' regions, or of the named targets
+    /// themselves without a model (as the batch run's).
+    pub(super) fn tracker(&self, model: Option<&GaussianMixture>) -> Result<Tracker> {
+        let Some(model) = model else {
+            return Tracker::named(self.cloud.clone(), self.fov, &self.targets, self.tracker);
+        };
         let mut t = Tracker::new(self.cloud.clone(), self.fov, model, self.tracker)?;
         if !self.targets.is_empty() {
             t.set_regions_labelled(&self.targets, Some(&self.labels))?;
@@ -84,8 +122,8 @@ impl Fitting {
             map.update_many(batch)?;
         }
         let values = map.values_leaf_order();
-        let model = self.seating().fit(&values)?;
-        let tracker = self.tracker(&model)?;
+        let model = self.fit(&values)?;
+        let tracker = self.tracker(Some(&model))?;
         Ok(FirstFit { map, values, model, tracker })
     }
 }
@@ -169,6 +207,10 @@ pub(super) struct Refitter {
     /// In a mutex only so that the tracker is `Sync` (for Python's objects); the frame path is
     /// its one user.
     learned: Mutex<Receiver<Result<Update>>>,
+    /// How many updates the thread has sent, and how many the frame path has taken: the frame
+    /// path locks `learned` only when one is waiting.
+    ready: Arc<AtomicUsize>,
+    taken: usize,
     /// Set when the stream ends: the thread drops what is still queued.
     stopping: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
@@ -196,9 +238,14 @@ impl Refitter {
             }
             (r.first_ns, r.next_ns)
         });
-        // the seeds, if any, start the first fit only (as the batch run's refits)
-        let refit_params = GmmParams { seeds: Vec::new(), ..fitting.gmm.clone() };
         let mut next_ns = first_ns;
+        let ready = Arc::new(AtomicUsize::new(0));
+        let sent = ready.clone();
+        let send = move |update: Result<Update>| {
+            let gone = send.send(update).is_err();
+            sent.fetch_add(1, Ordering::Release);
+            gone
+        };
         let stopping = Arc::new(AtomicBool::new(false));
         let stop = stopping.clone();
         let work = move || {
@@ -215,7 +262,7 @@ impl Refitter {
                     {
                         *next = tracked.timestamp_ns.saturating_add(tracked.timestamp_ns - *first);
                         let head_eye = HeadEyeModel::calibrate(&frames.kept, &fitting.targets);
-                        if send.send(Ok(Update::HeadEye(head_eye))).is_err() {
+                        if send(Ok(Update::HeadEye(head_eye))) {
                             return;
                         }
                     }
@@ -231,25 +278,18 @@ impl Refitter {
                     }
                     next_ns = last.saturating_add(every_ns);
                     let values = map.values_leaf_order();
-                    if !map_change(&model, &fitting.points, &fitted, &values)?.calls_for_refit() {
-                        return Ok(None);
-                    }
-                    let Some(refitted) = refit_gmm(&fitting.points, &values, &model, &refit_params)? else {
-                        return Ok(None);
-                    };
-                    // a target first looked at after the last fit gets a component here
-                    let refitted = fitting.seating().seat(refitted, &values)?;
-                    let tracker = fitting.tracker(&refitted)?;
+                    let Some(refitted) = fitting.refit(&model, &fitted, &values)? else { return Ok(None) };
+                    let tracker = fitting.tracker(Some(&refitted))?;
                     model = refitted.clone();
                     fitted = values;
                     Ok(Some(Learned { timestamp_ns: last, model: refitted, tracker }))
                 };
-                let done = match step() {
+                let gone = match step() {
                     Ok(None) => continue,
-                    Ok(Some(learned)) => send.send(Ok(Update::Model(Box::new(learned)))),
-                    Err(e) => send.send(Err(e)),
+                    Ok(Some(learned)) => send(Ok(Update::Model(Box::new(learned)))),
+                    Err(e) => send(Err(e)),
                 };
-                if done.is_err() {
+                if gone {
                     return;
                 }
             }
@@ -262,6 +302,8 @@ impl Refitter {
             batch: Vec::with_capacity(BATCH_FRAMES),
             poses: Some(poses),
             learned: Mutex::new(learned),
+            ready,
+            taken: 0,
             stopping,
             thread: Some(thread),
         })
@@ -280,10 +322,15 @@ impl Refitter {
         }
     }
 
-    /// The next update, if one is ready (or the error that stopped the thread).
-    pub(super) fn take(&self) -> Option<Result<Update>> {
-        // empty, or the thread has gone (after it said why)
-        self.learned.lock().unwrap_or_else(std::sync::PoisonError::into_inner).try_recv().ok()
+    /// The next update, if one is ready (or the error that stopped the thread): an atomic load
+    /// on a frame with none.
+    pub(super) fn take(&mut self) -> Option<Result<Update>> {
+        if self.ready.load(Ordering::Acquire) == self.taken {
+            return None;
+        }
+        let update = self.learned.lock().unwrap_or_else(std::sync::PoisonError::into_inner).try_recv().ok();
+        self.taken += usize::from(update.is_some());
+        update
     }
 
     /// Stops the thread (the frames still in its queue are dropped: the stream has ended).

@@ -435,16 +435,22 @@ impl LiveTracker {
         let window = std::mem::take(&mut self.backlog);
         let head_eye =
             if self.calibrate { HeadEyeModel::calibrate(&window, &self.targets) } else { Default::default() };
-        let mut refits = None;
+        // the refits' thread, started here, is handed the frames after the window only: it is
+        // kept aside until the window's frames are answered
+        let mut refitter = None;
         if let Some((fitting, every_ns)) = &self.learn {
-            let sight: Vec<HeadPose> = match self.map_sight {
-                super::MapSight::Eyes => window.iter().map(|p| head_eye.eyes_pose(p)).collect(),
-                super::MapSight::Head => window.clone(),
+            let eyes: Vec<HeadPose>;
+            let sight = match self.map_sight {
+                super::MapSight::Eyes => {
+                    eyes = window.iter().map(|p| head_eye.eyes_pose(p)).collect();
+                    &eyes
+                }
+                super::MapSight::Head => &window,
             };
-            let FirstFit { map, values, model, tracker } = fitting.first_fit(&sight)?;
+            let FirstFit { map, values, model, tracker } = fitting.first_fit(sight)?;
             if let Some(every_ns) = *every_ns {
-                let train_end = self.first_ns.unwrap_or(0).saturating_add(self.train_ns);
                 let first_ns = self.first_ns.unwrap_or(0);
+                let train_end = first_ns.saturating_add(self.train_ns);
                 // with refits the head–eye model is calibrated anew each time the frames' span
                 // has doubled, as in the batch run
                 let recalibration = self.calibrate.then(|| Recalibration {
@@ -452,13 +458,9 @@ impl LiveTracker {
                     first_ns,
                     next_ns: train_end.saturating_add(train_end - first_ns),
                 });
-                refits = Some((
-                    fitting.clone(),
-                    (map, values, model.clone()),
-                    every_ns,
-                    train_end.saturating_add(every_ns),
-                    recalibration,
-                ));
+                let first = (map, values, model.clone());
+                let due_ns = train_end.saturating_add(every_ns);
+                refitter = Some(Refitter::start(fitting.clone(), first, every_ns, due_ns, recalibration)?);
             }
             self.tracker = Some(tracker);
             self.model = Some(model);
@@ -474,16 +476,14 @@ impl LiveTracker {
             self.answer(pose, answer)?;
         }
         // the refits' map continues the training map with the frames after the window
-        if let Some((fitting, first, every_ns, first_ns, recalibration)) = refits {
-            self.refitter = Some(Refitter::start(fitting, first, every_ns, first_ns, recalibration)?);
-        }
+        self.refitter = refitter;
         Ok(())
     }
 
     /// Takes what the refits' thread has ready, between two frames: a refitted model (the HMM
     /// carried over), a head–eye model calibrated anew.
     fn take_refits(&mut self) -> Result<()> {
-        while let Some(update) = self.refitter.as_ref().and_then(Refitter::take) {
+        while let Some(update) = self.refitter.as_mut().and_then(Refitter::take) {
             match update? {
                 Update::HeadEye(head_eye) => {
                     if let Some(tracker) = &mut self.tracker {

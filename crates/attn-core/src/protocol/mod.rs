@@ -8,9 +8,9 @@ use std::sync::Arc;
 use crate::attention::{Accumulation, AttentionMap, MapParams, PointCloud, SLICE_LEVELS, Slice, gradient_slices};
 use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose};
-use crate::gmm::{Components, GaussianMixture, GmmParams, map_change, refit_gmm};
-use crate::targets::{NamedTarget, Seating, label_points, validate_targets};
-use crate::tracker::{LedgerSummary, TrackFrame, Tracker, TrackerParams};
+use crate::gmm::{Components, GaussianMixture, GmmParams};
+use crate::targets::{NamedTarget, validate_targets};
+use crate::tracker::{LedgerSummary, TrackFrame, TrackerParams};
 
 mod learn;
 mod live;
@@ -332,18 +332,9 @@ pub fn run_protocol_with_progress(
     let clock = std::time::Instant::now();
     let training_leaf = map.values_leaf_order();
     let training_map = map.values();
-    let points: Vec<[f32; 3]> = cloud.points().map(|p| p.to_array()).collect();
-    let labels = label_points(&cloud, targets);
-    let seating = Seating {
-        cloud: &cloud,
-        points: &points,
-        targets,
-        labels: &labels,
-        gmm: &params.gmm,
-        seed_at_targets: params.seed_at_targets,
-    };
+    let fitting = learn::Fitting::new(cloud.clone(), fov, targets, params);
     let mut model = match &params.start {
-        Start::Train => Some(seating.fit(&training_leaf)?),
+        Start::Train => Some(fitting.fit(&training_leaf)?),
         Start::Model { model } => {
             model.validate()?;
             Some((**model).clone())
@@ -353,26 +344,14 @@ pub fn run_protocol_with_progress(
     let initial_model = model.clone();
     // the map the current model was fitted to (none for a model given from elsewhere)
     let mut fitted_values =
-        if matches!(params.start, Start::Train) { training_leaf.clone() } else { vec![0.0; points.len()] };
-    let new_tracker = |model: Option<&GaussianMixture>| -> Result<Tracker> {
-        let Some(model) = model else {
-            return Tracker::named(cloud.clone(), fov, targets, params.tracker);
-        };
-        let mut t = Tracker::new(cloud.clone(), fov, model, params.tracker)?;
-        if !targets.is_empty() {
-            t.set_regions_labelled(targets, Some(&labels))?;
-        }
-        Ok(t)
-    };
+        if matches!(params.start, Start::Train) { training_leaf.clone() } else { vec![0.0; fitting.points().len()] };
     since(&mut times.fit_s, clock);
-    let mut tracker = new_tracker(model.as_ref())?;
+    let mut tracker = fitting.tracker(model.as_ref())?;
     tracker.set_head_eye(head_eye);
 
     let mut shaped = Shaper::new(targets, poses.len());
     shaped.register(model.as_ref());
 
-    // the seeds, if any, start the first fit only
-    let refit_gmm_params = GmmParams { seeds: Vec::new(), ..params.gmm.clone() };
     let mut refits = Vec::new();
     let refit_start = if matches!(params.start, Start::Train) { train_end } else { first };
     // with refits, the head–eye model is refitted on all the frames so far each time their
@@ -422,14 +401,10 @@ pub fn run_protocol_with_progress(
             // refit only when the map has moved, or attention has gone where the model has no
             // component, since the last fit (gmm::map_change)
             if let Some(current) = &model
-                && map_change(current, &points, &fitted_values, &values)?.calls_for_refit()
-                && let Some(refitted) = refit_gmm(&points, &values, current, &refit_gmm_params)?
+                && let Some(refitted) = fitting.refit(current, &fitted_values, &values)?
             {
-                // a target first looked at after the last fit gets a component here
-                let refitted = seating.seat(refitted, &values)?;
-
                 shaped.register(Some(&refitted));
-                let mut rebuilt = new_tracker(Some(&refitted))?;
+                let mut rebuilt = fitting.tracker(Some(&refitted))?;
                 rebuilt.carry_over(&tracker);
                 tracker = rebuilt;
                 tracker.set_head_eye(head_eye);

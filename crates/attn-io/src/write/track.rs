@@ -46,10 +46,7 @@ pub struct TrackTable {
 pub fn write_track_csv(path: &Path, track: &TrackTable) -> Result<()> {
     let err = |e: csv::Error| Error::write(path, std::io::Error::other(e));
     let mut w = csv::Writer::from_path(path).map_err(err)?;
-    let mut header =
-        vec!["timestamp_ns".to_owned(), "time_s".into(), "target".into(), "confidence".into(), "state".into()];
-    header.extend(track.names.iter().map(|n| format!("p_{n}")));
-    w.write_record(&header).map_err(err)?;
+    w.write_record(header(&track.names)).map_err(err)?;
     let first = track.rows.first().map_or(0, |r| r.timestamp_ns);
     for r in &track.rows {
         let time_s = number((r.timestamp_ns - first) as f64 * 1e-9);
@@ -98,10 +95,7 @@ impl TrackCsvStream {
         let err = |e: csv::Error| Error::write(&partial, std::io::Error::other(e));
         // rows after a name is added are longer than the header (TrackCsvStream::widen)
         let mut w = csv::WriterBuilder::new().flexible(true).from_path(&partial).map_err(err)?;
-        let mut header =
-            vec!["timestamp_ns".to_owned(), "time_s".into(), "target".into(), "confidence".into(), "state".into()];
-        header.extend(names.iter().map(|n| format!("p_{n}")));
-        w.write_record(&header).map_err(err)?;
+        w.write_record(header(names)).map_err(err)?;
         w.flush().map_err(|e| Error::write(&partial, e))?;
         Ok(TrackCsvStream { w, partial, path, first: None, header: names.to_vec(), names: None })
     }
@@ -151,20 +145,16 @@ impl TrackCsvStream {
         let write_err = |e: csv::Error| Error::write(&wide, std::io::Error::other(e));
         let mut r = csv::ReaderBuilder::new().flexible(true).from_path(&self.partial).map_err(read_err)?;
         let mut w = csv::Writer::from_path(&wide).map_err(write_err)?;
-        let mut header = vec!["timestamp_ns", "time_s", "target", "confidence", "state"]
-            .into_iter()
-            .map(str::to_owned)
-            .collect::<Vec<_>>();
-        header.extend(names.iter().map(|n| format!("p_{n}")));
-        w.write_record(&header).map_err(write_err)?;
-        let mut row: Vec<String> = Vec::with_capacity(header.len());
+        let columns = header(names);
+        w.write_record(&columns).map_err(write_err)?;
+        let mut row: Vec<String> = Vec::with_capacity(columns.len());
         for record in r.records() {
             let record = record.map_err(read_err)?;
             row.clear();
             row.extend(record.iter().map(str::to_owned));
-            if row.len() > 5 && row.len() < header.len() {
+            if row.len() > 5 && row.len() < columns.len() {
                 let none = row.pop().unwrap_or_default();
-                row.resize(header.len() - 1, "0".to_owned());
+                row.resize(columns.len() - 1, "0".to_owned());
                 row.push(none);
             }
             w.write_record(&row).map_err(write_err)?;
@@ -172,6 +162,14 @@ impl TrackCsvStream {
         w.flush().map_err(|e| Error::write(&wide, e))?;
         std::fs::rename(&wide, &self.partial).map_err(|e| Error::write(&self.partial, e))
     }
+}
+
+/// track.csv's header over the output `names`.
+fn header(names: &[String]) -> Vec<String> {
+    let mut header: Vec<String> =
+        ["timestamp_ns", "time_s", "target", "confidence", "state"].into_iter().map(str::to_owned).collect();
+    header.extend(names.iter().map(|n| format!("p_{n}")));
+    header
 }
 
 /// Writes `track.jsonl`.
