@@ -18,4 +18,6 @@ mod refit;
 pub use algorithm::fit_gmm;
 pub use model::{Background, BicEntry, Component, FitReport, GaussianMixture, PreparedMixture};
 pub use params::{Components, GmmInit, GmmParams, MAX_COMPONENTS, Seed, WeightModel};
-pub use refit::{MapChange, REFIT_MAP_CHANGE, REFIT_UNEXPLAINED, add_seeds, map_change, refit_gmm};
+pub use refit::{
+    Coverage, MapChange, REFIT_MAP_CHANGE, REFIT_UNEXPLAINED, add_seeds, map_change, map_change_covered, refit_gmm,
+};

@@ -85,18 +85,62 @@ impl MapChange {
     }
 }
 
+/// Which points lie inside some component's 99 % ellipsoid: what [`map_change`] asks of a
+/// model, worked out once per model (one pass over the points, in parallel) so that each check
+/// of a map against it is a pass over the map alone.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coverage {
+    inside: Vec<bool>,
+}
+
+impl Coverage {
+    /// `model`'s coverage of `points`.
+    ///
+    /// # Errors
+    /// The errors of [`GaussianMixture::prepared`].
+    pub fn new(model: &GaussianMixture, points: &[[f32; 3]]) -> Result<Self> {
+        let prepared = model.prepared()?;
+        let parts = crate::gmm::chunks::map_chunks(points.len(), true, |range| {
+            points[range].iter().map(|p| prepared.covers(p.map(f64::from), CHI2_3_99)).collect::<Vec<bool>>()
+        });
+        Ok(Coverage { inside: parts.concat() })
+    }
+
+    /// The number of points it covers or not.
+    pub fn len(&self) -> usize {
+        self.inside.len()
+    }
+
+    /// Whether it is of no points.
+    pub fn is_empty(&self) -> bool {
+        self.inside.is_empty()
+    }
+}
+
 /// How the map `now` differs from the map `fitted` that `model` was fitted to (see
 /// [`MapChange`]). With no fitted attention (a model given from elsewhere) everything has moved.
+/// To check many maps against one model, work out its [`Coverage`] once and call
+/// [`map_change_covered`].
 ///
 /// # Errors
 /// [`Error::LengthMismatch`] unless the three slices have the same length; the errors of
 /// [`GaussianMixture::prepared`].
 pub fn map_change(model: &GaussianMixture, points: &[[f32; 3]], fitted: &[f32], now: &[f32]) -> Result<MapChange> {
-    if fitted.len() != points.len() || now.len() != points.len() {
+    map_change_covered(&Coverage::new(model, points)?, fitted, now)
+}
+
+/// [`map_change`] with the model's [`Coverage`] of the points worked out before: the same
+/// result, to the bit.
+///
+/// # Errors
+/// [`Error::LengthMismatch`] unless the maps have one value per point of the coverage.
+pub fn map_change_covered(coverage: &Coverage, fitted: &[f32], now: &[f32]) -> Result<MapChange> {
+    let n = coverage.len();
+    if fitted.len() != n || now.len() != n {
         return Err(Error::LengthMismatch {
             what: "maps",
-            expected: points.len(),
-            found: if fitted.len() == points.len() { now.len() } else { fitted.len() },
+            expected: n,
+            found: if fitted.len() == n { now.len() } else { fitted.len() },
         });
     }
     let sum = |v: &[f32]| v.iter().map(|&x| f64::from(x.max(0.0))).sum::<f64>();
@@ -104,10 +148,9 @@ pub fn map_change(model: &GaussianMixture, points: &[[f32; 3]], fitted: &[f32], 
     if total_fitted <= 0.0 || total_now <= 0.0 {
         return Ok(MapChange { moved: 1.0, unexplained: 1.0 });
     }
-    let prepared = model.prepared()?;
     // [moved, outside_fitted, outside_new, new] over fixed chunks of points in parallel, reduced
     // in chunk order (the same bits on any number of threads)
-    let parts = crate::gmm::chunks::map_chunks(points.len(), true, |range| {
+    let parts = crate::gmm::chunks::map_chunks(n, true, |range| {
         let mut acc = [0.0f64; 4];
         for i in range {
             let (f, n) = (f64::from(fitted[i].max(0.0)), f64::from(now[i].max(0.0)));
@@ -117,7 +160,7 @@ pub fn map_change(model: &GaussianMixture, points: &[[f32; 3]], fitted: &[f32], 
             acc[0] += (n / total_now - f / total_fitted).abs();
             let added = (n - f).max(0.0);
             acc[3] += added;
-            if !prepared.covers(points[i].map(f64::from), CHI2_3_99) {
+            if !coverage.inside[i] {
                 acc[1] += f;
                 acc[2] += added;
             }

@@ -13,7 +13,7 @@ use std::thread::JoinHandle;
 use crate::attention::{Accumulation, AttentionMap, BATCH_FRAMES, MapParams, PointCloud};
 use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose};
-use crate::gmm::{GaussianMixture, GmmParams, map_change, refit_gmm};
+use crate::gmm::{Coverage, GaussianMixture, GmmParams, map_change_covered, refit_gmm};
 use crate::targets::{NamedTarget, Seating, label_points};
 use crate::tracker::{HeadEyeModel, Tracker, TrackerParams};
 
@@ -82,17 +82,23 @@ impl Fitting {
         self.seating().fit(values)
     }
 
-    /// A refit of `model`, fitted to the map `fitted`, on the map `values` (leaf order), when
-    /// the map calls for one ([`map_change`]): warm-started ([`refit_gmm`]), then seated, so that
-    /// a target first looked at after the last fit gets a component. `None` when the map has not
-    /// changed enough, or there is nothing to fit.
+    /// What `model`'s refits check a map against: `values`, the map it was fitted to (leaf
+    /// order), and its coverage of the points.
+    pub(super) fn baseline(&self, model: &GaussianMixture, values: Vec<f32>) -> Result<Baseline> {
+        Ok(Baseline { coverage: Coverage::new(model, &self.points)?, values })
+    }
+
+    /// A refit of `model`, fitted to the map of `baseline`, on the map `values` (leaf order),
+    /// when the map calls for one ([`map_change_covered`]): warm-started ([`refit_gmm`]), then
+    /// seated, so that a target first looked at after the last fit gets a component. `None` when
+    /// the map has not changed enough, or there is nothing to fit.
     pub(super) fn refit(
         &self,
         model: &GaussianMixture,
-        fitted: &[f32],
+        baseline: &Baseline,
         values: &[f32],
     ) -> Result<Option<GaussianMixture>> {
-        if !map_change(model, &self.points, fitted, values)?.calls_for_refit() {
+        if !map_change_covered(&baseline.coverage, &baseline.values, values)?.calls_for_refit() {
             return Ok(None);
         }
         match refit_gmm(&self.points, values, model, &self.refit_gmm)? {
@@ -126,6 +132,13 @@ impl Fitting {
         let tracker = self.tracker(Some(&model))?;
         Ok(FirstFit { map, values, model, tracker })
     }
+}
+
+/// The map a model was fitted to and the model's [`Coverage`] of the points, worked out once
+/// per model: each refit check is then one pass over the map ([`Fitting::baseline`]).
+pub(super) struct Baseline {
+    values: Vec<f32>,
+    coverage: Coverage,
 }
 
 /// What [`Fitting::first_fit`] gives.
@@ -198,7 +211,8 @@ pub(super) struct Learned {
 }
 
 /// The thread that grows the map from the frames answered and refits the model every `every_ns`
-/// of stream time when the map has changed ([`map_change`]), as the batch run's loop does.
+/// of stream time when the map has changed ([`map_change_covered`]), as the batch run's loop
+/// does.
 pub(super) struct Refitter {
     /// The frames since the last batch sent: the pose each was tracked from, and the pose the
     /// map grows by.
@@ -222,7 +236,7 @@ impl Refitter {
     /// calibrated anew as the batch run's refits do.
     pub(super) fn start(
         fitting: Arc<Fitting>,
-        (mut map, mut fitted, mut model): (AttentionMap, Vec<f32>, GaussianMixture),
+        (mut map, fitted, mut model): (AttentionMap, Vec<f32>, GaussianMixture),
         every_ns: u64,
         first_ns: u64,
         recalibration: Option<Recalibration>,
@@ -239,6 +253,7 @@ impl Refitter {
             (r.first_ns, r.next_ns)
         });
         let mut next_ns = first_ns;
+        let mut baseline = fitting.baseline(&model, fitted)?;
         let ready = Arc::new(AtomicUsize::new(0));
         let sent = ready.clone();
         let send = move |update: Result<Update>| {
@@ -278,10 +293,10 @@ impl Refitter {
                     }
                     next_ns = last.saturating_add(every_ns);
                     let values = map.values_leaf_order();
-                    let Some(refitted) = fitting.refit(&model, &fitted, &values)? else { return Ok(None) };
+                    let Some(refitted) = fitting.refit(&model, &baseline, &values)? else { return Ok(None) };
                     let tracker = fitting.tracker(Some(&refitted))?;
+                    baseline = fitting.baseline(&refitted, values)?;
                     model = refitted.clone();
-                    fitted = values;
                     Ok(Some(Learned { timestamp_ns: last, model: refitted, tracker }))
                 };
                 let gone = match step() {

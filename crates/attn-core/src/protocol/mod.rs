@@ -342,9 +342,14 @@ pub fn run_protocol_with_progress(
         Start::NamedTargets => None,
     };
     let initial_model = model.clone();
-    // the map the current model was fitted to (none for a model given from elsewhere)
-    let mut fitted_values =
+    // the map the current model was fitted to (none for a model given from elsewhere), and the
+    // model's coverage of the points
+    let fitted_values =
         if matches!(params.start, Start::Train) { training_leaf.clone() } else { vec![0.0; fitting.points().len()] };
+    let mut baseline = match (&model, &params.refit) {
+        (Some(m), Refit::Every { .. }) => Some(fitting.baseline(m, fitted_values)?),
+        _ => None,
+    };
     since(&mut times.fit_s, clock);
     let mut tracker = fitting.tracker(model.as_ref())?;
     tracker.set_head_eye(head_eye);
@@ -400,8 +405,8 @@ pub fn run_protocol_with_progress(
             let values = map.values_leaf_order();
             // refit only when the map has moved, or attention has gone where the model has no
             // component, since the last fit (gmm::map_change)
-            if let Some(current) = &model
-                && let Some(refitted) = fitting.refit(current, &fitted_values, &values)?
+            if let (Some(current), Some(fitted)) = (&model, &baseline)
+                && let Some(refitted) = fitting.refit(current, fitted, &values)?
             {
                 shaped.register(Some(&refitted));
                 let mut rebuilt = fitting.tracker(Some(&refitted))?;
@@ -409,8 +414,8 @@ pub fn run_protocol_with_progress(
                 tracker = rebuilt;
                 tracker.set_head_eye(head_eye);
                 refits.push(RefitRecord { timestamp_ns: pose.timestamp_ns, k: refitted.k() });
+                baseline = Some(fitting.baseline(&refitted, values)?);
                 model = Some(refitted);
-                fitted_values = values;
             }
             since(&mut times.refits_s, clock);
         }

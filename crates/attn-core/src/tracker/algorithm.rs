@@ -118,13 +118,15 @@ impl Acc {
 ///
 /// # Performance
 /// A frame is one pass over the points in view (parallel over leaves) and allocates nothing.
-/// Memory: 2 bytes per point (the region labels), whatever K.
+/// Memory: 2 bytes per point (the region labels), whatever K; none under [`Evidence::Sight`],
+/// which scores no point.
 #[derive(Debug)]
 pub struct Tracker {
     cloud: Arc<PointCloud>,
     fov: FieldOfView,
     params: TrackerParams,
     source: Source,
+    /// Each point's region (empty under [`Evidence::Sight`], which reads none).
     labels: Vec<u16>,
     regions: usize,
     /// Named-target labels for "in view" (see [`Tracker::set_regions`]).
@@ -295,13 +297,15 @@ impl Tracker {
             }
             best.1
         };
+        // sight evidence scores no point: it needs no labels (a refit's tracker is built faster)
+        let labelled = if params.evidence == Evidence::Sight { 0 } else { cloud.len() };
         #[cfg(feature = "rayon")]
         let labels: Vec<u16> = {
             use rayon::prelude::*;
-            (0..cloud.len()).into_par_iter().map(label).collect()
+            (0..labelled).into_par_iter().map(label).collect()
         };
         #[cfg(not(feature = "rayon"))]
-        let labels: Vec<u16> = (0..cloud.len()).map(label).collect();
+        let labels: Vec<u16> = (0..labelled).map(label).collect();
         let background = match (&model.background, params.background) {
             (Some(b), true) => Some((b.weight.max(f64::MIN_POSITIVE).ln(), b.log_density())),
             _ => None,
@@ -430,11 +434,13 @@ impl Tracker {
         if let Source::Named { .. } = self.source {
             return Ok(());
         }
+        if let Some(l) = labels {
+            crate::attention::check_len(self.cloud.len(), l.len())?;
+        }
+        // sight evidence reads no point's label
         let labels = match labels {
-            Some(l) => {
-                crate::attention::check_len(self.cloud.len(), l.len())?;
-                l.to_vec()
-            }
+            _ if self.params.evidence == Evidence::Sight => Vec::new(),
+            Some(l) => l.to_vec(),
             None => label_points(&self.cloud, targets),
         };
         self.view_labels = Some((labels, targets.len()));
