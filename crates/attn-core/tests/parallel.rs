@@ -87,3 +87,86 @@ fn a_batch_of_frames_gives_the_map_of_its_frames_one_by_one_to_the_bit() {
         assert_eq!(batched.totals(), one_by_one.totals());
     }
 }
+
+#[test]
+fn a_batch_of_frames_is_tracked_as_frame_by_frame_to_the_bit() {
+    use attn_core::{
+        Components, Error, Evidence, GmmParams, HeadPose, HmmParams, NamedTarget, TargetShape, TrackFrame, Tracker,
+        TrackerParams, fit_gmm,
+    };
+    let points = uniform_box(40_000, 3);
+    let cloud = Arc::new(PointCloud::new(&points).unwrap());
+    let fov = FovParams::new(Envelope::default()).kernel(Kernel::Gaussian { tau: 4.0 }).check().unwrap();
+    let mut rng = Pcg64::seed_from_u64(4);
+    // 70 frames: two full batches and part of a third, with frames without a pose among them
+    let poses: Vec<HeadPose> =
+        (0..70)
+            .map(|f| {
+                if f % 9 == 4 { HeadPose::no_pose(f * 50_000_000) } else { at(f as f64 * 0.05, random_pose(&mut rng)) }
+            })
+            .collect();
+    // a model fitted to the frames' attention, and targets at three of its means
+    let mut map = AttentionMap::new(cloud.clone(), fov, MapParams::new(Accumulation::Cumulative)).unwrap();
+    map.update_many(&poses).unwrap();
+    let model = fit_gmm(&points, &map.values(), &GmmParams::new(Components::Fixed(4))).unwrap();
+    let targets: Vec<NamedTarget> = model.components[..3]
+        .iter()
+        .enumerate()
+        .map(|(j, c)| NamedTarget {
+            name: format!("t{j}"),
+            shape: TargetShape::Sphere { center: c.mean, radius: 1.0 },
+            action: None,
+        })
+        .collect();
+    let hmm = Some(HmmParams { dwell: 0.25, ..HmmParams::default() });
+    type Make<'a> = Box<dyn Fn(bool) -> Tracker + 'a>;
+    let kinds: [(&str, Make); 4] = [
+        ("raw", Box::new(|p| Tracker::new(cloud.clone(), fov, &model, TrackerParams::paper().parallel(p)).unwrap())),
+        (
+            "normalized, HMM",
+            Box::new(|p| {
+                let params = TrackerParams::paper().evidence(Evidence::Normalized).hmm(hmm).parallel(p);
+                Tracker::new(cloud.clone(), fov, &model, params).unwrap()
+            }),
+        ),
+        (
+            "vote, regions",
+            Box::new(|p| {
+                let params = TrackerParams::paper().evidence(Evidence::Vote).parallel(p);
+                let mut t = Tracker::new(cloud.clone(), fov, &model, params).unwrap();
+                t.set_regions(&targets).unwrap();
+                t
+            }),
+        ),
+        (
+            "named, HMM",
+            Box::new(|p| {
+                Tracker::named(cloud.clone(), fov, &targets, TrackerParams::paper().hmm(hmm).parallel(p)).unwrap()
+            }),
+        ),
+    ];
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let bits = |t: &Tracker, f: TrackFrame| (f, t.posterior().iter().map(|p| p.to_bits()).collect::<Vec<_>>());
+    for (kind, make) in &kinds {
+        let mut serial = make(false);
+        let track = |t: &mut Tracker, p: &HeadPose| {
+            let f = t.update(p).unwrap();
+            bits(t, f)
+        };
+        let expected: Vec<_> = poses.iter().map(|p| track(&mut serial, p)).collect();
+        assert!(expected.iter().any(|(f, _)| f.target.is_some()), "{kind}: something is tracked");
+        let mut streamed = make(true);
+        let one_by_one: Vec<_> = pool.install(|| poses.iter().map(|p| track(&mut streamed, p)).collect());
+        assert_eq!(one_by_one, expected, "{kind}: parallel frame by frame against serial");
+        let mut batched = make(true);
+        let mut got = Vec::new();
+        pool.install(|| batched.update_many(&poses, |t, f| got.push(bits(t, f)))).unwrap();
+        assert_eq!(got, expected, "{kind}: in batches against frame by frame");
+        // a frame older than the last: the frames before it handed on, then the error
+        let late = [at(10.0, random_pose(&mut rng)), at(1.0, random_pose(&mut rng))];
+        let mut handed = 0;
+        let r = pool.install(|| batched.update_many(&late, |_, _| handed += 1));
+        assert!(matches!(r, Err(Error::TimeWentBackwards { .. })), "{kind}");
+        assert_eq!(handed, 1, "{kind}");
+    }
+}

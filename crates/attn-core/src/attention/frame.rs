@@ -222,14 +222,22 @@ pub(crate) fn for_each_maybe_parallel<T: Sync, F: Fn(&T) + Sync + Send>(items: &
     items.iter().for_each(f);
 }
 
-/// Items per parallel task of [`fold_maybe_parallel`]: enough that the accumulator's copies
-/// and the task's overhead are small against the task's work.
-#[cfg(feature = "rayon")]
-const FOLD_CHUNK: usize = 32;
+/// Items per task of [`fold_chunks`]: enough that the accumulator's copies and the task's
+/// overhead are small against the task's work.
+pub(crate) const FOLD_CHUNK: usize = 32;
 
-/// Folds the items into accumulators (one per task of [`FOLD_CHUNK`] items, updated in place)
-/// and combines them, in parallel when asked.
-pub(crate) fn fold_maybe_parallel<T, A, F, R>(items: &[T], parallel: bool, identity: A, fold: F, reduce: R) -> A
+/// Folds the items [`FOLD_CHUNK`] at a time, each chunk from `identity`, and combines the
+/// chunks' results in chunk order, so that the sum has the same bits serial or in parallel (and
+/// on any number of threads). In parallel (when asked) the chunks' results go to `partials`,
+/// which must hold `items.len().div_ceil(FOLD_CHUNK)` of them; serial, it is not used.
+pub(crate) fn fold_chunks<T, A, F, R>(
+    items: &[T],
+    parallel: bool,
+    partials: &mut [A],
+    identity: A,
+    fold: F,
+    reduce: R,
+) -> A
 where
     T: Sync,
     A: Copy + Send + Sync,
@@ -246,10 +254,12 @@ where
     #[cfg(feature = "rayon")]
     if parallel {
         use rayon::prelude::*;
-        return items.par_chunks(FOLD_CHUNK).map(run).reduce(|| identity, &reduce);
+        let partials = &mut partials[..items.len().div_ceil(FOLD_CHUNK)];
+        partials.par_iter_mut().zip(items.par_chunks(FOLD_CHUNK)).for_each(|(p, chunk)| *p = run(chunk));
+        return partials.iter().fold(identity, |a, &p| reduce(a, p));
     }
-    let _ = (parallel, &reduce);
-    run(items)
+    let _ = (parallel, partials);
+    items.chunks(FOLD_CHUNK).fold(identity, |a, chunk| reduce(a, run(chunk)))
 }
 
 /// The attention-weighted moments of a leaf about `c`: `Σ v d` (3) and `Σ v d dᵀ` (xx, xy, xz,

@@ -8,8 +8,8 @@ mod params;
 mod point_cloud;
 mod slicing;
 
-pub(crate) use frame::fold_maybe_parallel;
 pub(crate) use frame::leaf_moments;
+pub(crate) use frame::{FOLD_CHUNK, fold_chunks};
 pub use frame::{FrameWorkspace, LeafStats, score_leaf};
 pub use map::{AttentionMap, BATCH_FRAMES, FrameStats, FrameStatus, MapTotals};
 pub use occlusion::OcclusionParams;

@@ -372,7 +372,7 @@ pub fn run_protocol_with_progress(
     let (loop_clock, calibration_before) = (std::time::Instant::now(), times.calibration_s);
     // the map is updated a batch of frames ahead of the tracker (AttentionMap::update_many),
     // each batch ending at the first frame whose map is read: a refit or a snapshot
-    let mut mapped_to = 0;
+    let (mut mapped_to, mut tracked_to) = (0, 0);
     for (i, pose) in poses.iter().enumerate() {
         if i >= trained || !matches!(params.start, Start::Train) {
             if i >= mapped_to {
@@ -419,11 +419,21 @@ pub fn run_protocol_with_progress(
             }
             since(&mut times.refits_s, clock);
         }
-        let frame = tracker.update(pose)?;
+        if i >= tracked_to {
+            // the frames up to the next refit or recalibration, tracked as one batch
+            // (Tracker::update_many: the evidence of a batch's frames in parallel)
+            let due = next_refit.min(next_calibration);
+            let end = poses[i + 1..]
+                .iter()
+                .take(crate::attention::BATCH_FRAMES - 1)
+                .position(|p| p.timestamp_ns >= due)
+                .map_or((i + crate::attention::BATCH_FRAMES).min(poses.len()), |k| i + 1 + k);
+            tracker.update_many(&poses[i..end], |t, frame| shaped.record(t, frame))?;
+            tracked_to = end;
+        }
         if i.is_multiple_of(256) {
             progress(trained + i, work);
         }
-        shaped.record(&tracker, frame);
     }
     times.tracking_s =
         (loop_clock.elapsed().as_secs_f64() - times.refits_s - (times.calibration_s - calibration_before)).max(0.0);

@@ -1,10 +1,9 @@
 //! The per-frame Bayesian tracker (Veronese et al. §3.3, eqs. 14–15).
 
 use std::sync::Arc;
-use std::time::Instant;
 
 use crate::attention::{
-    FrameStatus, FrameWorkspace, LEAF_SIZE, PointCloud, fold_maybe_parallel, leaf_moments, score_leaf,
+    FOLD_CHUNK, FrameStatus, FrameWorkspace, LEAF_SIZE, PointCloud, fold_chunks, leaf_moments, score_leaf,
 };
 use crate::error::{Error, Result};
 use crate::fov::{FieldOfView, HeadPose};
@@ -62,7 +61,7 @@ struct Quadratic {
 
 /// Per-frame sums, combined over leaves: the attention's moments about the world origin
 /// (`Σ v x`, `Σ v x xᵀ` as xx, xy, xz, yy, yz, zz) and the mass per region.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 struct Acc {
     first: [f64; 3],
     second: [f64; 6],
@@ -101,6 +100,81 @@ impl Acc {
     }
 }
 
+/// What a frame's pass over the points in view reads: the cloud, the envelope, the evidence's
+/// source and the points' regions.
+struct Scoring<'a> {
+    cloud: &'a PointCloud,
+    fov: &'a FieldOfView,
+    source: &'a Source,
+    labels: &'a [u16],
+    regions: usize,
+    view_labels: &'a Option<(Vec<u16>, usize)>,
+}
+
+impl Scoring<'_> {
+    /// The frame's sums over the points in view from `world_from_head`: culled into `ws`, then
+    /// each visible leaf scored, [`FOLD_CHUNK`] leaves at a time, summed in chunk order (the
+    /// same bits serial or in parallel; `partials` as [`fold_chunks`] asks).
+    fn frame(
+        &self,
+        ws: &mut FrameWorkspace,
+        world_from_head: &crate::math::Iso3,
+        parallel: bool,
+        partials: &mut [Acc],
+    ) -> Acc {
+        let Scoring { cloud, fov, source, labels, regions, view_labels } = *self;
+        let view = ws.prepare(cloud, fov, world_from_head, parallel);
+        let ws = &*ws;
+        fold_chunks(
+            ws.visible_leaves(),
+            parallel,
+            partials,
+            Acc::ZERO,
+            |a: &mut Acc, &leaf| {
+                let leaf = leaf as usize;
+                let range = cloud.leaf_range(leaf);
+                let mut buf = [0.0 as Real; LEAF_SIZE];
+                let buf = &mut buf[..range.len()];
+                let stats = score_leaf(cloud, fov, &view, ws, leaf, buf);
+                a.mass += stats.mass;
+                a.in_view += stats.in_view;
+                if stats.in_view == 0 {
+                    return;
+                }
+                let mut region = [0.0 as Real; MAX_TRACKED_TARGETS + 1];
+                accumulate_regions(buf, &labels[range.clone()], regions.min(MAX_TRACKED_TARGETS), &mut region);
+                for (a, r) in a.region[..=regions.min(MAX_TRACKED_TARGETS)].iter_mut().zip(region) {
+                    *a += f64::from(r);
+                }
+                if let Some((view, n)) = view_labels {
+                    let mut v = [0.0 as Real; MAX_TRACKED_TARGETS + 1];
+                    accumulate_regions(buf, &view[range.clone()], *n, &mut v);
+                    for (a, r) in a.view[..=*n].iter_mut().zip(v) {
+                        *a += f64::from(r);
+                    }
+                }
+                if let Source::Gmm { .. } = source {
+                    // moments about the leaf's centre in f32 (small numbers), shifted in f64
+                    let c = cloud.leaf_aabb(leaf).center();
+                    let (xs, ys, zs) = cloud.leaf_coords(leaf);
+                    let m = leaf_moments(buf, xs, ys, zs, [c.x, c.y, c.z]);
+                    let (s0, s1) = (stats.mass, [f64::from(m[0]), f64::from(m[1]), f64::from(m[2])]);
+                    let c = [f64::from(c.x), f64::from(c.y), f64::from(c.z)];
+                    let pairs = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+                    for (q, &(u, w)) in pairs.iter().enumerate() {
+                        // Σ v x_u x_w = Σ v d_u d_w + c_u Σ v d_w + c_w Σ v d_u + c_u c_w Σ v
+                        a.second[q] += f64::from(m[3 + q]) + c[u] * s1[w] + c[w] * s1[u] + c[u] * c[w] * s0;
+                    }
+                    for u in 0..3 {
+                        a.first[u] += s1[u] + c[u] * s0;
+                    }
+                }
+            },
+            Acc::add,
+        )
+    }
+}
+
 /// Tracks, frame by frame, which target a person attends to.
 ///
 /// Two sources of targets:
@@ -134,6 +208,14 @@ pub struct Tracker {
     region_names: Vec<String>,
     names: Vec<String>,
     ws: FrameWorkspace,
+    /// Each chunk's sums of a frame scored in parallel ([`fold_chunks`]).
+    partials: Vec<Acc>,
+    /// [`update_many`](Self::update_many): a workspace per frame of a batch, and the frames'
+    /// sums (`None` without a pose).
+    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
+    batch: Vec<FrameWorkspace>,
+    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
+    batch_acc: Vec<Option<Acc>>,
     posterior: Vec<f64>,
     log_evidence: Vec<f64>,
     in_view: Vec<bool>,
@@ -368,6 +450,7 @@ impl Tracker {
         states: usize,
     ) -> Result<Self> {
         let ws = FrameWorkspace::new(&cloud, None)?;
+        let partials = vec![Acc::ZERO; cloud.leaf_count().div_ceil(FOLD_CHUNK)];
         let component_names = names[..regions].to_vec();
         let tracker = Tracker {
             cloud,
@@ -379,7 +462,10 @@ impl Tracker {
             view_labels: None,
             region_names: component_names.clone(),
             names,
+            partials,
             ws,
+            batch: Vec::new(),
+            batch_acc: Vec::new(),
             posterior: vec![0.0; states],
             log_evidence: vec![0.0; states],
             in_view: vec![false; regions.min(MAX_TRACKED_TARGETS)],
@@ -530,8 +616,83 @@ impl Tracker {
     /// # Performance
     /// Allocation-free.
     pub fn update(&mut self, pose: &HeadPose) -> Result<TrackFrame> {
-        let _start = Instant::now();
         let t = pose.timestamp_ns;
+        self.begin(t)?;
+        let Some(world_from_head) = &pose.world_from_head else {
+            return Ok(self.no_evidence(t, FrameStatus::NoPose, 0, 0.0));
+        };
+        if self.sight.is_some() {
+            return Ok(self.sight_frame(t, world_from_head));
+        }
+        let scoring = Scoring {
+            cloud: &self.cloud,
+            fov: &self.fov,
+            source: &self.source,
+            labels: &self.labels,
+            regions: self.regions,
+            view_labels: &self.view_labels,
+        };
+        let acc = scoring.frame(&mut self.ws, world_from_head, self.params.parallel, &mut self.partials);
+        Ok(self.finish(t, &acc))
+    }
+
+    /// Tracks the frames `poses` in order, handing each to `each` with the tracker as it stands
+    /// after that frame, as [`update`](Self::update) frame by frame would, to the bit. Evidence
+    /// that scores the points in view (not [`Evidence::Sight`], which only culls) is worked out
+    /// [`BATCH_FRAMES`](crate::attention::BATCH_FRAMES) frames at a time, a frame per task in
+    /// parallel, instead of splitting each frame across the threads: the frames are independent
+    /// given the model, and only the posterior's filter runs in order.
+    ///
+    /// # Errors
+    /// As [`update`](Self::update); the frames before the failing one have been handed on.
+    ///
+    /// # Performance
+    /// Allocates a workspace per frame of a batch on its first call, nothing after.
+    pub fn update_many(&mut self, poses: &[HeadPose], mut each: impl FnMut(&Tracker, TrackFrame)) -> Result<()> {
+        #[cfg(feature = "rayon")]
+        if self.sight.is_none() && self.params.parallel && poses.len() > 1 {
+            use crate::attention::BATCH_FRAMES;
+            use rayon::prelude::*;
+            if self.batch.is_empty() {
+                for _ in 0..BATCH_FRAMES {
+                    self.batch.push(FrameWorkspace::new(&self.cloud, None)?);
+                }
+            }
+            for frames in poses.chunks(BATCH_FRAMES) {
+                let scoring = Scoring {
+                    cloud: &self.cloud,
+                    fov: &self.fov,
+                    source: &self.source,
+                    labels: &self.labels,
+                    regions: self.regions,
+                    view_labels: &self.view_labels,
+                };
+                frames
+                    .par_iter()
+                    .zip(self.batch[..frames.len()].par_iter_mut())
+                    .map(|(pose, ws)| pose.world_from_head.as_ref().map(|w| scoring.frame(ws, w, false, &mut [])))
+                    .collect_into_vec(&mut self.batch_acc);
+                for (j, pose) in frames.iter().enumerate() {
+                    let t = pose.timestamp_ns;
+                    self.begin(t)?;
+                    let frame = match self.batch_acc[j] {
+                        Some(acc) => self.finish(t, &acc),
+                        None => self.no_evidence(t, FrameStatus::NoPose, 0, 0.0),
+                    };
+                    each(self, frame);
+                }
+            }
+            return Ok(());
+        }
+        for pose in poses {
+            let frame = self.update(pose)?;
+            each(self, frame);
+        }
+        Ok(())
+    }
+
+    /// A frame's start: its time checked against the last one's, the filter's prediction.
+    fn begin(&mut self, t: u64) -> Result<()> {
         if let Some(prev) = self.last_ns
             && t < prev
         {
@@ -542,88 +703,44 @@ impl Tracker {
             h.predict(t);
         }
         self.in_view.fill(false);
-        let Some(world_from_head) = &pose.world_from_head else {
-            return Ok(self.no_evidence(t, FrameStatus::NoPose, 0, 0.0));
-        };
+        Ok(())
+    }
+
+    /// A frame under [`Evidence::Sight`]: the BVH cull says whether anything is in view, and a
+    /// region is in view when its centre is; the evidence is the line of sight's.
+    fn sight_frame(&mut self, t: u64, world_from_head: &crate::math::Iso3) -> TrackFrame {
         let (cloud, fov) = (&*self.cloud, &self.fov);
-        let view = self.ws.prepare(cloud, fov, world_from_head, self.params.parallel);
-        if let Some(sight) = &mut self.sight {
-            // Sight evidence needs no per-point attention: the BVH cull says whether anything
-            // is in view, and a region is in view when its centre is
-            let leaves = self.ws.visible_leaves();
-            if leaves.is_empty() {
-                return Ok(self.no_evidence(t, FrameStatus::EmptyView, 0, 0.0));
-            }
-            let points: usize = leaves.iter().map(|&l| cloud.leaf_range(l as usize).len()).sum();
-            let centres = self
-                .targets
-                .iter()
-                .map(|t| t.shape.center())
-                .chain(self.component_gaussians.iter().map(|(m, _)| [m.x, m.y, m.z]));
-            // `in_view` reports on the targets when there are, else on the components
-            for (flag, c) in self.in_view.iter_mut().zip(centres) {
-                let p = world_from_head.inverse_transform_point(&crate::math::Point3::new(
-                    c[0] as Real,
-                    c[1] as Real,
-                    c[2] as Real,
-                ));
-                *flag = fov.contains(crate::math::GVec3::new(p.x, p.y, p.z));
-            }
-            let eye = world_from_head.translation.vector.cast::<f64>();
-            let head = (world_from_head.rotation * crate::math::Vec3::z()).cast::<f64>();
-            sight.score(eye, &head, &self.head_eye, &self.params, &mut self.log_evidence);
-            return Ok(self.decide(t, points as u32, 0.0));
+        self.ws.prepare(cloud, fov, world_from_head, self.params.parallel);
+        let Some(sight) = &mut self.sight else { return self.no_evidence(t, FrameStatus::EmptyView, 0, 0.0) };
+        let leaves = self.ws.visible_leaves();
+        if leaves.is_empty() {
+            return self.no_evidence(t, FrameStatus::EmptyView, 0, 0.0);
         }
-        let ws = &self.ws;
-        let (source, labels, regions, view_labels) = (&self.source, &self.labels, self.regions, &self.view_labels);
-        let acc = fold_maybe_parallel(
-            ws.visible_leaves(),
-            self.params.parallel,
-            Acc::ZERO,
-            |a: &mut Acc, &leaf| {
-                let leaf = leaf as usize;
-                let range = cloud.leaf_range(leaf);
-                let mut buf = [0.0 as Real; LEAF_SIZE];
-                let buf = &mut buf[..range.len()];
-                let stats = score_leaf(cloud, fov, &view, ws, leaf, buf);
-                a.mass += stats.mass;
-                a.in_view += stats.in_view;
-                if stats.in_view == 0 {
-                    return;
-                }
-                let mut region = [0.0 as Real; MAX_TRACKED_TARGETS + 1];
-                accumulate_regions(buf, &labels[range.clone()], regions.min(MAX_TRACKED_TARGETS), &mut region);
-                for (a, r) in a.region[..=regions.min(MAX_TRACKED_TARGETS)].iter_mut().zip(region) {
-                    *a += f64::from(r);
-                }
-                if let Some((view, n)) = view_labels {
-                    let mut v = [0.0 as Real; MAX_TRACKED_TARGETS + 1];
-                    accumulate_regions(buf, &view[range.clone()], *n, &mut v);
-                    for (a, r) in a.view[..=*n].iter_mut().zip(v) {
-                        *a += f64::from(r);
-                    }
-                }
-                if let Source::Gmm { .. } = source {
-                    // moments about the leaf's centre in f32 (small numbers), shifted in f64
-                    let c = cloud.leaf_aabb(leaf).center();
-                    let (xs, ys, zs) = cloud.leaf_coords(leaf);
-                    let m = leaf_moments(buf, xs, ys, zs, [c.x, c.y, c.z]);
-                    let (s0, s1) = (stats.mass, [f64::from(m[0]), f64::from(m[1]), f64::from(m[2])]);
-                    let c = [f64::from(c.x), f64::from(c.y), f64::from(c.z)];
-                    let pairs = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
-                    for (q, &(u, w)) in pairs.iter().enumerate() {
-                        // Σ v x_u x_w = Σ v d_u d_w + c_u Σ v d_w + c_w Σ v d_u + c_u c_w Σ v
-                        a.second[q] += f64::from(m[3 + q]) + c[u] * s1[w] + c[w] * s1[u] + c[u] * c[w] * s0;
-                    }
-                    for u in 0..3 {
-                        a.first[u] += s1[u] + c[u] * s0;
-                    }
-                }
-            },
-            Acc::add,
-        );
+        let points: usize = leaves.iter().map(|&l| cloud.leaf_range(l as usize).len()).sum();
+        let centres = self
+            .targets
+            .iter()
+            .map(|t| t.shape.center())
+            .chain(self.component_gaussians.iter().map(|(m, _)| [m.x, m.y, m.z]));
+        // `in_view` reports on the targets when there are, else on the components
+        for (flag, c) in self.in_view.iter_mut().zip(centres) {
+            let p = world_from_head.inverse_transform_point(&crate::math::Point3::new(
+                c[0] as Real,
+                c[1] as Real,
+                c[2] as Real,
+            ));
+            *flag = fov.contains(crate::math::GVec3::new(p.x, p.y, p.z));
+        }
+        let eye = world_from_head.translation.vector.cast::<f64>();
+        let head = (world_from_head.rotation * crate::math::Vec3::z()).cast::<f64>();
+        sight.score(eye, &head, &self.head_eye, &self.params, &mut self.log_evidence);
+        self.decide(t, points as u32, 0.0)
+    }
+
+    /// A frame's decision from its sums over the points in view.
+    fn finish(&mut self, t: u64, acc: &Acc) -> TrackFrame {
         if acc.in_view == 0 || acc.mass <= 0.0 {
-            return Ok(self.no_evidence(t, FrameStatus::EmptyView, acc.in_view, acc.mass));
+            return self.no_evidence(t, FrameStatus::EmptyView, acc.in_view, acc.mass);
         }
         let seen = if self.view_labels.is_some() { &acc.view } else { &acc.region };
         for (flag, &m) in self.in_view.iter_mut().zip(seen) {
@@ -662,7 +779,7 @@ impl Tracker {
                 }
             }
         }
-        Ok(self.decide(t, acc.in_view, acc.mass))
+        self.decide(t, acc.in_view, acc.mass)
     }
 
     /// The posterior from `log_evidence` (through the HMM, if any) and the frame's decision.
