@@ -138,13 +138,24 @@ impl TrackCsvStream {
     }
 
     /// Writes the partial file again with the header of `names`: each row's posterior padded
-    /// with 0 for the names it did not have, before its last column (`none`).
+    /// with 0 for the names it did not have, before its last column (`none`). On failure the
+    /// partial file is left as it was and the half-written copy removed.
     fn rewrite_wide(&self, names: &[String]) -> Result<()> {
         let wide = self.partial.with_extension("partial.wide");
+        let written = self.write_wide(names, &wide);
+        if written.is_err() {
+            let _ = std::fs::remove_file(&wide);
+        }
+        written
+    }
+
+    /// [`rewrite_wide`](Self::rewrite_wide)'s copy, written to `wide`, then renamed over the
+    /// partial file.
+    fn write_wide(&self, names: &[String], wide: &Path) -> Result<()> {
         let read_err = |e: csv::Error| Error::write(&self.partial, std::io::Error::other(e));
-        let write_err = |e: csv::Error| Error::write(&wide, std::io::Error::other(e));
+        let write_err = |e: csv::Error| Error::write(wide, std::io::Error::other(e));
         let mut r = csv::ReaderBuilder::new().flexible(true).from_path(&self.partial).map_err(read_err)?;
-        let mut w = csv::Writer::from_path(&wide).map_err(write_err)?;
+        let mut w = csv::Writer::from_path(wide).map_err(write_err)?;
         let columns = header(names);
         w.write_record(&columns).map_err(write_err)?;
         let mut row: Vec<String> = Vec::with_capacity(columns.len());
@@ -159,8 +170,8 @@ impl TrackCsvStream {
             }
             w.write_record(&row).map_err(write_err)?;
         }
-        w.flush().map_err(|e| Error::write(&wide, e))?;
-        std::fs::rename(&wide, &self.partial).map_err(|e| Error::write(&self.partial, e))
+        w.flush().map_err(|e| Error::write(wide, e))?;
+        std::fs::rename(wide, &self.partial).map_err(|e| Error::write(&self.partial, e))
     }
 }
 
@@ -375,5 +386,23 @@ mod tests {
         // nothing left beside it
         let files: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(files, ["track.csv"]);
+    }
+
+    #[test]
+    fn a_widened_stream_whose_rewrite_fails_keeps_its_partial_file_and_leaves_no_copy() {
+        let dir = tempfile::tempdir().unwrap();
+        let names = |n: &[&str]| n.iter().map(|s| (*s).to_owned()).collect::<Vec<String>>();
+        let mut stream = TrackCsvStream::create(dir.path(), &names(&["a", "none"])).unwrap();
+        stream.row(&row(1_000, "a", &[0.75, 0.25])).unwrap();
+        stream.widen(&names(&["a", "b", "none"]));
+        stream.row(&row(2_000, "b", &[0.125, 0.625, 0.25])).unwrap();
+        // a line that is not UTF-8 (a disk's damage, say): the rewrite fails half-way through
+        let partial = dir.path().join("track.csv.partial");
+        std::fs::OpenOptions::new().append(true).open(&partial).unwrap().write_all(b"3000,\xff\xfe,a\n").unwrap();
+        let before = std::fs::read(&partial).unwrap();
+        assert!(matches!(stream.finish(), Err(Error::Write { .. })));
+        assert_eq!(std::fs::read(&partial).unwrap(), before, "the partial file as it was");
+        let files: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(files, ["track.csv.partial"]);
     }
 }
