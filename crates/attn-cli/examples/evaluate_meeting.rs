@@ -237,6 +237,18 @@ fn main() {
     if std::env::var("ATTN_MEETING_DEFAULTS_ONLY").is_ok() {
         configs = vec![Config { name: "**defaults**".into(), params: MeetingParams::default() }];
     }
+    // ATTN_MEETING_SMOOTH: the defaults with the forward filter against forward–backward, at
+    // each dwell
+    if std::env::var("ATTN_MEETING_SMOOTH").is_ok() {
+        configs = Vec::new();
+        for dwell in [0.25, 0.5, 1.0] {
+            for smooth in [false, true] {
+                let hmm = Some(HmmParams { dwell, max_evidence: 1.0 });
+                let params = MeetingParams { hmm, smooth, ..MeetingParams::default() };
+                configs.push(Config { name: format!("`--dwell {dwell} --smooth {smooth}`"), params });
+            }
+        }
+    }
     let draws = |seeds: std::ops::RangeInclusive<u64>| -> Vec<MeetingScenario> {
         seeds.into_par_iter().map(|s| simulate_meeting(s, minutes, 1_700_000_000_000_000_000)).collect()
     };

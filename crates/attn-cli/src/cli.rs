@@ -250,6 +250,10 @@ pub struct MeetingArgs {
     /// The HMM's dwell time constant, seconds.
     #[arg(long, value_name = "SECONDS", default_value_t = attn_core::meeting::MeetingParams::DEFAULT_DWELL_S, value_parser = positive)]
     pub dwell: f64,
+    /// With the HMM, each frame's focus given the whole recording (forward–backward), not only
+    /// the frames up to it (the forward filter); false gives what a live tracker could know.
+    #[arg(long, value_name = "BOOL", default_value_t = attn_core::meeting::MeetingParams::DEFAULT_SMOOTH, action = clap::ArgAction::Set)]
+    pub smooth: bool,
     /// --method cone: the cone's half-angle about the predicted head pan, degrees.
     #[arg(long, value_name = "DEG", default_value_t = attn_core::meeting::MeetingParams::DEFAULT_CONE_DEG, value_parser = positive)]
     pub cone_deg: f64,

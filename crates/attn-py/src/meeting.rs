@@ -124,7 +124,7 @@ impl PyMeetingResult {
 
 /// Tracks who looks at whom, as ``attn meeting`` does; see its ``--help`` for every option.
 #[pyfunction]
-#[pyo3(signature = (poses, *, targets = None, out = None, viz = true, pictures = true, topics = None, person = None, frames = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, time_offset = 0.0, method = "model", tilt = true, hmm = true, dwell = 0.25, cone_deg = 15.0, period = None, settle_speed_deg_s = 60.0))]
+#[pyo3(signature = (poses, *, targets = None, out = None, viz = true, pictures = true, topics = None, person = None, frames = None, world_frame = None, time = "header", head_axes = None, camera_pose = None, min_confidence = 0.5, time_offset = 0.0, method = "model", tilt = true, hmm = true, dwell = 0.5, cone_deg = 15.0, period = None, settle_speed_deg_s = 0.0, smooth = true))]
 #[allow(clippy::too_many_arguments)]
 pub fn meeting(
     py: Python<'_>,
@@ -149,6 +149,7 @@ pub fn meeting(
     cone_deg: f64,
     period: Option<f64>,
     settle_speed_deg_s: f64,
+    smooth: bool,
 ) -> PyResult<PyMeetingResult> {
     let pose_options = crate::io::pose_options(world_frame, time, head_axes, camera_pose, min_confidence, time_offset)?;
     let method = match method {
@@ -174,6 +175,7 @@ pub fn meeting(
         cone_deg,
         period_s: period,
         settle_speed_deg_s,
+        smooth,
     };
     params.check().map_err(|e| PyValueError::new_err(e.to_string()))?;
     let request = MeetingRequest { poses, targets, pose_options, topics: named, frames, params };

@@ -54,6 +54,7 @@ pub fn request(args: &MeetingArgs) -> Result<MeetingRequest> {
             cone_deg: args.cone_deg,
             period_s: args.period,
             settle_speed_deg_s: args.settle_speed_deg_s,
+            smooth: args.smooth,
         },
     })
 }

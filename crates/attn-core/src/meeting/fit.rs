@@ -2,6 +2,7 @@
 
 use crate::math::wrap_pi;
 use crate::meeting::{MeetingMethod, MeetingParams, Seen};
+use crate::tracker::HmmParams;
 use crate::tracker::hmm::HmmFilter;
 
 /// The smallest head-pan scatter a fit may take, degrees.
@@ -611,6 +612,9 @@ pub(crate) fn posteriors(
     let mut hmm = params.hmm.map(|h| HmmFilter::new(h, columns));
     let mut allowed = vec![false; columns];
     let mut evidence = vec![0.0; columns];
+    // forward–backward: each filtered frame's likelihood per state (as the filter weighed it)
+    let smoothing = params.smooth && hmm.is_some();
+    let mut weighed: Vec<(usize, Vec<f64>)> = Vec::with_capacity(if smoothing { data.frames.len() } else { 0 });
     for (f, frame) in &data.frames {
         let row = &mut out[f * columns..(f + 1) * columns];
         match params.method {
@@ -669,6 +673,99 @@ pub(crate) fn posteriors(
             h.predict(times[*f]);
             h.update(&evidence);
             row.copy_from_slice(h.restrict(&allowed));
+            if smoothing {
+                weighed.push((*f, h.likelihood(&evidence, &allowed)));
+            }
+        }
+    }
+    if let (true, Some(h)) = (smoothing, params.hmm) {
+        smooth_backward(h, &weighed, times, columns, out);
+    }
+}
+
+/// The backward pass of forward–backward over the frames `weighed` (each frame's index and its
+/// likelihood per state, in time order), whose forward probabilities are in `out`: each row of
+/// `out` becomes `α_t ⊙ β_t`, normalised, under the filter's sticky chain (stay with
+/// `exp(−Δt/dwell)`, otherwise jump uniformly).
+fn smooth_backward(h: HmmParams, weighed: &[(usize, Vec<f64>)], times: &[u64], columns: usize, out: &mut [f64]) {
+    let mut beta = vec![1.0; columns];
+    let mut next = vec![0.0; columns];
+    for k in (0..weighed.len().saturating_sub(1)).rev() {
+        let (f, (g, lik)) = (weighed[k].0, &weighed[k + 1]);
+        let dt = times[*g].saturating_sub(times[f]) as f64 * 1e-9;
+        let stay = (-dt / h.dwell).exp();
+        let jump = (1.0 - stay) / columns as f64;
+        // β_t(i) = stay · l_{t+1}(i) β_{t+1}(i) + jump · Σ_j l_{t+1}(j) β_{t+1}(j), normalised
+        for ((n, &l), &b) in next.iter_mut().zip(lik).zip(&beta) {
+            *n = l * b;
+        }
+        let sum: f64 = next.iter().sum();
+        for (b, &n) in beta.iter_mut().zip(&next) {
+            *b = stay * n + jump * sum;
+        }
+        let total: f64 = beta.iter().sum();
+        if total > 0.0 && total.is_finite() {
+            beta.iter_mut().for_each(|b| *b /= total);
+        }
+        let row = &mut out[f * columns..(f + 1) * columns];
+        let mut norm = 0.0;
+        for (r, &b) in row.iter_mut().zip(&beta) {
+            *r *= b;
+            norm += *r;
+        }
+        if norm > 0.0 {
+            row.iter_mut().for_each(|r| *r /= norm);
+        }
+    }
+}
+
+#[cfg(test)]
+mod smoothing_tests {
+    use super::*;
+
+    /// Forward filter then [`smooth_backward`] against P(state at t | every frame) by summing
+    /// over every path of a short chain.
+    #[test]
+    fn forward_backward_gives_the_marginals_of_every_path() {
+        let h = HmmParams { dwell: 0.3, max_evidence: 50.0 };
+        let (states, frames) = (3usize, 4usize);
+        let times: Vec<u64> = [0u64, 100, 250, 300].iter().map(|ms| ms * 1_000_000).collect();
+        let lik = [[0.7, 0.2, 0.1], [0.1, 0.6, 0.3], [0.2, 0.2, 0.6], [0.5, 0.4, 0.1]];
+        let mut filter = HmmFilter::new(h, states);
+        let mut out = vec![0.0; frames * states];
+        let mut weighed = Vec::new();
+        let allowed = [true; 3];
+        for (f, l) in lik.iter().enumerate() {
+            let e: Vec<f64> = l.iter().map(|v: &f64| v.ln()).collect();
+            filter.predict(times[f]);
+            filter.update(&e);
+            out[f * states..(f + 1) * states].copy_from_slice(filter.restrict(&allowed));
+            weighed.push((f, filter.likelihood(&e, &allowed)));
+        }
+        smooth_backward(h, &weighed, &times, states, &mut out);
+        // every path s_0 … s_3: uniform start, stay with exp(−Δt/dwell), else a uniform jump
+        let step = |f: usize, a: usize, b: usize| {
+            let stay = (-((times[f] - times[f - 1]) as f64 * 1e-9) / h.dwell).exp();
+            (1.0 - stay) / states as f64 + if a == b { stay } else { 0.0 }
+        };
+        let mut marginal = vec![0.0; frames * states];
+        for code in 0..states.pow(frames as u32) {
+            let path: Vec<usize> = (0..frames).map(|f| code / states.pow(f as u32) % states).collect();
+            let mut p = lik[0][path[0]] / states as f64;
+            for f in 1..frames {
+                p *= step(f, path[f - 1], path[f]) * lik[f][path[f]];
+            }
+            for (f, &s) in path.iter().enumerate() {
+                marginal[f * states + s] += p;
+            }
+        }
+        for f in 0..frames {
+            let row = &mut marginal[f * states..(f + 1) * states];
+            let z: f64 = row.iter().sum();
+            row.iter_mut().for_each(|v| *v /= z);
+        }
+        for (a, b) in out.iter().zip(&marginal) {
+            assert!((a - b).abs() < 1e-12, "{out:?}\n{marginal:?}");
         }
     }
 }

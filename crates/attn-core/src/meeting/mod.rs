@@ -116,24 +116,31 @@ pub struct MeetingParams {
     /// ([`settle_poses`](crate::settle_poses)); 0 turns it off.
     #[serde(default)]
     pub settle_speed_deg_s: f64,
+    /// With the HMM, each frame's posterior given the whole recording (forward–backward)
+    /// instead of the frames up to it (the forward filter alone).
+    #[serde(default)]
+    pub smooth: bool,
 }
 
 impl MeetingParams {
-    /// The default method, chosen by evaluation (docs/evaluation.md, "Meetings"), with tilt,
-    /// the head-turn rule and the HMM: the undershoot mixture; the cone with the same fit
-    /// scores within 0.01 κ of it, the paper's GMM 0.09 lower in mean κ.
+    /// The default method, chosen by evaluation (docs/evaluation.md, "Meetings"), with tilt
+    /// and the smoothing HMM: the undershoot mixture; the cone with the same fit scores within
+    /// 0.03 κ of it, the paper's GMM 0.15 lower in mean κ.
     pub const DEFAULT_METHOD: MeetingMethod = MeetingMethod::Model;
     /// Whether tilt is used by default (chosen with the method).
     pub const DEFAULT_TILT: bool = true;
     /// The default cone half-angle, degrees.
     pub const DEFAULT_CONE_DEG: f64 = 15.0;
     /// The default head-turn speed above which a frame is tracked from the end of the turn,
-    /// degrees per second (0: off).
-    pub const DEFAULT_SETTLE_SPEED_DEG_S: f64 = 60.0;
+    /// degrees per second (0: off; chosen with the method: with the smoothing HMM the rule no
+    /// longer helps).
+    pub const DEFAULT_SETTLE_SPEED_DEG_S: f64 = 0.0;
     /// How far ahead a turn's end is looked for, seconds.
     pub const SETTLE_MAX_S: f64 = 0.6;
     /// The default HMM dwell, seconds (chosen with the method).
-    pub const DEFAULT_DWELL_S: f64 = 0.25;
+    pub const DEFAULT_DWELL_S: f64 = 0.5;
+    /// Whether the HMM smooths by default (forward–backward; chosen with the method).
+    pub const DEFAULT_SMOOTH: bool = true;
 
     /// Checks the parameters.
     ///
@@ -174,6 +181,7 @@ impl Default for MeetingParams {
             cone_deg: MeetingParams::DEFAULT_CONE_DEG,
             period_s: None,
             settle_speed_deg_s: MeetingParams::DEFAULT_SETTLE_SPEED_DEG_S,
+            smooth: MeetingParams::DEFAULT_SMOOTH,
         }
     }
 }

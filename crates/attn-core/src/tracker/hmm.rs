@@ -54,6 +54,23 @@ impl HmmFilter {
         &self.alpha
     }
 
+    /// The likelihood per state that [`update`](Self::update) and then
+    /// [`restrict`](Self::restrict) weigh α by (up to a constant): for forward–backward.
+    pub(crate) fn likelihood(&self, log_evidence: &[f64], allowed: &[bool]) -> Vec<f64> {
+        let best = log_evidence.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let floor = -self.params.max_evidence;
+        let any = allowed.iter().any(|&ok| ok);
+        log_evidence
+            .iter()
+            .zip(allowed)
+            .map(|(&e, &ok)| {
+                let rel = if best.is_finite() { (e - best).max(floor) } else { 0.0 };
+                // with no state allowed, restrict leaves α as it is
+                if ok || !any { rel.exp() } else { 0.0 }
+            })
+            .collect()
+    }
+
     pub(crate) fn alpha(&self) -> &[f64] {
         &self.alpha
     }

@@ -371,10 +371,11 @@ def meeting(
     method: Literal["model", "gmm", "cone"] = "model",
     tilt: bool = True,
     hmm: bool = True,
-    dwell: float = 0.25,
+    dwell: float = 0.5,
     cone_deg: float = 15.0,
     period: Optional[float] = None,
-    settle_speed_deg_s: float = 60.0,
+    settle_speed_deg_s: float = 0.0,
+    smooth: bool = True,
 ) -> MeetingResult: ...
 
 @final
