@@ -77,7 +77,11 @@ pub fn run(ctx: &Ctx, args: MeetingArgs) -> Result<Outcome> {
         r.timeline.times.len(),
         1e9 / r.timeline.period_ns as f64,
         request.params.method.name(),
-        if request.params.hmm.is_some() { ", HMM" } else { "" }
+        match (&request.params.hmm, request.params.smooth) {
+            (Some(_), true) => ", HMM smoothed",
+            (Some(_), false) => ", HMM",
+            (None, _) => "",
+        }
     )?;
     // the looking-at matrix, in percent of each person's time with a pose
     let width = g.columns.iter().map(String::len).max().unwrap_or(4).max(6);
