@@ -100,6 +100,19 @@ impl Acc {
     }
 }
 
+/// What a tracker's frames write: the cull's workspace, each chunk's sums of a frame scored in
+/// parallel ([`fold_chunks`]), and for [`Tracker::update_many`] a workspace per frame of a
+/// batch and the frames' sums (`None` without a pose).
+#[derive(Debug)]
+struct Scratch {
+    ws: FrameWorkspace,
+    partials: Vec<Acc>,
+    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
+    batch: Vec<FrameWorkspace>,
+    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
+    batch_acc: Vec<Option<Acc>>,
+}
+
 /// What a frame's pass over the points in view reads: the cloud, the envelope, the evidence's
 /// source and the points' regions.
 struct Scoring<'a> {
@@ -207,15 +220,7 @@ pub struct Tracker {
     view_labels: Option<(Vec<u16>, usize)>,
     region_names: Vec<String>,
     names: Vec<String>,
-    ws: FrameWorkspace,
-    /// Each chunk's sums of a frame scored in parallel ([`fold_chunks`]).
-    partials: Vec<Acc>,
-    /// [`update_many`](Self::update_many): a workspace per frame of a batch, and the frames'
-    /// sums (`None` without a pose).
-    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
-    batch: Vec<FrameWorkspace>,
-    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
-    batch_acc: Vec<Option<Acc>>,
+    scratch: Scratch,
     posterior: Vec<f64>,
     log_evidence: Vec<f64>,
     in_view: Vec<bool>,
@@ -462,10 +467,7 @@ impl Tracker {
             view_labels: None,
             region_names: component_names.clone(),
             names,
-            partials,
-            ws,
-            batch: Vec::new(),
-            batch_acc: Vec::new(),
+            scratch: Scratch { ws, partials, batch: Vec::new(), batch_acc: Vec::new() },
             posterior: vec![0.0; states],
             log_evidence: vec![0.0; states],
             in_view: vec![false; regions.min(MAX_TRACKED_TARGETS)],
@@ -605,7 +607,7 @@ impl Tracker {
             h.reset();
         }
         self.last_ns = None;
-        self.ws.clear();
+        self.scratch.ws.clear();
     }
 
     /// Tracks one frame.
@@ -624,15 +626,9 @@ impl Tracker {
         if self.sight.is_some() {
             return Ok(self.sight_frame(t, world_from_head));
         }
-        let scoring = Scoring {
-            cloud: &self.cloud,
-            fov: &self.fov,
-            source: &self.source,
-            labels: &self.labels,
-            regions: self.regions,
-            view_labels: &self.view_labels,
-        };
-        let acc = scoring.frame(&mut self.ws, world_from_head, self.params.parallel, &mut self.partials);
+        let parallel = self.params.parallel;
+        let (scoring, scratch) = self.scoring();
+        let acc = scoring.frame(&mut scratch.ws, world_from_head, parallel, &mut scratch.partials);
         Ok(self.finish(t, &acc))
     }
 
@@ -653,29 +649,22 @@ impl Tracker {
         if self.sight.is_none() && self.params.parallel && poses.len() > 1 {
             use crate::attention::BATCH_FRAMES;
             use rayon::prelude::*;
-            if self.batch.is_empty() {
+            if self.scratch.batch.is_empty() {
                 for _ in 0..BATCH_FRAMES {
-                    self.batch.push(FrameWorkspace::new(&self.cloud, None)?);
+                    self.scratch.batch.push(FrameWorkspace::new(&self.cloud, None)?);
                 }
             }
             for frames in poses.chunks(BATCH_FRAMES) {
-                let scoring = Scoring {
-                    cloud: &self.cloud,
-                    fov: &self.fov,
-                    source: &self.source,
-                    labels: &self.labels,
-                    regions: self.regions,
-                    view_labels: &self.view_labels,
-                };
+                let (scoring, scratch) = self.scoring();
                 frames
                     .par_iter()
-                    .zip(self.batch[..frames.len()].par_iter_mut())
+                    .zip(scratch.batch[..frames.len()].par_iter_mut())
                     .map(|(pose, ws)| pose.world_from_head.as_ref().map(|w| scoring.frame(ws, w, false, &mut [])))
-                    .collect_into_vec(&mut self.batch_acc);
+                    .collect_into_vec(&mut scratch.batch_acc);
                 for (j, pose) in frames.iter().enumerate() {
                     let t = pose.timestamp_ns;
                     self.begin(t)?;
-                    let frame = match self.batch_acc[j] {
+                    let frame = match self.scratch.batch_acc[j] {
                         Some(acc) => self.finish(t, &acc),
                         None => self.no_evidence(t, FrameStatus::NoPose, 0, 0.0),
                     };
@@ -689,6 +678,19 @@ impl Tracker {
             each(self, frame);
         }
         Ok(())
+    }
+
+    /// What a frame's pass over the points reads, borrowed beside the scratch it writes.
+    fn scoring(&mut self) -> (Scoring<'_>, &mut Scratch) {
+        let scoring = Scoring {
+            cloud: &self.cloud,
+            fov: &self.fov,
+            source: &self.source,
+            labels: &self.labels,
+            regions: self.regions,
+            view_labels: &self.view_labels,
+        };
+        (scoring, &mut self.scratch)
     }
 
     /// A frame's start: its time checked against the last one's, the filter's prediction.
@@ -710,9 +712,10 @@ impl Tracker {
     /// region is in view when its centre is; the evidence is the line of sight's.
     fn sight_frame(&mut self, t: u64, world_from_head: &crate::math::Iso3) -> TrackFrame {
         let (cloud, fov) = (&*self.cloud, &self.fov);
-        self.ws.prepare(cloud, fov, world_from_head, self.params.parallel);
+        let ws = &mut self.scratch.ws;
+        ws.prepare(cloud, fov, world_from_head, self.params.parallel);
         let Some(sight) = &mut self.sight else { return self.no_evidence(t, FrameStatus::EmptyView, 0, 0.0) };
-        let leaves = self.ws.visible_leaves();
+        let leaves = self.scratch.ws.visible_leaves();
         if leaves.is_empty() {
             return self.no_evidence(t, FrameStatus::EmptyView, 0, 0.0);
         }
