@@ -3,10 +3,11 @@
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use attn_core::{FrameStatus, LiveFrame, LiveTracker};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyIterator, PyList};
+use pyo3::types::{PyDict, PyIterator, PyList, PyString};
 
 use crate::errors::{core_err, io_err};
 use crate::geometry::one_pose;
@@ -35,7 +36,14 @@ use crate::geometry::one_pose;
 pub struct PyLive {
     inner: LiveTracker,
     axes: attn_core::HeadAxes,
+    /// The output names of the last frame answered, shared by the answers until they change.
+    names: Arc<[String]>,
+    /// The same names as Python strings, built once per set of names.
+    py_names: Option<PyNames>,
 }
+
+/// A set of output names and the same as Python strings.
+type PyNames = (Arc<[String]>, Vec<Py<PyString>>);
 
 /// A frame's answer in Python's terms.
 #[derive(Debug, Clone)]
@@ -45,35 +53,44 @@ struct Answer {
     confidence: f64,
     status: FrameStatus,
     /// The output names at the frame (a learned model's refit may add one).
-    names: Vec<String>,
+    names: Arc<[String]>,
     posterior: Vec<f64>,
 }
 
 impl Answer {
-    fn of(f: &LiveFrame<'_>) -> Answer {
+    /// The answer of `f`; `names` holds the names of the frame before, replaced when they change.
+    fn of(f: &LiveFrame<'_>, names: &mut Arc<[String]>) -> Answer {
+        if names[..] != *f.names {
+            *names = Arc::from(f.names);
+        }
         Answer {
             timestamp_ns: f.timestamp_ns,
             target: f.target,
             confidence: f.confidence,
             status: f.status,
-            names: f.names.to_vec(),
+            names: names.clone(),
             posterior: f.posterior.to_vec(),
         }
     }
 }
 
 impl PyLive {
-    fn to_python<'py>(&self, py: Python<'py>, answers: &[Answer]) -> PyResult<Bound<'py, PyList>> {
+    fn answers_to_python<'py>(&mut self, py: Python<'py>, answers: &[Answer]) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
         for a in answers {
+            if !self.py_names.as_ref().is_some_and(|(names, _)| Arc::ptr_eq(names, &a.names)) {
+                let strings = a.names.iter().map(|n| PyString::new(py, n).unbind()).collect();
+                self.py_names = Some((a.names.clone(), strings));
+            }
+            let names = self.py_names.as_ref().map_or(&[][..], |(_, s)| &s[..]);
             let d = PyDict::new(py);
             d.set_item("timestamp_ns", a.timestamp_ns)?;
-            d.set_item("target", a.target.map(|k| a.names[k].as_str()))?;
+            d.set_item("target", a.target.and_then(|k| names.get(k)).map(|n| n.bind(py)))?;
             d.set_item("confidence", a.confidence)?;
             d.set_item("state", a.status.name())?;
             let p = PyDict::new(py);
-            for (name, v) in a.names.iter().zip(&a.posterior) {
-                p.set_item(name, v)?;
+            for (name, v) in names.iter().zip(&a.posterior) {
+                p.set_item(name.bind(py), v)?;
             }
             d.set_item("posterior", p)?;
             list.append(d)?;
@@ -121,7 +138,8 @@ impl PyLive {
             None => LiveTracker::named(index, fov, &targets, &pipeline.protocol),
         }
         .map_err(core_err)?;
-        Ok(PyLive { inner, axes })
+        let names = Arc::from(inner.names());
+        Ok(PyLive { inner, axes, names, py_names: None })
     }
 
     /// The output names: the targets, a model's other component names, then ``none`` (a
@@ -154,26 +172,26 @@ impl PyLive {
         timestamp_ns: i64,
     ) -> PyResult<Bound<'py, PyList>> {
         let pose = one_pose(position, quaternion_xyzw, timestamp_ns, self.axes)?;
-        let inner = &mut self.inner;
+        let (inner, names) = (&mut self.inner, &mut self.names);
         let answers = py
             .detach(|| {
                 let mut answers = Vec::new();
-                inner.push(pose, &mut |f| answers.push(Answer::of(f))).map(|()| answers)
+                inner.push(pose, &mut |f| answers.push(Answer::of(f, names))).map(|()| answers)
             })
             .map_err(core_err)?;
-        self.to_python(py, &answers)
+        self.answers_to_python(py, &answers)
     }
 
     /// The end of the stream: the frames still waiting.
     fn finish<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-        let inner = &mut self.inner;
+        let (inner, names) = (&mut self.inner, &mut self.names);
         let answers = py
             .detach(|| {
                 let mut answers = Vec::new();
-                inner.finish(&mut |f| answers.push(Answer::of(f))).map(|()| answers)
+                inner.finish(&mut |f| answers.push(Answer::of(f, names))).map(|()| answers)
             })
             .map_err(core_err)?;
-        self.to_python(py, &answers)
+        self.answers_to_python(py, &answers)
     }
 
     /// The frames of ``poses`` (any iterable of ``(position, quaternion_xyzw, timestamp_ns)``),
