@@ -364,14 +364,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_stream_widened_mid_way_pads_the_earlier_rows_before_none() {
-        let dir = tempfile::tempdir().unwrap();
-        let names = |n: &[&str]| n.iter().map(|s| (*s).to_owned()).collect::<Vec<String>>();
-        let mut stream = TrackCsvStream::create(dir.path(), &names(&["a", "none"])).unwrap();
+    fn names(n: &[&str]) -> Vec<String> {
+        n.iter().map(|s| (*s).to_owned()).collect()
+    }
+
+    /// A stream in `dir` of a row over `a`, then, widened to `b`, a row over both.
+    fn widened_stream(dir: &Path) -> TrackCsvStream {
+        let mut stream = TrackCsvStream::create(dir, &names(&["a", "none"])).unwrap();
         stream.row(&row(1_000, "a", &[0.75, 0.25])).unwrap();
         stream.widen(&names(&["a", "b", "none"]));
         stream.row(&row(2_000, "b", &[0.125, 0.625, 0.25])).unwrap();
+        stream
+    }
+
+    #[test]
+    fn a_stream_widened_mid_way_pads_the_earlier_rows_before_none() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut stream = widened_stream(dir.path());
         stream.widen(&names(&["a", "b", "c", "none"]));
         stream.row(&row(3_000, "c", &[0.0, 0.25, 0.5, 0.25])).unwrap();
         let path = stream.finish().unwrap();
@@ -391,11 +400,7 @@ mod tests {
     #[test]
     fn a_widened_stream_whose_rewrite_fails_keeps_its_partial_file_and_leaves_no_copy() {
         let dir = tempfile::tempdir().unwrap();
-        let names = |n: &[&str]| n.iter().map(|s| (*s).to_owned()).collect::<Vec<String>>();
-        let mut stream = TrackCsvStream::create(dir.path(), &names(&["a", "none"])).unwrap();
-        stream.row(&row(1_000, "a", &[0.75, 0.25])).unwrap();
-        stream.widen(&names(&["a", "b", "none"]));
-        stream.row(&row(2_000, "b", &[0.125, 0.625, 0.25])).unwrap();
+        let stream = widened_stream(dir.path());
         // a line that is not UTF-8 (a disk's damage, say): the rewrite fails half-way through
         let partial = dir.path().join("track.csv.partial");
         std::fs::OpenOptions::new().append(true).open(&partial).unwrap().write_all(b"3000,\xff\xfe,a\n").unwrap();
