@@ -58,9 +58,10 @@ struct Answer {
 }
 
 impl Answer {
-    /// The answer of `f`; `names` holds the names of the frame before, replaced when they change.
+    /// The answer of `f`; `names` holds the names of the frame before, replaced when they change
+    /// (names are only ever added, so a change is a longer list).
     fn of(f: &LiveFrame<'_>, names: &mut Arc<[String]>) -> Answer {
-        if names[..] != *f.names {
+        if names.len() != f.names.len() {
             *names = Arc::from(f.names);
         }
         Answer {

@@ -614,7 +614,7 @@ pub(crate) fn posteriors(
     let mut evidence = vec![0.0; columns];
     // forward–backward: each filtered frame's likelihood per state (as the filter weighed it)
     let smoothing = params.smooth && hmm.is_some();
-    let mut weighed: Vec<(usize, Vec<f64>)> = Vec::with_capacity(if smoothing { data.frames.len() } else { 0 });
+    let mut weighed = Weighed::default();
     for (f, frame) in &data.frames {
         let row = &mut out[f * columns..(f + 1) * columns];
         match params.method {
@@ -674,7 +674,8 @@ pub(crate) fn posteriors(
             h.update(&evidence);
             row.copy_from_slice(h.restrict(&allowed));
             if smoothing {
-                weighed.push((*f, h.likelihood(&evidence, &allowed)));
+                weighed.frames.push(*f);
+                h.likelihood_into(&evidence, &allowed, &mut weighed.likelihood);
             }
         }
     }
@@ -683,16 +684,24 @@ pub(crate) fn posteriors(
     }
 }
 
-/// The backward pass of forward–backward over the frames `weighed` (each frame's index and its
-/// likelihood per state, in time order), whose forward probabilities are in `out`: each row of
-/// `out` becomes `α_t ⊙ β_t`, normalised, under the filter's sticky chain (stay with
-/// `exp(−Δt/dwell)`, otherwise jump uniformly).
-fn smooth_backward(h: HmmParams, weighed: &[(usize, Vec<f64>)], times: &[u64], columns: usize, out: &mut [f64]) {
+/// The frames the filter weighed, in time order: each one's index, and its likelihood per state
+/// (`columns` values a frame, as the filter weighed α by).
+#[derive(Debug, Default)]
+struct Weighed {
+    frames: Vec<usize>,
+    likelihood: Vec<f64>,
+}
+
+/// The backward pass of forward–backward over the frames `weighed`, whose forward
+/// probabilities are in `out`: each row of `out` becomes `α_t ⊙ β_t`, normalised, under the
+/// filter's sticky chain (stay with `exp(−Δt/dwell)`, otherwise jump uniformly).
+fn smooth_backward(h: HmmParams, weighed: &Weighed, times: &[u64], columns: usize, out: &mut [f64]) {
     let mut beta = vec![1.0; columns];
     let mut next = vec![0.0; columns];
-    for k in (0..weighed.len().saturating_sub(1)).rev() {
-        let (f, (g, lik)) = (weighed[k].0, &weighed[k + 1]);
-        let dt = times[*g].saturating_sub(times[f]) as f64 * 1e-9;
+    for k in (0..weighed.frames.len().saturating_sub(1)).rev() {
+        let (f, g) = (weighed.frames[k], weighed.frames[k + 1]);
+        let lik = &weighed.likelihood[(k + 1) * columns..(k + 2) * columns];
+        let dt = times[g].saturating_sub(times[f]) as f64 * 1e-9;
         let stay = (-dt / h.dwell).exp();
         let jump = (1.0 - stay) / columns as f64;
         // β_t(i) = stay · l_{t+1}(i) β_{t+1}(i) + jump · Σ_j l_{t+1}(j) β_{t+1}(j), normalised
@@ -733,14 +742,15 @@ mod smoothing_tests {
         let lik = [[0.7, 0.2, 0.1], [0.1, 0.6, 0.3], [0.2, 0.2, 0.6], [0.5, 0.4, 0.1]];
         let mut filter = HmmFilter::new(h, states);
         let mut out = vec![0.0; frames * states];
-        let mut weighed = Vec::new();
+        let mut weighed = Weighed::default();
         let allowed = [true; 3];
         for (f, l) in lik.iter().enumerate() {
             let e: Vec<f64> = l.iter().map(|v: &f64| v.ln()).collect();
             filter.predict(times[f]);
             filter.update(&e);
             out[f * states..(f + 1) * states].copy_from_slice(filter.restrict(&allowed));
-            weighed.push((f, filter.likelihood(&e, &allowed)));
+            weighed.frames.push(f);
+            filter.likelihood_into(&e, &allowed, &mut weighed.likelihood);
         }
         smooth_backward(h, &weighed, &times, states, &mut out);
         // every path s_0 … s_3: uniform start, stay with exp(−Δt/dwell), else a uniform jump

@@ -15,7 +15,9 @@
 //!   model to learn, fitted to the window's map.
 //!
 //! Past both, each pose pushed answers the frames it completes, at once: the tracker's update
-//! is allocation-free, the lag buffer holds a fraction of a second of poses.
+//! is allocation-free, the lag buffer holds a fraction of a second of poses. With a model
+//! learned and refitted ([`LiveTracker::learning`]), every 32 frames' poses go to the refits'
+//! thread in a new batch (one allocation each).
 
 use std::collections::VecDeque;
 use std::sync::Arc;

@@ -344,10 +344,14 @@ pub fn run_protocol_with_progress(
     let initial_model = model.clone();
     // the map the current model was fitted to (none for a model given from elsewhere), and the
     // model's coverage of the points
-    let fitted_values =
-        if matches!(params.start, Start::Train) { training_leaf.clone() } else { vec![0.0; fitting.points().len()] };
     let mut baseline = match (&model, &params.refit) {
-        (Some(m), Refit::Every { .. }) => Some(fitting.baseline(m, fitted_values)?),
+        (Some(m), Refit::Every { .. }) => {
+            let fitted = match params.start {
+                Start::Train => training_leaf.clone(),
+                _ => vec![0.0; fitting.points().len()],
+            };
+            Some(fitting.baseline(m, fitted)?)
+        }
         _ => None,
     };
     since(&mut times.fit_s, clock);

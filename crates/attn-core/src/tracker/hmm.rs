@@ -26,13 +26,19 @@ impl HmmFilter {
         self.last_ns = Some(t);
     }
 
-    /// Folds in a frame's log-evidence per state and returns α (normalised).
-    pub(crate) fn update(&mut self, log_evidence: &[f64]) -> &[f64] {
+    /// Each state's log-evidence relative to the best, floored at `−max_evidence` (all 0 when
+    /// no state has finite evidence): what a frame weighs α by, in log.
+    fn relative<'a>(&self, log_evidence: &'a [f64]) -> impl Iterator<Item = f64> + 'a {
         let best = log_evidence.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let floor = -self.params.max_evidence;
+        log_evidence.iter().map(move |&e| if best.is_finite() { (e - best).max(floor) } else { 0.0 })
+    }
+
+    /// Folds in a frame's log-evidence per state and returns α (normalised).
+    pub(crate) fn update(&mut self, log_evidence: &[f64]) -> &[f64] {
+        let weights = self.relative(log_evidence);
         let mut total = 0.0;
-        for (a, &e) in self.alpha.iter_mut().zip(log_evidence) {
-            let rel = if best.is_finite() { (e - best).max(floor) } else { 0.0 };
+        for (a, rel) in self.alpha.iter_mut().zip(weights) {
             *a *= rel.exp();
             total += *a;
         }
@@ -54,21 +60,12 @@ impl HmmFilter {
         &self.alpha
     }
 
-    /// The likelihood per state that [`update`](Self::update) and then
+    /// Appends to `out` the likelihood per state that [`update`](Self::update) and then
     /// [`restrict`](Self::restrict) weigh α by (up to a constant): for forward–backward.
-    pub(crate) fn likelihood(&self, log_evidence: &[f64], allowed: &[bool]) -> Vec<f64> {
-        let best = log_evidence.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let floor = -self.params.max_evidence;
+    pub(crate) fn likelihood_into(&self, log_evidence: &[f64], allowed: &[bool], out: &mut Vec<f64>) {
         let any = allowed.iter().any(|&ok| ok);
-        log_evidence
-            .iter()
-            .zip(allowed)
-            .map(|(&e, &ok)| {
-                let rel = if best.is_finite() { (e - best).max(floor) } else { 0.0 };
-                // with no state allowed, restrict leaves α as it is
-                if ok || !any { rel.exp() } else { 0.0 }
-            })
-            .collect()
+        // with no state allowed, restrict leaves α as it is
+        out.extend(self.relative(log_evidence).zip(allowed).map(|(rel, &ok)| if ok || !any { rel.exp() } else { 0.0 }));
     }
 
     pub(crate) fn alpha(&self) -> &[f64] {
