@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# attn on issue 10's independent workbench scene (tests/reference/workbench_scene.py: a monitor,
+# a notebook read with the head aiming beyond the page, a 12 cm box and an 8 cm lamp on a
+# densely scanned desk), run as a user would: `attn run --train-seconds 60`, then `attn eval
+# --skip-seconds 60`. Prints a Markdown table of κ on frames with a valid pose for the
+# defaults and `--paper`; with REFERENCE=1 also the paper's pipeline in numpy + scikit-learn
+# (tests/reference/paper_reference.py; the Python needs numpy, scipy, scikit-learn and the attn
+# wheel). docs/evaluation.md, "An independent workbench", reports its output; a check, never
+# used to choose a default.
+#
+#   cargo build --release -p attn-cli && ./scripts/check_workbench.sh [OUT_DIR]   # ~2 min
+#   PYTHON=.venv/bin/python REFERENCE=1 ./scripts/check_workbench.sh              # ~12 min
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-target/workbench}
+py=${PYTHON:-python3}
+attn=target/release/attn
+[ -x "$attn" ] || { echo "build attn first: cargo build --release -p attn-cli" >&2; exit 1; }
+
+kappa() { "$attn" eval --track "$1" --labels "$2" --skip-seconds 60 | sed -n 's/.*valid poses \(-\?[0-9.]*\)).*/\1/p' | tail -1; }
+
+header="| scene | defaults | \`--paper\` |"
+rule="|---|---|---|"
+if [ "${REFERENCE:-0}" = 1 ]; then header="$header reference (numpy + scikit-learn) |"; rule="$rule---|"; fi
+echo "$header"
+echo "$rule"
+for variant in "1" "2" "3" "4 --rate 10" "5 --share 0.8" "6 --rate 60 --share 0.7"; do
+    read -r seed options <<<"$variant"
+    dir="$out/seed$seed"
+    rm -rf "$dir"
+    # shellcheck disable=SC2086 # the options are words
+    "$py" tests/reference/workbench_scene.py "$seed" "$dir" $options
+    row="| seed $seed${options:+ ($options)} |"
+    for config in defaults paper; do
+        flags=()
+        [ "$config" = paper ] && flags=(--paper)
+        "$attn" -q run "${flags[@]}" --poses "$dir/poses.csv" --scene "$dir/scene.ply" \
+            --targets "$dir/targets.json" --train-seconds 60 --no-viz --no-pictures --out "$dir/$config" >/dev/null
+        row="$row $(kappa "$dir/$config/track.csv" "$dir/labels.csv") |"
+    done
+    if [ "${REFERENCE:-0}" = 1 ]; then
+        row="$row $("$py" tests/reference/paper_reference.py "$dir" | sed -n 's/.*κ \(-\?[0-9.]*\).*/\1/p') |"
+    fi
+    echo "$row"
+done
