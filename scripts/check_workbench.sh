@@ -2,7 +2,8 @@
 # attn on issue 10's independent workbench scene (tests/reference/workbench_scene.py: a monitor,
 # a notebook read with the head aiming beyond the page, a 12 cm box and an 8 cm lamp on a
 # densely scanned desk), run as a user would: `attn run --train-seconds 60`, then `attn eval
-# --skip-seconds 60`. Prints a Markdown table of κ on frames with a valid pose for the
+# --skip-seconds 60` (the last scene is the first again, written as OpenFace would, with a
+# webcam's pose). Prints a Markdown table of κ on frames with a valid pose for the
 # defaults and `--paper`; with REFERENCE=1 also the paper's pipeline in numpy + scikit-learn
 # (tests/reference/paper_reference.py; the Python needs numpy, scipy, scikit-learn and the attn
 # wheel). docs/evaluation.md, "An independent workbench", reports its output; a check, never
@@ -24,21 +25,25 @@ rule="|---|---|---|"
 if [ "${REFERENCE:-0}" = 1 ]; then header="$header reference (numpy + scikit-learn) |"; rule="$rule---|"; fi
 echo "$header"
 echo "$rule"
-for variant in "1" "2" "3" "4 --rate 10" "5 --share 0.8" "6 --rate 60 --share 0.7"; do
+for variant in "1" "2" "3" "4 --rate 10" "5 --share 0.8" "6 --rate 60 --share 0.7" "1 --openface"; do
     read -r seed options <<<"$variant"
-    dir="$out/seed$seed"
+    dir="$out/seed$seed${options:+${options// /}}"
     rm -rf "$dir"
     # shellcheck disable=SC2086 # the options are words
     "$py" tests/reference/workbench_scene.py "$seed" "$dir" $options
     row="| seed $seed${options:+ ($options)} |"
+    poses=(--poses "$dir/poses.csv")
+    [[ "$options" == *--openface* ]] && poses=(--poses "$dir/openface.csv" --camera-pose "$dir/camera.json")
     for config in defaults paper; do
         flags=()
         [ "$config" = paper ] && flags=(--paper)
-        "$attn" -q run "${flags[@]}" --poses "$dir/poses.csv" --scene "$dir/scene.ply" \
+        "$attn" -q run "${flags[@]}" "${poses[@]}" --scene "$dir/scene.ply" \
             --targets "$dir/targets.json" --train-seconds 60 --no-viz --no-pictures --out "$dir/$config" >/dev/null
         row="$row $(kappa "$dir/$config/track.csv" "$dir/labels.csv") |"
     done
-    if [ "${REFERENCE:-0}" = 1 ]; then
+    if [ "${REFERENCE:-0}" = 1 ] && [[ "$options" == *--openface* ]]; then
+        row="$row — |"  # the reference reads pose tables and MCAP only
+    elif [ "${REFERENCE:-0}" = 1 ]; then
         row="$row $("$py" tests/reference/paper_reference.py "$dir" | sed -n 's/.*κ \(-\?[0-9.]*\).*/\1/p') |"
     fi
     echo "$row"

@@ -22,6 +22,9 @@ glitches (an orientation up to 40° off, labelled `pose_valid = false`).
 
 Writes poses.csv (`timestamp_ns,x,y,z,qx,qy,qz,qw`, optical head axes: x right, y down, z
 forward), scene.ply (ASCII), targets.json and labels.csv (`timestamp_ns,target,pose_valid`).
+With `--openface`, openface.csv in OpenFace's columns (a webcam below the monitor, its clock
+from 0 s, a row with `success` 0 for each frame of a dropout) and camera.json in place of
+poses.csv: `attn run --poses OUT/openface.csv --camera-pose OUT/camera.json ...`.
 """
 import argparse
 import json
@@ -100,10 +103,45 @@ def look_quaternion(direction):
     z = direction / np.linalg.norm(direction)
     x = np.cross(z, [0.0, 0.0, 1.0])
     x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    m = np.column_stack([x, y, z])
+    return quaternion(np.column_stack([x, np.cross(z, x), z]))
+
+
+# --openface: a webcam at the back of the desk, below the monitor, looking at the person's face
+CAMERA = np.array([0.90, 0.0, 1.02])
+
+
+def camera_axes():
+    """The camera's optical axes (x right, y down, z forward) as columns, in the world."""
+    z = (EYE - CAMERA) / np.linalg.norm(EYE - CAMERA)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def quaternion(m):
+    """The quaternion (x, y, z, w) of a rotation matrix whose trace is above -1."""
     w = np.sqrt(max(1e-12, 1 + np.trace(m))) / 2
     return np.array([(m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w), (m[1, 0] - m[0, 1]) / (4 * w), w])
+
+
+def openface_pose(direction):
+    """OpenFace's pose_Tx..Tz (mm) and pose_Rx..Rz (radians) of a head at EYE looking along
+    `direction` (world), upright: the head's axes in camera coordinates, as OpenFace's face
+    model has them (x right and y down in the image, z away from the camera, so that a face
+    looking straight into the camera has R = I and its line of sight along -z), as Euler angles
+    with R = Rx · Ry · Rz (OpenFace's Euler2RotationMatrix)."""
+    sight = direction / np.linalg.norm(direction)
+    up = np.array([0.0, 0.0, 1.0]) - sight * sight[2]
+    up /= np.linalg.norm(up)
+    hz, hy = -sight, -up
+    head = np.column_stack([np.cross(hy, hz), hy, hz])
+    c = camera_axes()
+    r = c.T @ head
+    ry = np.arcsin(np.clip(r[0, 2], -1, 1))
+    rx = np.arctan2(-r[1, 2], r[2, 2])
+    rz = np.arctan2(-r[0, 1], r[0, 0])
+    t = c.T @ (EYE - CAMERA) * 1000
+    return t, np.array([rx, ry, rz])
 
 
 def rotate_small(direction, sd_rad, rng):
@@ -123,6 +161,7 @@ def main():
     ap.add_argument("--rate", type=float, default=30.0)
     ap.add_argument("--minutes", type=float, default=5.0)
     ap.add_argument("--share", type=float, default=1.0, help="the head's share of each gaze shift")
+    ap.add_argument("--openface", action="store_true", help="write openface.csv and camera.json instead of poses.csv")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -169,17 +208,29 @@ def main():
 
     turn = 0.45
     frames = int(duration * args.rate)
-    t0 = 1_700_000_000_000_000_000
+    # OpenFace's clock starts at 0 s; the labels share it
+    t0 = 0 if args.openface else 1_700_000_000_000_000_000
     dropouts = []
     for _ in range(int(2 * args.minutes)):
         start = rng.uniform(0, duration)
         dropouts.append((start, start + rng.uniform(0.3, 1.5)))
-    with open(args.out / "poses.csv", "w") as poses, open(args.out / "labels.csv", "w") as labels:
-        poses.write("timestamp_ns,x,y,z,qx,qy,qz,qw\n")
+    if args.openface:
+        camera = {"position": list(CAMERA), "orientation_xyzw": list(quaternion(camera_axes()))}
+        (args.out / "camera.json").write_text(json.dumps(camera, indent=1))
+    with open(args.out / ("openface.csv" if args.openface else "poses.csv"), "w") as poses, open(
+        args.out / "labels.csv", "w"
+    ) as labels:
+        if args.openface:
+            poses.write("frame, face_id, timestamp, confidence, success, pose_Tx, pose_Ty, pose_Tz, pose_Rx, pose_Ry, pose_Rz\n")
+        else:
+            poses.write("timestamp_ns,x,y,z,qx,qy,qz,qw\n")
         labels.write("timestamp_ns,target,pose_valid\n")
         index = 0
         for i in range(frames):
-            t = i / args.rate + rng.uniform(-0.002, 0.002)
+            t = max(0.0, i / args.rate + rng.uniform(-0.002, 0.002))
+            if args.openface:
+                t = i / args.rate  # a video's frames are evenly spaced
+                t = float(f"{t:.6f}")
             while index + 1 < len(fixations) and fixations[index + 1][0] <= t:
                 index += 1
             start, label = fixations[index][0], fixations[index][2]
@@ -194,6 +245,8 @@ def main():
             ts = t0 + int(round(t * 1e9))
             if any(a <= t < b for a, b in dropouts):
                 labels.write(f"{ts},{truth},false\n")
+                if args.openface:  # OpenFace writes every frame; a lost face has success 0
+                    poses.write(f"{i + 1}, 0, {t:.6f}, 0.03, 0, 0, 0, 0, 0, 0, 0\n")
                 continue
             valid = "true"
             if rng.random() < 0.01:
@@ -201,6 +254,11 @@ def main():
                 valid = "false"
             else:
                 direction = rotate_small(direction, np.radians(1.0), rng)
+            if args.openface:
+                (tx, ty, tz), (rx, ry, rz) = openface_pose(direction)
+                poses.write(f"{i + 1}, 0, {t:.6f}, 0.98, 1, {tx:.3f}, {ty:.3f}, {tz:.3f}, {rx:.6f}, {ry:.6f}, {rz:.6f}\n")
+                labels.write(f"{ts},{truth},{valid}\n")
+                continue
             q = look_quaternion(direction)
             poses.write(f"{ts},{EYE[0]:.4f},{EYE[1]:.4f},{EYE[2]:.4f},{q[0]:.6f},{q[1]:.6f},{q[2]:.6f},{q[3]:.6f}\n")
             labels.write(f"{ts},{truth},{valid}\n")
