@@ -20,6 +20,11 @@ for minutes in 56 560; do
     echo "== $minutes min: $(grep -c . "$dir/m$minutes/poses.csv") lines"
     grep -E "frames read|peak RSS" "$dir/m$minutes.log"
 done
+# the 56 minutes again, learning the model from the stream: the refits' thread sets the pace
+/usr/bin/time -f "peak RSS %M kB, %e s" "$attn" live --poses - --scene "$dir/m56/scene.ply" \
+    --targets "$dir/m56/targets.json" --learn < "$dir/m56/poses.csv" > /dev/null 2> "$dir/m56_learn.log"
+echo "== 56 min, --learn (refits every 30 s)"
+grep -E "frames read|peak RSS" "$dir/m56_learn.log"
 
 # --serve at 30 Hz: without a viewer, then with one
 "$attn" simulate -q --preset family --seed 1042 --minutes 1.5 --format csv --out "$dir/serve" > /dev/null

@@ -44,47 +44,39 @@ const SERVE_LINGER: Duration = Duration::from_secs(1);
 /// scene takes about a frame period.
 struct GrowingMap {
     map: Arc<Mutex<attn_core::AttentionMap>>,
-    pending: Vec<HeadPose>,
-    /// Full batches to the map's thread (a batch of 32 poses allocated per 32 frames).
-    to_map: Option<mpsc::Sender<Vec<HeadPose>>>,
+    /// The poses to the map's thread, in batches it hands back (no allocation per batch); at
+    /// most [`MAP_QUEUE`] full batches wait.
+    to_map: Option<attn_core::protocol::BatchSender<HeadPose>>,
     thread: Option<std::thread::JoinHandle<attn_core::Result<()>>>,
 }
+
+/// The full batches waiting for the map's thread, at most (1,024 frames): input piped faster
+/// than the map grows waits for it rather than queueing without bound.
+const MAP_QUEUE: usize = 32;
 
 impl GrowingMap {
     fn new(cloud: Arc<attn_core::PointCloud>, pipeline: &attn_core::Pipeline) -> Result<Self> {
         let params =
             attn_core::MapParams { accumulation: attn_core::Accumulation::Cumulative, ..pipeline.protocol.map };
         let map = Arc::new(Mutex::new(attn_core::AttentionMap::new(cloud, pipeline.fov.check()?, params)?));
-        let (to_map, batches) = mpsc::channel::<Vec<HeadPose>>();
+        let (to_map, batches) =
+            attn_core::protocol::batch_channel::<HeadPose>(attn_core::attention::BATCH_FRAMES, MAP_QUEUE);
         let grown = map.clone();
         let thread = std::thread::Builder::new()
             .name("attn-live-map".into())
             .spawn(move || {
-                batches.into_iter().try_for_each(|batch| {
-                    grown.lock().unwrap_or_else(std::sync::PoisonError::into_inner).update_many(&batch)
-                })
+                while let Some(batch) = batches.recv() {
+                    grown.lock().unwrap_or_else(std::sync::PoisonError::into_inner).update_many(&batch)?;
+                }
+                Ok(())
             })
             .context("cannot start the thread that grows the map")?;
-        Ok(GrowingMap {
-            map,
-            pending: Vec::with_capacity(attn_core::attention::BATCH_FRAMES),
-            to_map: Some(to_map),
-            thread: Some(thread),
-        })
+        Ok(GrowingMap { map, to_map: Some(to_map), thread: Some(thread) })
     }
 
     /// A frame's pose: a full batch goes to the map's thread.
     fn push(&mut self, pose: HeadPose) -> Result<()> {
-        self.pending.push(pose);
-        if self.pending.len() == attn_core::attention::BATCH_FRAMES {
-            self.hand_over()?;
-        }
-        Ok(())
-    }
-
-    fn hand_over(&mut self) -> Result<()> {
-        let batch = std::mem::replace(&mut self.pending, Vec::with_capacity(attn_core::attention::BATCH_FRAMES));
-        if self.to_map.as_ref().is_some_and(|tx| tx.send(batch).is_ok()) {
+        if self.to_map.as_mut().is_some_and(|tx| tx.push(pose).is_ok()) {
             return Ok(());
         }
         // the thread has stopped: its error, when it is joined
@@ -92,7 +84,7 @@ impl GrowingMap {
         bail!("the thread that grows the map stopped")
     }
 
-    /// The map as grown so far (up to a batch and the one in hand behind the frames pushed), or
+    /// The map as grown so far (behind the frames pushed by the batches queued and in hand), or
     /// `None` while the map's thread is adding a batch; a viewer takes the next.
     fn try_current(&self) -> Option<std::sync::MutexGuard<'_, attn_core::AttentionMap>> {
         self.map.try_lock().ok()
@@ -106,10 +98,8 @@ impl GrowingMap {
     /// The map of every frame pushed: the last batch added, and the thread stopped.
     fn finish(&mut self) -> Result<std::sync::MutexGuard<'_, attn_core::AttentionMap>> {
         if let Some(thread) = self.thread.take() {
-            if !self.pending.is_empty()
-                && let Some(tx) = &self.to_map
-            {
-                let _ = tx.send(std::mem::take(&mut self.pending));
+            if let Some(tx) = &mut self.to_map {
+                let _ = tx.flush();
             }
             self.to_map = None;
             match thread.join() {

@@ -206,7 +206,7 @@ pub struct PersonTrack {
     pub name: String,
     /// One frame per time of the timeline.
     pub frames: Vec<MeetingFrame>,
-    /// `posterior[f * (names.len() + 1) + j]`: P(focus = names[j]) at frame f, the last column
+    /// `posterior[f * (names.len() + 1) + j]`: P(focus = `names[j]`) at frame f, the last column
     /// `none`; 0 for the person themself, for absent targets and for frames without a pose.
     pub posterior: Vec<f64>,
     /// The fitted head model.

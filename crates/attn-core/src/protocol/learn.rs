@@ -6,7 +6,7 @@
 //! take between two frames.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::{Receiver, Sender};
+use std::sync::mpsc::Receiver;
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
@@ -18,6 +18,7 @@ use crate::targets::{NamedTarget, Seating, label_points};
 use crate::tracker::{HeadEyeModel, Tracker, TrackerParams};
 
 use super::ProtocolParams;
+use super::batches::{BatchSender, batch_channel};
 
 /// What fitting, naming, refitting and tracking a model need, computed once per run: the batch
 /// run ([`run_protocol`](super::run_protocol)) and the live tracker's refits both use it.
@@ -202,6 +203,12 @@ impl Subsample {
     }
 }
 
+/// The batches of poses queued for the refits' thread, at most: 1,024 frames, 34 s at 30 Hz,
+/// far more than a refit takes (about a second over 300,000 points), so that a live stream
+/// does not wait; a stream piped faster than the thread grows the map waits for it instead of
+/// queueing without bound.
+const QUEUED_BATCHES: usize = 32;
+
 /// A model refitted in the background, and a tracker of it.
 pub(super) struct Learned {
     /// The last frame whose map the refit saw, ns.
@@ -214,10 +221,9 @@ pub(super) struct Learned {
 /// of stream time when the map has changed ([`map_change_covered`]), as the batch run's loop
 /// does.
 pub(super) struct Refitter {
-    /// The frames since the last batch sent: the pose each was tracked from, and the pose the
-    /// map grows by.
-    batch: Vec<[HeadPose; 2]>,
-    poses: Option<Sender<Vec<[HeadPose; 2]>>>,
+    /// Per frame, the pose it was tracked from and the pose the map grows by, to the thread
+    /// in batches of [`BATCH_FRAMES`] that it hands back ([`batch_channel`]: no allocation).
+    poses: Option<BatchSender<[HeadPose; 2]>>,
     /// In a mutex only so that the tracker is `Sync` (for Python's objects); the frame path is
     /// its one user.
     learned: Mutex<Receiver<Result<Update>>>,
@@ -241,7 +247,7 @@ impl Refitter {
         first_ns: u64,
         recalibration: Option<Recalibration>,
     ) -> Result<Refitter> {
-        let (poses, incoming) = std::sync::mpsc::channel::<Vec<[HeadPose; 2]>>();
+        let (poses, incoming) = batch_channel::<[HeadPose; 2]>(BATCH_FRAMES, QUEUED_BATCHES);
         let (send, learned) = std::sync::mpsc::channel();
         // at most twice the frames the calibration takes (Subsample)
         let cap = crate::tracker::CALIBRATION_FRAMES;
@@ -265,13 +271,13 @@ impl Refitter {
         let stop = stopping.clone();
         let work = move || {
             let mut map_poses = Vec::with_capacity(BATCH_FRAMES);
-            for batch in incoming {
+            while let Some(batch) = incoming.recv() {
                 if stop.load(Ordering::Relaxed) {
                     return;
                 }
                 // the frames so far, and the head–eye model calibrated anew on those before the
                 // first frame past each doubling of their span (as the batch run's refits)
-                for [tracked, _] in &batch {
+                for [tracked, _] in batch.iter() {
                     if let Some((first, next)) = &mut calibration
                         && tracked.timestamp_ns >= *next
                     {
@@ -285,6 +291,7 @@ impl Refitter {
                 }
                 map_poses.clear();
                 map_poses.extend(batch.iter().map(|[_, m]| *m));
+                drop(batch); // back to the frame path
                 let mut step = || -> Result<Option<Learned>> {
                     map.update_many(&map_poses)?;
                     let Some(last) = map_poses.last().map(|p| p.timestamp_ns) else { return Ok(None) };
@@ -314,7 +321,6 @@ impl Refitter {
             .spawn(work)
             .map_err(|_| Error::Thread { what: "the refits" })?;
         Ok(Refitter {
-            batch: Vec::with_capacity(BATCH_FRAMES),
             poses: Some(poses),
             learned: Mutex::new(learned),
             ready,
@@ -325,15 +331,11 @@ impl Refitter {
     }
 
     /// A frame's pose (the one it was tracked from) and map pose, sent to the thread with the
-    /// batch they complete.
+    /// batch they complete (waiting while [`QUEUED_BATCHES`] wait).
     pub(super) fn push(&mut self, tracked: HeadPose, map_pose: HeadPose) {
-        self.batch.push([tracked, map_pose]);
-        if self.batch.len() == BATCH_FRAMES {
-            let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_FRAMES));
-            // a thread that has stopped has said why through `learned`
-            if let Some(poses) = &self.poses {
-                let _ = poses.send(batch);
-            }
+        // a thread that has stopped has said why through `learned`
+        if let Some(poses) = &mut self.poses {
+            let _ = poses.push([tracked, map_pose]);
         }
     }
 
@@ -366,7 +368,9 @@ impl Drop for Refitter {
 
 impl std::fmt::Debug for Refitter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Refitter").field("batch", &self.batch.len()).finish_non_exhaustive()
+        f.debug_struct("Refitter")
+            .field("pending", &self.poses.as_ref().map(BatchSender::pending))
+            .finish_non_exhaustive()
     }
 }
 

@@ -17,7 +17,10 @@
 //! Past both, each pose pushed answers the frames it completes, at once: the tracker's update
 //! is allocation-free, the lag buffer holds a fraction of a second of poses. With a model
 //! learned and refitted ([`LiveTracker::learning`]), every 32 frames' poses go to the refits'
-//! thread in a new batch (one allocation each).
+//! thread in a batch it has handed back ([`batch_channel`](super::batch_channel), no
+//! allocation); at most 32 batches (1,024 frames) wait for it, so that poses pushed faster
+//! than it grows the map wait for it rather than queue without bound. Taking a refitted
+//! model, between two frames, records the refit (`tests/no_alloc_learning.rs`).
 
 use std::collections::VecDeque;
 use std::sync::Arc;

@@ -12,9 +12,11 @@ use crate::gmm::{Components, GaussianMixture, GmmParams};
 use crate::targets::{NamedTarget, validate_targets};
 use crate::tracker::{LedgerSummary, TrackFrame, TrackerParams};
 
+pub mod batches;
 mod learn;
 mod live;
 mod shaping;
+pub use batches::{Batch, BatchReceiver, BatchSender, batch_channel};
 pub use live::{LiveFrame, LiveTracker};
 use shaping::{Shaped, Shaper};
 

@@ -65,7 +65,7 @@ pub struct TrackerParams {
     pub parallel: bool,
     /// [`Evidence::Sight`]: the standard deviation of the eyes about the head's line of sight,
     /// degrees (default [`TrackerParams::DEFAULT_GAZE_SD_DEG`]); a calibrated head–eye model
-    /// may narrow it ([`HeadEyeModel::gaze_sd_deg`](crate::HeadEyeModel::gaze_sd_deg)).
+    /// may narrow it ([`HeadEyeModel::gaze_sd_axes_deg`](crate::HeadEyeModel::gaze_sd_axes_deg)).
     #[serde(default = "default_gaze_sd_deg")]
     pub gaze_sd_deg: f64,
     /// [`Evidence::Sight`]: a region is tracked when the line of sight passes within about this
