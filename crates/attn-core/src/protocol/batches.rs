@@ -34,6 +34,14 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Disconnected;
 
+impl std::fmt::Display for Disconnected {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("the batches' receiver has gone")
+    }
+}
+
+impl std::error::Error for Disconnected {}
+
 /// The frame path's end of a [`batch_channel`].
 #[derive(Debug)]
 pub struct BatchSender<T> {

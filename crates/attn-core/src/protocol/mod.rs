@@ -16,7 +16,7 @@ pub mod batches;
 mod learn;
 mod live;
 mod shaping;
-pub use batches::{Batch, BatchReceiver, BatchSender, batch_channel};
+pub use batches::{Batch, BatchReceiver, BatchSender, Disconnected, batch_channel};
 pub use live::{LiveFrame, LiveTracker};
 use shaping::{Shaped, Shaper};
 
