@@ -8,7 +8,8 @@
 //!
 //! - selection: meeting seeds 1..=N (default 20); the chosen configuration maximises the mean
 //!   κ plus the mean of the worst decile;
-//! - report: seeds S..S+N−1 (default 1001–1040; `--held-out-from 2001` for a second held-out set).
+//! - report: seeds S..S+N−1 (default 1001–1040; `--held-out-from 2001` for a second held-out set;
+//!   `--report 0`: the selection alone).
 //!
 //! κ is Cohen's κ over every person's labelled frames with a pose in a draw (people, static
 //! targets and `none`), each label matched to the nearest frame of the common timeline, as
@@ -271,6 +272,9 @@ fn main() {
     }
     let chosen = best.unwrap().1;
     println!("\nchosen: {}\n", chosen.name);
+    if report == 0 {
+        return; // --report 0: the selection alone
+    }
 
     let held = draws(from..=from + report - 1);
     println!("## Held out (meeting seeds {from}–{}, {minutes} min)\n", from + report - 1);
