@@ -4,7 +4,8 @@
 //! Each seed draws its conditions ([`MeetingConditions`]) from ranges that vary what the
 //! meeting-mode methods assume (DESIGN §6, issue 13):
 //! - 2–6 people seated on a circle of 0.8–1.5 m radius; on half the seeds one of them walks
-//!   round the table for part of the session, and on half of them one leaves for 10 s;
+//!   round the table for part of the session, and on half of them one leaves for 10 s
+//!   (meanwhile nobody looks at them and they do not speak);
 //! - per person, the head's share of a gaze shift in pan 0.5–0.9 (one person of each meeting
 //!   at 0.45–0.55, about half-way) and in tilt 0.1–0.6, the head landing 0–4° off its aim at
 //!   each fixation;
@@ -198,6 +199,14 @@ pub fn simulate_meeting(seed: u64, minutes: f64, start_ns: u64) -> MeetingScenar
         names.push(name.clone());
     }
     let people_n = n;
+    // whether person `j` (a static target never) is away at `t`
+    let away = |j: usize, t: f64| {
+        j < people_n
+            && conditions
+                .absent
+                .as_ref()
+                .is_some_and(|(who, at)| *who == conditions.people[j] && t >= *at && t < at + 10.0)
+    };
     let where_is =
         |j: usize, t: f64| if j < people_n { position(&conditions, &seats, j, t) } else { statics[j - people_n] };
 
@@ -216,26 +225,34 @@ pub fn simulate_meeting(seed: u64, minutes: f64, start_ns: u64) -> MeetingScenar
         let g = conditions.pan_share[p];
         let gt = conditions.tilt_share[p];
         let landing = conditions.landing_sd_deg[p];
-        // the fixation plan
+        // the fixation plan: nobody looks at a person who has left, and they do not speak
         let mut plan: Vec<Planned> = Vec::new();
         let mut t = 0.0;
         while t < duration {
             let speaker = speaker_at(t);
-            let others: Vec<usize> = (0..names.len()).filter(|&j| j != p).collect();
+            let others: Vec<usize> = (0..names.len()).filter(|&j| j != p && !away(j, t)).collect();
             let u: f64 = rng.random();
-            let focus = if speaker != p && u < 0.6 {
+            let focus = if speaker != p && !away(speaker, t) && u < 0.6 {
                 Some(speaker)
-            } else if u < 0.85 {
+            } else if u < 0.85 && !others.is_empty() {
                 Some(others[rng.random_range(0..others.len())])
             } else {
                 None
             };
             let long = rng.random_bool(0.1);
-            let dur = if long {
+            let mut dur = if long {
                 rng.random_range(8.0..20.0)
             } else {
                 (-2.0 * (1.0 - rng.random::<f64>()).ln()).clamp(0.4, 8.0)
             };
+            // a look at someone ends when they leave
+            if let (Some(j), Some((who, at))) = (focus, &conditions.absent)
+                && j < n
+                && *who == conditions.people[j]
+                && t < *at
+            {
+                dur = dur.min(at - t);
+            }
             // nobody: the table in front, somewhere within ±35° of the centre
             let none_dir = (rng.random_range(-0.6..0.6), rng.random_range(-0.7..-0.4));
             plan.push((t, focus, gauss(&mut rng, landing), gauss(&mut rng, landing), none_dir));
