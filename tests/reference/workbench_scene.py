@@ -85,17 +85,18 @@ def scene(rng):
 
 
 def aim_point(target, rng, reading):
-    """Where the eyes look on a target, and where the head aims for it."""
+    """Where the head aims for a target: at the point the eyes look at on it, or, reading, 10 cm
+    beyond it."""
     name, shape, c, s = target
     c = np.asarray(c)
     if shape == "sphere":
         eyes = c + rng.normal(scale=s / 3, size=3)
     else:
         eyes = c + rng.uniform(-0.35, 0.35, size=3) * np.asarray(s)
-    head = eyes.copy()
+    head = eyes.copy()  # the labels follow the eyes; the poses only need the head
     if reading:
         head[0] += 0.10  # beyond the page, along the desk away from the reader
-    return eyes, head
+    return head
 
 
 def look_quaternion(direction):
@@ -179,7 +180,7 @@ def main():
             spec.append({"name": name, "sphere": {"center": list(c), "radius": s}})
     (args.out / "targets.json").write_text(json.dumps({"frame_id": "world", "targets": spec}, indent=1))
 
-    # the fixations: (start, end, label, eyes' point, head's point)
+    # the fixations: (start, label, the head's aim)
     duration = args.minutes * 60
     fixations, t = [], 0.0
     while t < duration:
@@ -190,19 +191,18 @@ def main():
                 point = np.array([1.15, rng.uniform(-0.9, 0.9), rng.uniform(1.5, 2.2)])
             else:
                 point = np.array([rng.uniform(0.3, 1.0), rng.uniform(-0.1, 0.25), DESK_Z])
-            fixations.append((t, t + length, "none", point, point))
+            fixations.append((t, "none", point))
         else:
             target = targets[rng.integers(len(targets))]
             reading = target[0] == "notebook"
-            eyes, head = aim_point(target, rng, reading)
-            fixations.append((t, t + length, target[0], eyes, head))
+            fixations.append((t, target[0], aim_point(target, rng, reading)))
         t += length
 
     # where the head ends each fixation: `share` of the way from the previous one to its aim
     unit = lambda p: (p - EYE) / np.linalg.norm(p - EYE)
     ends, last = [], unit(EYE + np.array([1.0, 0.0, -0.2]))
     for fixation in fixations:
-        last = last + args.share * (unit(fixation[4]) - last)
+        last = last + args.share * (unit(fixation[2]) - last)
         last /= np.linalg.norm(last)
         ends.append(last)
 
@@ -233,7 +233,7 @@ def main():
                 t = float(f"{t:.6f}")
             while index + 1 < len(fixations) and fixations[index + 1][0] <= t:
                 index += 1
-            start, label = fixations[index][0], fixations[index][2]
+            start, label = fixations[index][0], fixations[index][1]
             # the head's direction: a minimum-jerk turn from where it was over `turn` s
             s = min(max((t - start) / turn, 0.0), 1.0)
             blend = 10 * s**3 - 15 * s**4 + 6 * s**5
@@ -241,7 +241,7 @@ def main():
             direction = d_from + blend * (ends[index] - d_from)
             direction /= np.linalg.norm(direction)
             # the label switches halfway through the turn
-            truth = label if s >= 0.5 or index == 0 else fixations[index - 1][2]
+            truth = label if s >= 0.5 or index == 0 else fixations[index - 1][1]
             ts = t0 + int(round(t * 1e9))
             if any(a <= t < b for a, b in dropouts):
                 labels.write(f"{ts},{truth},false\n")

@@ -42,19 +42,27 @@ fn serial_and_parallel_agree_in_every_mode() {
     }
 }
 
+/// `n` frames 50 ms apart at random poses, frame `f` without a pose where `f % every == at`.
+fn poses_with_gaps(n: u64, (every, at_frame): (u64, u64), rng: &mut Pcg64) -> Vec<attn_core::HeadPose> {
+    (0..n)
+        .map(|f| {
+            if f % every == at_frame {
+                attn_core::HeadPose::no_pose(f * 50_000_000)
+            } else {
+                at(f as f64 * 0.05, random_pose(rng))
+            }
+        })
+        .collect()
+}
+
 #[test]
 fn a_batch_of_frames_gives_the_map_of_its_frames_one_by_one_to_the_bit() {
-    use attn_core::{Error, HeadPose};
+    use attn_core::Error;
     let cloud = Arc::new(PointCloud::new(&uniform_box(30_000, 8)).unwrap());
     let fov = FovParams::new(Envelope::default()).kernel(Kernel::Gaussian { tau: 4.0 }).check().unwrap();
     let mut rng = Pcg64::seed_from_u64(9);
     // 75 frames: two full batches and part of a third, with frames without a pose among them
-    let poses: Vec<HeadPose> =
-        (0..75)
-            .map(|f| {
-                if f % 11 == 5 { HeadPose::no_pose(f * 50_000_000) } else { at(f as f64 * 0.05, random_pose(&mut rng)) }
-            })
-            .collect();
+    let poses = poses_with_gaps(75, (11, 5), &mut rng);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     for (occlusion, parallel) in [(false, true), (false, false), (true, true)] {
         let mut params = MapParams::new(Accumulation::Cumulative).parallel(parallel);
@@ -99,12 +107,7 @@ fn a_batch_of_frames_is_tracked_as_frame_by_frame_to_the_bit() {
     let fov = FovParams::new(Envelope::default()).kernel(Kernel::Gaussian { tau: 4.0 }).check().unwrap();
     let mut rng = Pcg64::seed_from_u64(4);
     // 70 frames: two full batches and part of a third, with frames without a pose among them
-    let poses: Vec<HeadPose> =
-        (0..70)
-            .map(|f| {
-                if f % 9 == 4 { HeadPose::no_pose(f * 50_000_000) } else { at(f as f64 * 0.05, random_pose(&mut rng)) }
-            })
-            .collect();
+    let poses = poses_with_gaps(70, (9, 4), &mut rng);
     // a model fitted to the frames' attention, and targets at three of its means
     let mut map = AttentionMap::new(cloud.clone(), fov, MapParams::new(Accumulation::Cumulative)).unwrap();
     map.update_many(&poses).unwrap();

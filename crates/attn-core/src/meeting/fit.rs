@@ -3,7 +3,7 @@
 use crate::math::wrap_pi;
 use crate::meeting::{MeetingMethod, MeetingParams, Seen};
 use crate::tracker::HmmParams;
-use crate::tracker::hmm::HmmFilter;
+use crate::tracker::hmm::{HmmFilter, sticky};
 
 /// The smallest head-pan scatter a fit may take, degrees.
 const MIN_SD_DEG: f64 = 1.0;
@@ -694,16 +694,14 @@ struct Weighed {
 
 /// The backward pass of forward–backward over the frames `weighed`, whose forward
 /// probabilities are in `out`: each row of `out` becomes `α_t ⊙ β_t`, normalised, under the
-/// filter's sticky chain (stay with `exp(−Δt/dwell)`, otherwise jump uniformly).
+/// filter's sticky chain ([`sticky`]).
 fn smooth_backward(h: HmmParams, weighed: &Weighed, times: &[u64], columns: usize, out: &mut [f64]) {
     let mut beta = vec![1.0; columns];
     let mut next = vec![0.0; columns];
     for k in (0..weighed.frames.len().saturating_sub(1)).rev() {
         let (f, g) = (weighed.frames[k], weighed.frames[k + 1]);
         let lik = &weighed.likelihood[(k + 1) * columns..(k + 2) * columns];
-        let dt = times[g].saturating_sub(times[f]) as f64 * 1e-9;
-        let stay = (-dt / h.dwell).exp();
-        let jump = (1.0 - stay) / columns as f64;
+        let (stay, jump) = sticky(&h, times[g].saturating_sub(times[f]), columns);
         // β_t(i) = stay · l_{t+1}(i) β_{t+1}(i) + jump · Σ_j l_{t+1}(j) β_{t+1}(j), normalised
         for ((n, &l), &b) in next.iter_mut().zip(lik).zip(&beta) {
             *n = l * b;

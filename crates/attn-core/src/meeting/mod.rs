@@ -124,8 +124,8 @@ pub struct MeetingParams {
 
 impl MeetingParams {
     /// The default method, chosen by evaluation (docs/evaluation.md, "Meetings"), with tilt
-    /// and the smoothing HMM: the undershoot mixture; the cone with the same fit scores within
-    /// 0.03 κ of it, the paper's GMM 0.15 lower in mean κ.
+    /// and the smoothing HMM: the undershoot mixture; the cone with the same fit scores 0.03–0.04
+    /// κ below it on the held-out draws, the paper's GMM 0.12–0.17 lower in mean κ.
     pub const DEFAULT_METHOD: MeetingMethod = MeetingMethod::Model;
     /// Whether tilt is used by default (chosen with the method).
     pub const DEFAULT_TILT: bool = true;

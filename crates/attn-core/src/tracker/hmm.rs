@@ -2,6 +2,13 @@
 
 use crate::tracker::params::HmmParams;
 
+/// The sticky chain's step over `dt_ns` among `states` states: stay with `exp(−Δt/dwell)`,
+/// otherwise jump uniformly; returns (the probability of staying, of jumping to any one state).
+pub(crate) fn sticky(params: &HmmParams, dt_ns: u64, states: usize) -> (f64, f64) {
+    let stay = (-(dt_ns as f64 * 1e-9) / params.dwell).exp();
+    (stay, (1.0 - stay) / states as f64)
+}
+
 /// Forward probabilities α over the states, updated per frame without allocating.
 #[derive(Debug, Clone)]
 pub(crate) struct HmmFilter {
@@ -15,12 +22,10 @@ impl HmmFilter {
         HmmFilter { params, alpha: vec![1.0 / states as f64; states], last_ns: None }
     }
 
-    /// Moves α forward to time `t`: stay with `exp(−Δt/dwell)`, otherwise jump uniformly.
+    /// Moves α forward to time `t` ([`sticky`]).
     pub(crate) fn predict(&mut self, t: u64) {
         if let Some(last) = self.last_ns {
-            let dt = t.saturating_sub(last) as f64 * 1e-9;
-            let stay = (-dt / self.params.dwell).exp();
-            let jump = (1.0 - stay) / self.alpha.len() as f64;
+            let (stay, jump) = sticky(&self.params, t.saturating_sub(last), self.alpha.len());
             self.alpha.iter_mut().for_each(|a| *a = stay * *a + jump);
         }
         self.last_ns = Some(t);
