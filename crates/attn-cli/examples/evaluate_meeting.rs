@@ -272,11 +272,26 @@ fn main() {
     }
     let chosen = best.unwrap().1;
     println!("\nchosen: {}\n", chosen.name);
+    // ATTN_MEETING_PER_DRAW: the chosen configuration's κ and accuracy per draw, with the
+    // draw's people and camera limit (for the diagnosis of one draw)
+    let per_draw = |draws: &[MeetingScenario], from: u64| {
+        if std::env::var("ATTN_MEETING_PER_DRAW").is_err() {
+            return;
+        }
+        println!("| seed | people | camera limit | κ | accuracy |\n|---|---|---|---|---|");
+        for (i, (s, (k, a))) in draws.iter().zip(score(draws, &chosen)).enumerate() {
+            let limit = s.conditions.camera_limit_deg;
+            println!("| {} | {} | {limit:.0}° | {k:.3} | {a:.3} |", from + i as u64, s.people.len());
+        }
+        println!();
+    };
+    per_draw(&selection, 1);
     if report == 0 {
         return; // --report 0: the selection alone
     }
 
     let held = draws(from..=from + report - 1);
+    per_draw(&held, from);
     println!("## Held out (meeting seeds {from}–{}, {minutes} min)\n", from + report - 1);
     println!("| configuration | mean κ | worst decile κ | mean accuracy |\n|---|---|---|---|");
     let defaults = Config { name: "**defaults**".into(), params: MeetingParams::default() };
