@@ -2,8 +2,9 @@
 # attn on issue 10's independent workbench scene (tests/reference/workbench_scene.py: a monitor,
 # a notebook read with the head aiming beyond the page, a 12 cm box and an 8 cm lamp on a
 # densely scanned desk), run as a user would: `attn run --train-seconds 60`, then `attn eval
-# --skip-seconds 60` (the last scene is the first again, written as OpenFace would, with a
-# webcam's pose). Prints a Markdown table of κ on frames with a valid pose for the
+# --skip-seconds 60` (the last two scenes are the first again, written as OpenFace would, with
+# a webcam's pose, and as a ROS 2 TF chain by mcap-ros2-support: tests/reference/poses_to_tf_mcap.py,
+# whose Python needs that package). Prints a Markdown table of κ on frames with a valid pose for the
 # defaults and `--paper`; with REFERENCE=1 also the paper's pipeline in numpy + scikit-learn
 # (tests/reference/paper_reference.py; the Python needs numpy, scipy, scikit-learn and the attn
 # wheel). docs/evaluation.md, "An independent workbench", reports its output; a check, never
@@ -25,14 +26,20 @@ rule="|---|---|---|"
 if [ "${REFERENCE:-0}" = 1 ]; then header="$header reference (numpy + scikit-learn) |"; rule="$rule---|"; fi
 echo "$header"
 echo "$rule"
-for variant in "1" "2" "3" "4 --rate 10" "5 --share 0.8" "6 --rate 60 --share 0.7" "1 --openface"; do
+for variant in "1" "2" "3" "4 --rate 10" "5 --share 0.8" "6 --rate 60 --share 0.7" "1 --openface" "1 --tf"; do
     read -r seed options <<<"$variant"
     dir="$out/seed$seed${options:+${options// /}}"
     rm -rf "$dir"
-    # shellcheck disable=SC2086 # the options are words
-    "$py" tests/reference/workbench_scene.py "$seed" "$dir" $options
     row="| seed $seed${options:+ ($options)} |"
     poses=(--poses "$dir/poses.csv")
+    if [ "$options" = --tf ]; then
+        "$py" tests/reference/workbench_scene.py "$seed" "$dir"
+        "$py" tests/reference/poses_to_tf_mcap.py "$dir/poses.csv" "$dir/poses_tf.mcap"
+        poses=(--poses "$dir/poses_tf.mcap" --frame head)
+    else
+        # shellcheck disable=SC2086 # the options are words
+        "$py" tests/reference/workbench_scene.py "$seed" "$dir" $options
+    fi
     [[ "$options" == *--openface* ]] && poses=(--poses "$dir/openface.csv" --camera-pose "$dir/camera.json")
     for config in defaults paper; do
         flags=()
@@ -41,8 +48,8 @@ for variant in "1" "2" "3" "4 --rate 10" "5 --share 0.8" "6 --rate 60 --share 0.
             --targets "$dir/targets.json" --train-seconds 60 --no-viz --no-pictures --out "$dir/$config" >/dev/null
         row="$row $(kappa "$dir/$config/track.csv" "$dir/labels.csv") |"
     done
-    if [ "${REFERENCE:-0}" = 1 ] && [[ "$options" == *--openface* ]]; then
-        row="$row — |"  # the reference reads pose tables and MCAP only
+    if [ "${REFERENCE:-0}" = 1 ] && [[ "$options" == *--openface* || "$options" == --tf ]]; then
+        row="$row — |"  # the reference reads pose tables and pose topics only
     elif [ "${REFERENCE:-0}" = 1 ]; then
         row="$row $("$py" tests/reference/paper_reference.py "$dir" | sed -n 's/.*κ \(-\?[0-9.]*\).*/\1/p') |"
     fi

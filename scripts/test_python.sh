@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 venv=target/pytest-venv
 rm -rf "$venv" target/wheels/attn-*.whl
 python3 -m venv "$venv"
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" "numpy>=1.21" pytest hypothesis mypy "distributed>=2024.1"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" "numpy>=1.21" pytest hypothesis mypy "distributed>=2024.1" "mcap-ros2-support>=0.5"
 
 profile=()
 if [ "${ATTN_WHEEL_PROFILE:-dev}" = release ]; then profile=(--release); fi

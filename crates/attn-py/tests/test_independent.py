@@ -3,8 +3,10 @@ workbench, written without attn's simulator), run as a user would run it: `attn 
 files, `attn eval` against the generator's labels. The floor is far below what the defaults
 score (0.96 on both, docs/evaluation.md, "An independent workbench") and far above what the
 first defaults scored on such scenes (0.24–0.38): it fails if the method stops generalising
-to a head that turns fully onto small objects on a densely scanned desk, or if the OpenFace
-conventions drift from OpenFace's."""
+to a head that turns fully onto small objects on a densely scanned desk, if the OpenFace
+conventions drift from OpenFace's, or if attn stops reading a TF chain (world → torso → head,
+REP 103 head axes) as another encoder, `mcap-ros2-support`, writes it
+(tests/reference/poses_to_tf_mcap.py)."""
 
 import json
 import subprocess
@@ -16,6 +18,7 @@ import pytest
 from conftest import REPO
 
 GENERATOR = REPO / "tests" / "reference" / "workbench_scene.py"
+TF_WRITER = REPO / "tests" / "reference" / "poses_to_tf_mcap.py"
 KAPPA_FLOOR = 0.85
 
 
@@ -33,17 +36,22 @@ def kappa_of(attn_bin: Path, out: Path, poses: list[str]) -> float:
     return json.loads(report.stdout)["kappa_valid"]
 
 
-@pytest.mark.parametrize("openface", [False, True], ids=["pose table", "OpenFace CSV"])
-def test_the_defaults_track_an_independent_workbench(tmp_path: Path, attn_bin: Path, openface: bool) -> None:
+@pytest.mark.parametrize("form", ["pose table", "OpenFace CSV", "TF chain"])
+def test_the_defaults_track_an_independent_workbench(tmp_path: Path, attn_bin: Path, form: str) -> None:
     out = tmp_path / "workbench"
+    openface = form == "OpenFace CSV"
     subprocess.run(
         [sys.executable, str(GENERATOR), "2", str(out), "--minutes", "2.5", *(["--openface"] if openface else [])],
         check=True,
     )
     if openface:
         poses = ["--poses", str(out / "openface.csv"), "--camera-pose", str(out / "camera.json")]
+    elif form == "TF chain":
+        pytest.importorskip("mcap_ros2", reason="the TF chain is written with mcap-ros2-support")
+        subprocess.run([sys.executable, str(TF_WRITER), str(out / "poses.csv"), str(out / "poses_tf.mcap")], check=True)
+        poses = ["--poses", str(out / "poses_tf.mcap"), "--frame", "head"]
     else:
         poses = ["--poses", str(out / "poses.csv")]
     kappa = kappa_of(attn_bin, out, poses)
-    print(f"workbench seed 2 ({'OpenFace' if openface else 'pose table'}): κ {kappa:.3f} on valid poses after 60 s")
+    print(f"workbench seed 2 ({form}): κ {kappa:.3f} on valid poses after 60 s")
     assert kappa >= KAPPA_FLOOR
