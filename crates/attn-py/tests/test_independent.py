@@ -55,3 +55,32 @@ def test_the_defaults_track_an_independent_workbench(tmp_path: Path, attn_bin: P
     kappa = kappa_of(attn_bin, out, poses)
     print(f"workbench seed 2 ({form}): κ {kappa:.3f} on valid poses after 60 s")
     assert kappa >= KAPPA_FLOOR
+
+
+MEETING_GENERATOR = REPO / "tests" / "reference" / "meeting_scene.py"
+MEETING_KAPPA_FLOOR = 0.7
+
+
+def test_meeting_mode_tracks_an_independent_meeting(tmp_path: Path, attn_bin: Path) -> None:
+    """`attn meeting` on tests/reference/meeting_scene.py's seed 7: four people and a robot that
+    speaks, each torso turned up to 20° off the table's centre, one head turning about half-way,
+    long looks at the robot, looks away from the group, a nearly useless tilt, a clock of 20–25 Hz
+    per person and dropouts without rows. The defaults score κ 0.87 there (docs/evaluation.md,
+    "An independent meeting"); the head model fitted from starts about the mean pan alone (the
+    defaults before 2026-12-22) scored 0.35: two of the four people (κ 0.84 and 0.97 now) had
+    their maps shifted by one target and scored κ 0."""
+    out = tmp_path / "meeting"
+    subprocess.run([sys.executable, str(MEETING_GENERATOR), "7", str(out)], check=True)
+    subprocess.run(
+        [str(attn_bin), "-q", "meeting", "--poses", str(out / "poses.csv"), "--targets", str(out / "targets.json"),
+         "--no-viz", "--no-pictures", "--out", str(out / "run")],
+        check=True, stdout=subprocess.DEVNULL,
+    )
+    report = subprocess.run(
+        [str(attn_bin), "eval", "--track", str(out / "run" / "track.csv"), "--labels", str(out / "labels.csv"),
+         "--json"],
+        check=True, capture_output=True, text=True,
+    )
+    kappa = json.loads(report.stdout)["kappa_valid"]
+    print(f"independent meeting seed 7: κ {kappa:.3f} on frames with a pose")
+    assert kappa >= MEETING_KAPPA_FLOOR

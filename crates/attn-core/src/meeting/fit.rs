@@ -123,6 +123,9 @@ struct Data {
     /// fitted Gaussian in tilt multiplies it (people look down at the table, at notes).
     ln_none: f64,
     tilt: bool,
+    /// The direction of the group's centre about the reference, on average (`None` when no
+    /// rest direction is given, or none is known at any frame with a pose).
+    rest: Option<f64>,
 }
 
 impl Data {
@@ -162,7 +165,9 @@ impl Data {
             ((hi - lo) + 2.0 * NONE_MARGIN_DEG.to_radians()).max(MIN_NONE_RANGE_DEG.to_radians())
         };
         let ln_none = -range(&mut frames.iter().map(|f| f.1.pan)).ln();
-        Data { frames, seen: rows, mean_pan, names, ln_none, tilt }
+        let rested = head.iter().enumerate().any(|(f, h)| h.is_some() && rest_at(f).is_some());
+        let rest = rested.then(|| wrap_pi(mean_rest - mean_pan));
+        Data { frames, seen: rows, mean_pan, names, ln_none, tilt, rest }
     }
 
     /// A target's azimuth about the mean pan, and its elevation, as this person sees it.
@@ -269,7 +274,7 @@ fn weighted_line(sums: &[f64; 6], lo: f64, old: (f64, f64)) -> (f64, f64, f64) {
 }
 
 /// [`MeetingMethod::Model`]: EM over the priors, the line `pan = c + g · a` and the scatter,
-/// from several starting gains on pan alone (the best likelihood wins: pan identifies the
+/// from several starting lines on pan alone (the best likelihood wins: pan identifies the
 /// share); then, with tilt, EM from that fit with the tilt's line and `none`'s tilt added.
 fn fit_linear(data: &Data, fit: &mut PersonFit) {
     let n = data.names;
@@ -289,10 +294,19 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
     let mean_tilt = data.frames.iter().map(|f| f.1.tilt).sum::<f64>() / data.frames.len().max(1) as f64;
     let pan_only = Data { frames: data.frames.clone(), seen: data.seen.clone(), tilt: false, ..*data };
     let mut best: Option<(f64, Linear, Vec<f64>)> = None;
-    for g0 in START_GAINS {
+    // the starts: each gain with the line through the targets' mean azimuth at the mean pan,
+    // and again through the group's centre (where the head and the eyes point alike when the
+    // torso faces the group, `c + g·r = r`); the first set alone misses the mode where a
+    // person looks mostly to one side of the group (at a robot, say) and the map's alignment
+    // with the targets shifts by one
+    let mut starts: Vec<(f64, f64)> = START_GAINS.iter().map(|&g0| (g0, -g0 * mean_a)).collect();
+    if let Some(r) = data.rest {
+        starts.extend(START_GAINS.iter().map(|&g0| (g0, (1.0 - g0) * r)));
+    }
+    for (g0, offset0) in starts {
         let m = Linear {
             gain: g0,
-            offset: -g0 * mean_a,
+            offset: offset0,
             sd: 8f64.to_radians(),
             tilt_gain: 0.5,
             tilt_offset: 0.0,

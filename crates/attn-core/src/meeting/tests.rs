@@ -342,3 +342,51 @@ fn with_tilt_a_look_down_at_the_table_is_nobody() {
     assert!(share_of_down_as_none(true) > 0.95, "{}", share_of_down_as_none(true));
     assert!(share_of_down_as_none(false) < 0.05, "pan alone sees Bob: {}", share_of_down_as_none(false));
 }
+
+#[test]
+fn a_person_who_looks_mostly_to_one_side_of_the_group_is_fitted_in_the_right_mode() {
+    // Chloe at the origin; Dev at 22.8°, Ana at 69.6° and Ben at 105.7°, 2 m away (the group's
+    // centre about 66° from her), and a robot at −6.2°, beside the group. Her torso faces 34.9°
+    // and her head turns 91 % of the way from it; she looks at the robot on half the frames, at
+    // Dev on 20 %, Ana and Ben on 15 % each, in runs of 20 frames with ±3° of scatter (the
+    // geometry of tests/reference/meeting_scene.py's seed 5). The head's pans, by hand: robot
+    // −2.5°, Dev 23.9°, Ana 66.5°, Ben 99.3°. The starts about her mean pan alone, which the
+    // robot pulls far to the side, end in a wrong mode (gain 0.62); a start through the group's
+    // centre finds the drawn map, at a higher likelihood.
+    let chloe = Vector3::new(0.0f32, 0.0, 1.2);
+    let (dev, ana, ben) = (at_deg(2.0, 22.8), at_deg(2.0, 69.6), at_deg(2.0, 105.7));
+    let robot_at = at_deg(1.5, -6.2);
+    let robot = NamedTarget {
+        name: "robot".into(),
+        shape: crate::TargetShape::Sphere { center: robot_at.cast::<f64>().into(), radius: 0.15 },
+        action: None,
+    };
+    let runs = [3usize, 0, 3, 1, 3, 2, 0, 3, 1, 3, 2, 3, 0, 3, 3, 0, 1, 3, 2, 3]; // 0 Dev, 1 Ana, 2 Ben, 3 robot
+    let looked = [dev, ana, ben, robot_at];
+    let n = 20 * runs.len() as u64 * 5;
+    let truth = |k: u64| runs[(k / 20) as usize % runs.len()];
+    let chloe_poses = (0..n)
+        .map(|k| {
+            let head = head_towards(chloe, 34.9, looked[truth(k)], 0.91);
+            let scatter = [3.0f64, -1.0, 2.0, -3.0, 1.0, -2.0][(k % 6) as usize].to_radians() as f32;
+            let turned = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), scatter) * head.rotation;
+            HeadPose::new(k * 50 * MS, Iso3::from_parts(head.translation, turned))
+        })
+        .collect();
+    let still =
+        |at: Vector3<f32>| (0..n).map(|k| HeadPose::new(k * 50 * MS, head_towards(at, 0.0, chloe, 1.0))).collect();
+    let people = vec![
+        Person::new("chloe", chloe_poses),
+        Person::new("dev", still(dev)),
+        Person::new("ana", still(ana)),
+        Person::new("ben", still(ben)),
+    ];
+    let result = track_meeting(&people, &[robot], &params(MeetingMethod::Model)).unwrap();
+    assert_eq!(result.names, ["chloe", "dev", "ana", "ben", "robot"]);
+    let fit = &result.people[0].fit;
+    assert!((fit.gain - 0.91).abs() < 0.03, "gain {} (drawn 0.91)", fit.gain);
+    let column = [1, 2, 3, 4];
+    let right =
+        result.people[0].frames.iter().enumerate().filter(|(k, f)| f.target == Some(column[truth(*k as u64)])).count();
+    assert!(right as f64 >= 0.95 * n as f64, "{right} of {n} frames right");
+}
