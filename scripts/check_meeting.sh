@@ -4,10 +4,11 @@
 # `attn meeting --poses poses.csv --targets targets.json`, then `attn eval --labels labels.csv`.
 # Prints a Markdown table of κ / accuracy on frames with a pose for the defaults, the cone
 # baseline and the paper's GMM, on seeds FIRST..LAST with the head's share taken from the torso
-# and, with `--path`, from where the head was. docs/evaluation.md, "An independent meeting",
+# and, with `--path`, from where the head was, and with `--facing-robot` for two people standing
+# side by side facing the robot. docs/evaluation.md, "An independent meeting",
 # reports its output; a check, never used to choose a default.
 #
-#   cargo build --release -p attn-cli && ./scripts/check_meeting.sh [OUT_DIR] [FIRST] [LAST]   # ~1 min
+#   cargo build --release -p attn-cli && ./scripts/check_meeting.sh [OUT_DIR] [FIRST] [LAST]   # ~2 min
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-target/meeting_check}
@@ -26,7 +27,7 @@ mkdir -p "$out"
 : >"$out/rows.md"
 echo "| draw | defaults | \`--method cone\` | \`--method gmm\` (the paper's) |"
 echo "|---|---|---|---|"
-for variant in "" "--path"; do
+for variant in "" "--path" "--facing-robot"; do
     for seed in $(seq "$first" "$last"); do
         dir="$out/seed$seed${variant}"
         rm -rf "$dir"
@@ -49,7 +50,7 @@ from collections import defaultdict
 rows = defaultdict(list)
 for line in open(sys.argv[1]):
     cells = [c.strip() for c in line.strip().strip("|").split("|")]
-    variant = "--path" if "--path" in cells[0] else ""
+    variant = cells[0].split("(")[1].rstrip(")") if "(" in cells[0] else ""
     rows[variant].append([[float(x) for x in c.split(" / ")] for c in cells[1:]])
 for variant, table in rows.items():
     means = [[sum(r[i][k] for r in table) / len(table) for k in range(2)] for i in range(len(table[0]))]

@@ -2,7 +2,7 @@
 attn's simulator (numpy only), to check `attn meeting` on a generator whose assumptions are not
 attn-sim's (docs/evaluation.md, "An independent meeting").
 
-    python3 tests/reference/meeting_scene.py SEED OUT_DIR [--minutes M] [--path]
+    python3 tests/reference/meeting_scene.py SEED OUT_DIR [--minutes M] [--path] [--facing-robot]
     attn meeting --poses OUT/poses.csv --targets OUT/targets.json --out OUT/run
     attn eval --track OUT/run/track.csv --labels OUT/labels.csv
 
@@ -14,6 +14,8 @@ What differs from attn-sim (crates/attn-sim/src/meeting.rs):
 - each person's torso faces the table's centre give or take 20°, and the head takes its share
   of a gaze shift from the torso's direction; with `--path`, from where the head was (the head
   takes its share of each shift from its previous direction), a path-dependent undershoot;
+  with `--facing-robot`, two people stand side by side 0.7–1.2 m apart, the robot 1.3–2 m in
+  front of them, and their torsos face the robot (as in a human–robot interaction study);
 - one person turns the head only about half-way (share 0.45–0.5), the others 0.6–0.95, and
   the tilt's share is 0.2–0.6;
 - a listener looks at the speaker, at another person, down at the table or away from the
@@ -77,24 +79,33 @@ def main():
     ap.add_argument("out", type=Path)
     ap.add_argument("--minutes", type=float, default=4.0)
     ap.add_argument("--path", action="store_true", help="the head takes its share of each shift from where it was")
+    ap.add_argument("--facing-robot", action="store_true",
+                    help="two people standing side by side, facing the robot in front of them")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
     duration = args.minutes * 60.0
 
     # seats: uneven places round the table, and the robot at the widest free place
-    n = int(rng.integers(3, 5))
+    n = 2 if args.facing_robot else int(rng.integers(3, 5))
     names = NAMES[:n]
-    radius = rng.uniform(0.9, 1.3)
-    places = np.sort(rng.uniform(0, 2 * np.pi, n))
-    while np.min(np.diff(np.r_[places, places[0] + 2 * np.pi])) < np.radians(45):
+    if args.facing_robot:
+        # two people standing side by side, 0.7-1.2 m apart, the robot 1.3-2 m in front of them
+        robot_radius = rng.uniform(0.12, 0.2)
+        apart, ahead = rng.uniform(0.7, 1.2), rng.uniform(1.3, 2.0)
+        heads = [np.array([0.0, side * apart / 2, rng.uniform(1.5, 1.8)]) for side in (1.0, -1.0)]
+        robot = np.array([ahead, rng.uniform(-0.2, 0.2), rng.uniform(0.5, 1.2)])
+    else:
+        radius = rng.uniform(0.9, 1.3)
         places = np.sort(rng.uniform(0, 2 * np.pi, n))
-    gaps = np.diff(np.r_[places, places[0] + 2 * np.pi])
-    widest = int(np.argmax(gaps))
-    robot_at_angle = places[widest] + gaps[widest] / 2
-    robot_radius = rng.uniform(0.12, 0.2)
-    robot = np.array([radius * np.cos(robot_at_angle), radius * np.sin(robot_at_angle), rng.uniform(0.9, 1.3)])
-    heads = [np.array([radius * np.cos(a), radius * np.sin(a), rng.uniform(1.1, 1.3)]) for a in places]
+        while np.min(np.diff(np.r_[places, places[0] + 2 * np.pi])) < np.radians(45):
+            places = np.sort(rng.uniform(0, 2 * np.pi, n))
+        gaps = np.diff(np.r_[places, places[0] + 2 * np.pi])
+        widest = int(np.argmax(gaps))
+        robot_at_angle = places[widest] + gaps[widest] / 2
+        robot_radius = rng.uniform(0.12, 0.2)
+        robot = np.array([radius * np.cos(robot_at_angle), radius * np.sin(robot_at_angle), rng.uniform(0.9, 1.3)])
+        heads = [np.array([radius * np.cos(a), radius * np.sin(a), rng.uniform(1.1, 1.3)]) for a in places]
     (args.out / "targets.json").write_text(json.dumps({
         "frame_id": "world",
         "targets": [{"name": "robot", "sphere": {"center": robot.round(4).tolist(), "radius": round(robot_radius, 4)}}],
@@ -104,11 +115,13 @@ def main():
     share = rng.uniform(0.6, 0.95, n)
     share[0] = rng.uniform(0.45, 0.5)
     tilt_share = rng.uniform(0.2, 0.6, n)
-    torso = [angles(-h)[0] + np.radians(rng.uniform(-20, 20)) for h in heads]
+    # each torso faces the table's centre, or the robot (--facing-robot), give or take 20°
+    faces = [robot - h if args.facing_robot else -h for h in heads]
+    torso = [angles(f)[0] + np.radians(rng.uniform(-20, 20)) for f in faces]
     pan_noise = rng.uniform(2.0, 4.0)
 
     (args.out / "conditions.json").write_text(json.dumps({
-        "seed": args.seed, "path": args.path, "people": names, "heads": [h.round(4).tolist() for h in heads],
+        "seed": args.seed, "path": args.path, "facing_robot": args.facing_robot, "people": names, "heads": [h.round(4).tolist() for h in heads],
         "robot": robot.round(4).tolist(), "pan_share": share.round(4).tolist(),
         "tilt_share": tilt_share.round(4).tolist(), "torso_pan_deg": np.degrees(torso).round(2).tolist(),
         "pan_noise_deg": round(pan_noise, 3),
