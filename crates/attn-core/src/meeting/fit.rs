@@ -20,6 +20,12 @@ const MIN_NONE_TILT_SD_DEG: f64 = 3.0;
 /// EM iterations (at most) and the starting gains of [`MeetingMethod::Model`].
 const EM_ITERATIONS: usize = 60;
 const START_GAINS: [f64; 4] = [0.4, 0.6, 0.8, 1.0];
+/// [`plausible`]: how far beyond the targets' span a torso may face, and how far a head may
+/// point from the eyes' direction there (a tracker's bias), degrees. Set by reasoning, not by
+/// selection: the selection draws never end in an implausible fit, so any value scores alike
+/// there (docs/evaluation.md, "Plausible head models").
+const TORSO_MARGIN_DEG: f64 = 30.0;
+const HEAD_BIAS_DEG: f64 = 10.0;
 /// [`MeetingMethod::Gmm`]: a target present in fewer of the person's frames than this share
 /// gets no component.
 const MIN_PRESENCE: f64 = 0.05;
@@ -274,8 +280,8 @@ fn weighted_line(sums: &[f64; 6], lo: f64, old: (f64, f64)) -> (f64, f64, f64) {
 }
 
 /// [`MeetingMethod::Model`]: EM over the priors, the line `pan = c + g · a` and the scatter,
-/// from several starting lines on pan alone (the best likelihood wins: pan identifies the
-/// share); then, with tilt, EM from that fit with the tilt's line and `none`'s tilt added.
+/// from several starting lines on pan alone (the best likelihood among the [`plausible`] fits
+/// wins: pan identifies the share); then, with tilt, EM from that fit with the tilt's line and `none`'s tilt added.
 fn fit_linear(data: &Data, fit: &mut PersonFit) {
     let n = data.names;
     // the mean azimuth of the targets in front, for the starting offsets
@@ -303,6 +309,7 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
     if let Some(r) = data.rest {
         starts.extend(START_GAINS.iter().map(|&g0| (g0, (1.0 - g0) * r)));
     }
+    let span = azimuth_span(data);
     for (g0, offset0) in starts {
         let m = Linear {
             gain: g0,
@@ -317,7 +324,13 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
         let mut priors = vec![0.9 / n as f64; n + 1];
         priors[n] = 0.1;
         let found = em_linear(&pan_only, m, priors);
-        if best.as_ref().is_none_or(|b| found.0 > b.0) {
+        // a plausible fit beats an implausible one, whatever their likelihoods
+        let better = |b: &(f64, Linear, Vec<f64>)| match (plausible(&found.1, span), plausible(&b.1, span)) {
+            (true, false) => true,
+            (false, true) => false,
+            _ => found.0 > b.0,
+        };
+        if best.as_ref().is_none_or(better) {
             best = Some(found);
         }
     }
@@ -355,6 +368,39 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
     let total: f64 = priors.iter().sum();
     fit.priors = priors.iter().map(|p| p / total).collect();
     fit.log_likelihood = ll / data.frames.len() as f64;
+}
+
+/// The span of the targets' mean azimuths as the person sees them (about the reference), or
+/// `None` with no target.
+fn azimuth_span(data: &Data) -> Option<(f64, f64)> {
+    let mut sums = vec![(0.0f64, 0usize); data.names];
+    for (_, f) in &data.frames {
+        for (j, s) in sums.iter_mut().enumerate() {
+            if let Some((a, _)) = data.target(f, j) {
+                s.0 += a;
+                s.1 += 1;
+            }
+        }
+    }
+    sums.iter()
+        .filter(|s| s.1 > 0)
+        .map(|&(sum, count)| sum / count as f64)
+        .fold(None, |span, a| Some(span.map_or((a, a), |(lo, hi): (f64, f64)| (lo.min(a), hi.max(a)))))
+}
+
+/// Whether a head model is one a person can have: somewhere within the span of the targets'
+/// azimuths, widened by [`TORSO_MARGIN_DEG`] (where the torso may face), the head points where
+/// the eyes do, within [`HEAD_BIAS_DEG`]: `|c − (1 − g)·a*| ≤ bias` for some `a*` in the span.
+/// A head turns part of the way from where the torso faces to where the eyes look, so its map
+/// `c + g·a` meets the line `a` at the torso's direction; a map that meets it nowhere near the
+/// targets (gain 1 with an offset of 40°, say: a head turned 40° away from everything it looks
+/// at) is a mode of the mixture, not a person.
+fn plausible(m: &Linear, span: Option<(f64, f64)>) -> bool {
+    let Some((lo, hi)) = span else { return true };
+    let (margin, bias) = (TORSO_MARGIN_DEG.to_radians(), HEAD_BIAS_DEG.to_radians());
+    let (lo, hi) = ((1.0 - m.gain) * (lo - margin), (1.0 - m.gain) * (hi + margin));
+    let gap = if m.offset < lo { lo - m.offset } else { (m.offset - hi).max(0.0) };
+    gap <= bias
 }
 
 /// 2-means of values: the upper and the lower cluster's (mean, standard deviation, share).
@@ -789,5 +835,44 @@ mod smoothing_tests {
         for (a, b) in out.iter().zip(&marginal) {
             assert!((a - b).abs() < 1e-12, "{out:?}\n{marginal:?}");
         }
+    }
+}
+
+#[cfg(test)]
+mod plausibility_tests {
+    use super::*;
+
+    fn line(gain: f64, offset_deg: f64) -> Linear {
+        Linear {
+            gain,
+            offset: offset_deg.to_radians(),
+            sd: 0.1,
+            tilt_gain: 0.0,
+            tilt_offset: 0.0,
+            tilt_sd: 0.1,
+            none_tilt: 0.0,
+            none_tilt_sd: 0.1,
+        }
+    }
+
+    /// By hand, with targets at −30°…30° about the mean pan (widened by 30°: −60°…60°) and a bias
+    /// of 10°: the head meets the eyes' line where `c = (1 − g)·a*`.
+    #[test]
+    fn a_head_model_is_plausible_when_it_meets_the_eyes_near_the_targets() {
+        let span = Some(((-30f64).to_radians(), 30f64.to_radians()));
+        // g 0.5: c may be within (1 − 0.5)·[−60°, 60°] = [−30°, 30°], give or take 10°
+        assert!(plausible(&line(0.5, -1.0), span));
+        assert!(plausible(&line(0.5, 39.0), span));
+        assert!(!plausible(&line(0.5, 41.0), span));
+        assert!(!plausible(&line(0.5, -41.0), span));
+        // g 1: the head points where the eyes do everywhere, so c is the bias alone
+        assert!(plausible(&line(1.0, 9.0), span));
+        assert!(!plausible(&line(1.0, 40.0), span), "a head turned 40° off everything it looks at");
+        // a torso facing the robot at the edge of a one-sided span (targets at 0°…90°): g 0.6
+        // with the head meeting the eyes at 80° (c = 0.4 · 80° = 32°)
+        let one_sided = Some((0f64.to_radians(), 90f64.to_radians()));
+        assert!(plausible(&line(0.6, 32.0), one_sided));
+        // no target: nothing to judge by
+        assert!(plausible(&line(1.0, 90.0), None));
     }
 }

@@ -125,7 +125,7 @@ pub struct MeetingParams {
 impl MeetingParams {
     /// The default method, chosen by evaluation (docs/evaluation.md, "Meetings"), with tilt
     /// and the smoothing HMM: the undershoot mixture; the cone with the same fit scores 0.03–0.04
-    /// κ below it on the held-out draws, the paper's GMM 0.12–0.17 lower in mean κ.
+    /// κ below it on the held-out draws, the paper's GMM 0.13–0.19 lower in mean κ.
     pub const DEFAULT_METHOD: MeetingMethod = MeetingMethod::Model;
     /// Whether tilt is used by default (chosen with the method).
     pub const DEFAULT_TILT: bool = true;
