@@ -2,58 +2,34 @@
 it in an MCAP schema) for the reference scripts that write bags with `mcap-ros2-support`
 (ros2_reference_bag.py, poses_to_tf_mcap.py)."""
 
-POSE_STAMPED = """std_msgs/Header header
-geometry_msgs/Pose pose
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Pose
-Point position
-Quaternion orientation
-================================================================================
-MSG: geometry_msgs/Point
-float64 x
-float64 y
-float64 z
-================================================================================
-MSG: geometry_msgs/Quaternion
-float64 x 0
-float64 y 0
-float64 z 0
-float64 w 1"""
+SEPARATOR = "\n" + "=" * 80 + "\n"
 
-TF_MESSAGE = """geometry_msgs/TransformStamped[] transforms
-================================================================================
-MSG: geometry_msgs/TransformStamped
-std_msgs/Header header
-string child_frame_id
-Transform transform
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Transform
-Vector3 translation
-Quaternion rotation
-================================================================================
-MSG: geometry_msgs/Vector3
-float64 x
-float64 y
-float64 z
-================================================================================
-MSG: geometry_msgs/Quaternion
-float64 x 0
-float64 y 0
-float64 z 0
-float64 w 1"""
+
+def with_dependencies(top: str, *dependencies: tuple[str, str]) -> str:
+    """A message's definition followed by each dependency's, as `MSG: name` sections."""
+    return SEPARATOR.join([top] + [f"MSG: {name}\n{text}" for name, text in dependencies])
+
+
+HEADER = ("std_msgs/Header", "builtin_interfaces/Time stamp\nstring frame_id")
+TIME = ("builtin_interfaces/Time", "int32 sec\nuint32 nanosec")
+XYZ = "float64 x\nfloat64 y\nfloat64 z"
+QUATERNION = ("geometry_msgs/Quaternion", "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1")
+
+POSE_STAMPED = with_dependencies(
+    "std_msgs/Header header\ngeometry_msgs/Pose pose",
+    HEADER,
+    TIME,
+    ("geometry_msgs/Pose", "Point position\nQuaternion orientation"),
+    ("geometry_msgs/Point", XYZ),
+    QUATERNION,
+)
+
+TF_MESSAGE = with_dependencies(
+    "geometry_msgs/TransformStamped[] transforms",
+    ("geometry_msgs/TransformStamped", "std_msgs/Header header\nstring child_frame_id\nTransform transform"),
+    HEADER,
+    TIME,
+    ("geometry_msgs/Transform", "Vector3 translation\nQuaternion rotation"),
+    ("geometry_msgs/Vector3", XYZ),
+    QUATERNION,
+)
