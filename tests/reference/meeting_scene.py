@@ -38,8 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
+from rotations import look_quaternion
+
 NAMES = ["ana", "ben", "chloe", "dev"]
-UP = np.array([0.0, 0.0, 1.0])
 
 
 def direction(pan, tilt):
@@ -52,25 +53,6 @@ def angles(v):
 
 def wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
-
-
-def optical_quaternion(sight):
-    """(x, y, z, w) of the head frame in optical axes whose z is `sight` (no roll)."""
-    z = sight / np.linalg.norm(sight)
-    x = np.cross(z, UP)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    m = np.column_stack([x, y, z])
-    t = np.trace(m)
-    if t > 0:
-        s = 2.0 * np.sqrt(1.0 + t)
-        return np.array([(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4])
-    i = int(np.argmax(np.diag(m)))
-    j, k = (i + 1) % 3, (i + 2) % 3
-    s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
-    q = np.zeros(4)
-    q[i], q[j], q[k], q[3] = s / 4, (m[j, i] + m[i, j]) / s, (m[k, i] + m[i, k]) / s, (m[k, j] - m[j, k]) / s
-    return q
 
 
 def main():
@@ -224,7 +206,7 @@ def main():
                     rows.append((ts, None, f"{ts},{me},{truth},0\n"))
                 else:
                     at = sway(p, t)
-                    q = optical_quaternion(direction(pan, tilt))
+                    q = look_quaternion(direction(pan, tilt))
                     pose = f"{ts},{me},{at[0]:.4f},{at[1]:.4f},{at[2]:.4f},{q[0]:.6f},{q[1]:.6f},{q[2]:.6f},{q[3]:.6f}\n"
                     rows.append((ts, pose, f"{ts},{me},{truth},1\n"))
                 t += rng.uniform(0.040, 0.050)

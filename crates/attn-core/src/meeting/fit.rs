@@ -281,7 +281,8 @@ fn weighted_line(sums: &[f64; 6], lo: f64, old: (f64, f64)) -> (f64, f64, f64) {
 
 /// [`MeetingMethod::Model`]: EM over the priors, the line `pan = c + g · a` and the scatter,
 /// from several starting lines on pan alone (the best likelihood among the [`plausible`] fits
-/// wins: pan identifies the share); then, with tilt, EM from that fit with the tilt's line and `none`'s tilt added.
+/// wins: pan identifies the share); then, with tilt, EM from that fit with the tilt's line and
+/// `none`'s tilt added.
 fn fit_linear(data: &Data, fit: &mut PersonFit) {
     let n = data.names;
     // the mean azimuth of the targets in front, for the starting offsets
