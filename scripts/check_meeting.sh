@@ -5,7 +5,8 @@
 # Prints a Markdown table of κ / accuracy on frames with a pose for the defaults, the cone
 # baseline and the paper's GMM, on seeds FIRST..LAST with the head's share taken from the torso
 # and, with `--path`, from where the head was, and with `--facing-robot` for two people standing
-# side by side facing the robot. docs/evaluation.md, "An independent meeting",
+# side by side facing the robot, and with `--exhibits` for unlisted paintings the robot talks
+# about (looks at them are `none`). docs/evaluation.md, "An independent meeting",
 # reports its output; a check, never used to choose a default.
 #
 #   cargo build --release -p attn-cli && ./scripts/check_meeting.sh [OUT_DIR] [FIRST] [LAST]   # ~2 min
@@ -27,7 +28,7 @@ mkdir -p "$out"
 : >"$out/rows.md"
 echo "| draw | defaults | \`--method cone\` | \`--method gmm\` (the paper's) |"
 echo "|---|---|---|---|"
-for variant in "" "--path" "--facing-robot"; do
+for variant in "" "--path" "--facing-robot" "--exhibits"; do
     for seed in $(seq "$first" "$last"); do
         dir="$out/seed$seed${variant}"
         rm -rf "$dir"

@@ -2,7 +2,7 @@
 attn's simulator (numpy only), to check `attn meeting` on a generator whose assumptions are not
 attn-sim's (docs/evaluation.md, "An independent meeting").
 
-    python3 tests/reference/meeting_scene.py SEED OUT_DIR [--minutes M] [--path] [--facing-robot]
+    python3 tests/reference/meeting_scene.py SEED OUT_DIR [--minutes M] [--path] [--facing-robot] [--exhibits]
     attn meeting --poses OUT/poses.csv --targets OUT/targets.json --out OUT/run
     attn eval --track OUT/run/track.csv --labels OUT/labels.csv
 
@@ -16,6 +16,10 @@ What differs from attn-sim (crates/attn-sim/src/meeting.rs):
   takes its share of each shift from its previous direction), a path-dependent undershoot;
   with `--facing-robot`, two people stand side by side 0.7–1.2 m apart, the robot 1.3–2 m in
   front of them, and their torsos face the robot (as in a human–robot interaction study);
+  with `--exhibits`, two or three objects that targets.json does not list (paintings on the
+  walls, 2.5–4 m from the table's centre) are what the robot talks about: in half its turns
+  the robot explains one, and the listeners look at it for 2–8 s at a time (labelled `none`,
+  clustered in one direction per exhibit, unlike the looks away, which scatter);
 - one person turns the head only about half-way (share 0.45–0.5), the others 0.6–0.95, and
   the tilt's share is 0.2–0.6;
 - a listener looks at the speaker, at another person, down at the table or away from the
@@ -63,6 +67,8 @@ def main():
     ap.add_argument("--path", action="store_true", help="the head takes its share of each shift from where it was")
     ap.add_argument("--facing-robot", action="store_true",
                     help="two people standing side by side, facing the robot in front of them")
+    ap.add_argument("--exhibits", action="store_true",
+                    help="unlisted objects (paintings) the robot talks about and people look at")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -88,6 +94,13 @@ def main():
         robot_radius = rng.uniform(0.12, 0.2)
         robot = np.array([radius * np.cos(robot_at_angle), radius * np.sin(robot_at_angle), rng.uniform(0.9, 1.3)])
         heads = [np.array([radius * np.cos(a), radius * np.sin(a), rng.uniform(1.1, 1.3)]) for a in places]
+    exhibits = []
+    if args.exhibits:
+        centre = np.mean(heads, axis=0)
+        for _ in range(int(rng.integers(2, 4))):
+            at = rng.uniform(0, 2 * np.pi)
+            exhibits.append(centre + np.array([rng.uniform(2.5, 4.0) * np.cos(at), rng.uniform(2.5, 4.0) * np.sin(at), 0.0])
+                            + np.array([0.0, 0.0, rng.uniform(1.3, 2.0) - centre[2]]))
     (args.out / "targets.json").write_text(json.dumps({
         "frame_id": "world",
         "targets": [{"name": "robot", "sphere": {"center": robot.round(4).tolist(), "radius": round(robot_radius, 4)}}],
@@ -107,6 +120,7 @@ def main():
         "robot": robot.round(4).tolist(), "pan_share": share.round(4).tolist(),
         "tilt_share": tilt_share.round(4).tolist(), "torso_pan_deg": np.degrees(torso).round(2).tolist(),
         "pan_noise_deg": round(pan_noise, 3),
+        **({"exhibits": [e.round(4).tolist() for e in exhibits]} if args.exhibits else {}),
     }, indent=1))
 
     # the conversation: who speaks (a person or the robot), turn by turn
@@ -114,14 +128,19 @@ def main():
     while t < duration:
         speaker = "robot" if rng.random() < 0.4 else names[int(rng.integers(n))]
         length = rng.uniform(2.0, 12.0)
-        turns.append((t, t + length, speaker))
+        # with --exhibits, the robot explains one in half its turns
+        topic = int(rng.integers(len(exhibits))) if exhibits and speaker == "robot" and rng.random() < 0.5 else None
+        turns.append((t, t + length, speaker, topic))
         t += length
 
-    def speaker_at(time):
-        for a, b, s in turns:
+    def turn_at(time):
+        for a, b, s, topic in turns:
             if a <= time < b:
-                return s
-        return turns[-1][2]
+                return s, topic
+        return turns[-1][2], turns[-1][3]
+
+    def speaker_at(time):
+        return turn_at(time)[0]
 
     def sway(p, time):
         return heads[p] + 0.02 * np.array([np.sin(0.7 * time + p), np.cos(0.5 * time + 2 * p), 0.5 * np.sin(0.3 * time)])
@@ -134,6 +153,8 @@ def main():
         if focus in names:
             return angles(sway(names.index(focus), time) - here)
         kind = focus[1]
+        if kind == "exhibit":  # an object targets.json does not list
+            return angles(exhibits[focus[2]] - here)
         if kind == "table":  # down at the table in front
             return torso[p] + np.radians(rng.uniform(-25, 25)), np.radians(rng.uniform(-45, -25))
         # away from the group: beyond every target, to one side
@@ -151,6 +172,9 @@ def main():
             u = rng.random()
             focus = others[int(rng.integers(len(others)))] if u < 0.7 else ("none", "table" if u < 0.9 else "away")
             return focus, rng.uniform(0.8, 4.0)
+        topic = turn_at(time)[1]
+        if topic is not None and rng.random() < 0.5:
+            return ("none", "exhibit", topic), rng.uniform(2.0, 8.0)
         u = rng.random()
         if u < 0.6:
             focus = speaker

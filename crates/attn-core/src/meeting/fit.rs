@@ -73,6 +73,19 @@ pub struct PersonFit {
     /// See `none_tilt_deg`.
     #[serde(default)]
     pub none_tilt_sd_deg: f64,
+    /// With tilt: the share of the looks at nobody that are level (away from the group, at
+    /// something no target stands for), whose tilt is a target's at the eyes' height
+    /// (`tilt_offset_deg`, `tilt_sd_deg`); the rest are the looks down above (0 in models
+    /// written before it).
+    #[serde(default)]
+    pub none_level_share: f64,
+    /// With a level share: the mean and scatter of the head's pan when looking down, degrees
+    /// (about `mean_pan_deg`; without one, the looks down are uniform in pan).
+    #[serde(default)]
+    pub none_pan_deg: f64,
+    /// See `none_pan_deg`.
+    #[serde(default)]
+    pub none_pan_sd_deg: f64,
     /// Prior of each target (as [`MeetingResult::names`](crate::meeting::MeetingResult::names);
     /// 0 for the person themself), then of `none`.
     pub priors: Vec<f64>,
@@ -103,6 +116,11 @@ struct Linear {
     tilt_sd: f64,
     none_tilt: f64,
     none_tilt_sd: f64,
+    /// The share of `none` that is level (see [`PersonFit::none_level_share`]).
+    none_level: f64,
+    /// With a level share: the pan of the looks down (they are in front of the person).
+    none_pan: f64,
+    none_pan_sd: f64,
 }
 
 const LN_SQRT_2PI: f64 = 0.918_938_533_204_672_7;
@@ -188,6 +206,8 @@ struct Prepared {
     ln_pan: f64,
     ln_tilt: f64,
     ln_none_tilt: f64,
+    ln_down: f64,
+    ln_level: f64,
 }
 
 impl Prepared {
@@ -197,6 +217,8 @@ impl Prepared {
             ln_pan: -m.sd.ln() - LN_SQRT_2PI,
             ln_tilt: -m.tilt_sd.ln() - LN_SQRT_2PI,
             ln_none_tilt: -m.none_tilt_sd.ln() - LN_SQRT_2PI,
+            ln_down: (1.0 - m.none_level).max(1e-300).ln(),
+            ln_level: m.none_level.max(1e-300).ln(),
         }
     }
 }
@@ -227,6 +249,9 @@ pub(crate) fn fit_person(
         tilt_sd_deg: MAX_SD_DEG,
         none_tilt_deg: 0.0,
         none_tilt_sd_deg: MAX_SD_DEG,
+        none_level_share: 0.0,
+        none_pan_deg: 0.0,
+        none_pan_sd_deg: 0.0,
         priors: vec![0.0; names + 1],
         components: vec![None; names],
         log_likelihood: f64::NAN,
@@ -257,6 +282,9 @@ fn linear_of(fit: &PersonFit) -> Linear {
         tilt_sd: fit.tilt_sd_deg.to_radians(),
         none_tilt: fit.none_tilt_deg.to_radians(),
         none_tilt_sd: fit.none_tilt_sd_deg.to_radians(),
+        none_level: fit.none_level_share,
+        none_pan: fit.none_pan_deg.to_radians(),
+        none_pan_sd: fit.none_pan_sd_deg.to_radians(),
     }
 }
 
@@ -321,6 +349,9 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
             tilt_sd: 15f64.to_radians(),
             none_tilt: mean_tilt - 10f64.to_radians(),
             none_tilt_sd: 10f64.to_radians(),
+            none_level: 0.0,
+            none_pan: 0.0,
+            none_pan_sd: 0.0,
         };
         let mut priors = vec![0.9 / n as f64; n + 1];
         priors[n] = 0.1;
@@ -355,7 +386,18 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
         for p in &mut priors[..n] {
             *p *= (1.0 - none) / rest.max(1e-12);
         }
-        best = em_linear(data, m, priors);
+        // `none` in two parts: looks down in front of the person (Gaussian in pan and tilt)
+        // and level looks away (uniform in pan), kept when the looks down stand apart from
+        // every target; else `none` is uniform in pan with one Gaussian in tilt
+        best = em_linear(data, m, priors.clone());
+        m.none_level = START_NONE_LEVEL;
+        // the looks down start in front: where the head points at the group's centre
+        m.none_pan = m.offset + m.gain * data.rest.unwrap_or(0.0);
+        m.none_pan_sd = START_NONE_PAN_SD_DEG.to_radians();
+        let split = em_linear(data, m, priors);
+        if down_separation(data, &split.1) >= MIN_DOWN_SEPARATION {
+            best = split;
+        }
     }
     let (ll, m, priors) = best;
     fit.gain = m.gain;
@@ -366,9 +408,47 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
     fit.tilt_sd_deg = m.tilt_sd.to_degrees();
     fit.none_tilt_deg = m.none_tilt.to_degrees();
     fit.none_tilt_sd_deg = m.none_tilt_sd.to_degrees();
+    fit.none_level_share = m.none_level;
+    fit.none_pan_deg = m.none_pan.to_degrees();
+    fit.none_pan_sd_deg = m.none_pan_sd.to_degrees();
     let total: f64 = priors.iter().sum();
     fit.priors = priors.iter().map(|p| p / total).collect();
     fit.log_likelihood = ll / data.frames.len() as f64;
+}
+
+/// How far the looks down lie from the nearest target, in the two Gaussians' own scatter
+/// (Ashman's D, summed over pan and tilt in quadrature: `√(2Δ² / (s₁² + s₂²))` per axis; two
+/// Gaussians with D ≥ 2 are separate modes): looks down that lie on a target (the person
+/// across the table, when the tilt tells little) are a split of that target's cluster, not a
+/// part of `none`.
+fn down_separation(data: &Data, m: &Linear) -> f64 {
+    mean_directions(data)
+        .iter()
+        .flatten()
+        .map(|&(a, e)| {
+            let pan = wrap_pi(m.offset + m.gain * a - m.none_pan);
+            let tilt = m.tilt_offset + m.tilt_gain * e - m.none_tilt;
+            let d_pan = 2.0 * pan * pan / (m.sd * m.sd + m.none_pan_sd * m.none_pan_sd);
+            let d_tilt = 2.0 * tilt * tilt / (m.tilt_sd * m.tilt_sd + m.none_tilt_sd * m.none_tilt_sd);
+            (d_pan + d_tilt).sqrt()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Each target's mean azimuth and elevation as the person sees it (about the reference), over
+/// the frames it is present in (`None`: never).
+fn mean_directions(data: &Data) -> Vec<Option<(f64, f64)>> {
+    let mut sums = vec![(0.0f64, 0.0f64, 0usize); data.names];
+    for (_, f) in &data.frames {
+        for (j, s) in sums.iter_mut().enumerate() {
+            if let Some((a, e)) = data.target(f, j) {
+                s.0 += a;
+                s.1 += e;
+                s.2 += 1;
+            }
+        }
+    }
+    sums.iter().map(|&(a, e, count)| (count > 0).then(|| (a / count as f64, e / count as f64))).collect()
 }
 
 /// The span of the targets' mean azimuths as the person sees them (about the reference), or
@@ -448,6 +528,8 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
     for _ in 0..EM_ITERATIONS {
         let (mut pan, mut tilt) = ([0.0f64; 6], [0.0f64; 6]);
         let mut none_tilt = [0.0f64; 3];
+        let mut level = 0.0;
+        let mut none_pan = [0.0f64; 3];
         let mut mass = vec![0.0; n + 1];
         let mut total = 0.0;
         let prepared = Prepared::new(&m, &priors);
@@ -456,9 +538,15 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
             for j in 0..=n {
                 mass[j] += w[j];
             }
-            none_tilt[0] += w[n];
-            none_tilt[1] += w[n] * f.tilt;
-            none_tilt[2] += w[n] * f.tilt * f.tilt;
+            // `none`'s share of the frame split between its two parts by their tilt densities
+            let down = if data.tilt { w[n] * (1.0 - level_part(data, &m, &prepared, f)) } else { w[n] };
+            level += w[n] - down;
+            none_tilt[0] += down;
+            none_tilt[1] += down * f.tilt;
+            none_tilt[2] += down * f.tilt * f.tilt;
+            none_pan[0] += down;
+            none_pan[1] += down * f.pan;
+            none_pan[2] += down * f.pan * f.pan;
             for (j, &wj) in w.iter().enumerate().take(n) {
                 if wj <= 0.0 {
                     continue;
@@ -481,6 +569,20 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
                 m.none_tilt = none_tilt[1] / none_tilt[0];
                 let var = (none_tilt[2] / none_tilt[0] - m.none_tilt * m.none_tilt).max(0.0);
                 m.none_tilt_sd = var.sqrt().clamp(MIN_NONE_TILT_SD_DEG.to_radians(), MAX_SD_DEG.to_radians());
+            }
+            if m.none_level > 0.0 && tilt[0] > 1e-9 {
+                // looks at nobody in this part are down (at the table, notes): below the
+                // head's tilt on the targets
+                m.none_tilt = m.none_tilt.min(tilt[3] / tilt[0] - NONE_DROP_DEG.to_radians());
+            }
+            if m.none_level > 0.0 {
+                m.none_level = (level / mass[n].max(1e-12)).clamp(MIN_NONE_LEVEL, 1.0 - MIN_NONE_LEVEL);
+                if none_pan[0] > 1e-9 {
+                    m.none_pan = none_pan[1] / none_pan[0];
+                    let var = (none_pan[2] / none_pan[0] - m.none_pan * m.none_pan).max(0.0);
+                    m.none_pan_sd =
+                        var.sqrt().clamp(MIN_NONE_PAN_SD_DEG.to_radians(), MAX_NONE_PAN_SD_DEG.to_radians());
+                }
             }
         }
         let frames = data.frames.len() as f64;
@@ -516,11 +618,7 @@ fn responsibilities(data: &Data, m: &Linear, p: &Prepared, f: &Frame, w: &mut [f
         };
         best = best.max(w[j]);
     }
-    w[n] = p.ln_priors[n] + data.ln_none;
-    if data.tilt {
-        let z = (f.tilt - m.none_tilt) / m.none_tilt_sd;
-        w[n] += p.ln_none_tilt - 0.5 * z * z;
-    }
+    w[n] = p.ln_priors[n] + if data.tilt { ln_none_density(data, m, p, f) } else { data.ln_none };
     best = best.max(w[n]);
     let mut sum = 0.0;
     for v in w.iter_mut() {
@@ -530,6 +628,53 @@ fn responsibilities(data: &Data, m: &Linear, p: &Prepared, f: &Frame, w: &mut [f
     w.iter_mut().for_each(|v| *v /= sum);
     best + sum.ln()
 }
+
+/// The ln density of `none` at a frame, with tilt: looks down (a fitted Gaussian in tilt, and
+/// with a level share in pan too: in front) and, with the share `none_level`, level looks away
+/// (uniform in pan, tilted as a target at the eyes' height).
+fn ln_none_density(data: &Data, m: &Linear, p: &Prepared, f: &Frame) -> f64 {
+    let (down, level) = none_parts(data, m, p, f);
+    let top = down.max(level);
+    top + ((down - top).exp() + (level - top).exp()).ln()
+}
+
+/// The ln densities of `none`'s two parts, down and level, each with its share.
+fn none_parts(data: &Data, m: &Linear, p: &Prepared, f: &Frame) -> (f64, f64) {
+    let z = (f.tilt - m.none_tilt) / m.none_tilt_sd;
+    let mut down = p.ln_none_tilt - 0.5 * z * z;
+    if m.none_level <= 0.0 {
+        return (down + data.ln_none, f64::NEG_INFINITY);
+    }
+    let zp = wrap_pi(f.pan - m.none_pan) / m.none_pan_sd;
+    down += p.ln_down - m.none_pan_sd.ln() - LN_SQRT_2PI - 0.5 * zp * zp;
+    let z = (f.tilt - m.tilt_offset) / m.tilt_sd;
+    let level = p.ln_level + data.ln_none + p.ln_tilt - 0.5 * z * z;
+    (down, level)
+}
+
+/// The share of a look at nobody at this frame that is level (see [`ln_none_density`]).
+fn level_part(data: &Data, m: &Linear, p: &Prepared, f: &Frame) -> f64 {
+    let (down, level) = none_parts(data, m, p, f);
+    if level == f64::NEG_INFINITY {
+        return 0.0;
+    }
+    1.0 / (1.0 + (down - level).exp())
+}
+
+/// The level share of `none`: its start, and its bounds `[MIN, 1 − MIN]`.
+const START_NONE_LEVEL: f64 = 0.3;
+const MIN_NONE_LEVEL: f64 = 0.01;
+/// The looks down lie at least this far below the head's mean tilt on the targets: the eyes
+/// drop 20° or more to a table, and the head takes a fifth of that or more.
+const NONE_DROP_DEG: f64 = 5.0;
+/// The pan scatter of the looks down: its start (a table's width in front) and bounds.
+const START_NONE_PAN_SD_DEG: f64 = 20.0;
+const MIN_NONE_PAN_SD_DEG: f64 = 5.0;
+const MAX_NONE_PAN_SD_DEG: f64 = 60.0;
+/// The two-part `none` is kept when its looks down lie at least this far from every target
+/// ([`down_separation`]), chosen on the selection draws (1.0 against 0, 1.5 and 2.0); without
+/// the rule, in a meeting of two whose tilt tells little, the person across is split in two.
+const MIN_DOWN_SEPARATION: f64 = 1.0;
 
 /// [`MeetingMethod::Gmm`]: the paper's free mixture over pan (and tilt), k-means initialised,
 /// its components matched to the targets in the order of their pans.
@@ -853,6 +998,9 @@ mod plausibility_tests {
             tilt_sd: 0.1,
             none_tilt: 0.0,
             none_tilt_sd: 0.1,
+            none_level: 0.0,
+            none_pan: 0.0,
+            none_pan_sd: 0.0,
         }
     }
 

@@ -390,3 +390,98 @@ fn a_person_who_looks_mostly_to_one_side_of_the_group_is_fitted_in_the_right_mod
         result.people[0].frames.iter().enumerate().filter(|(k, f)| f.target == Some(column[truth(*k as u64)])).count();
     assert!(right as f64 >= 0.95 * n as f64, "{right} of {n} frames right");
 }
+
+/// A head at `eye` with this pan (about +z, from +x counter-clockwise) and tilt, degrees.
+fn head_at(eye: Vector3<f32>, pan_deg: f64, tilt_deg: f64) -> Iso3 {
+    let (pan, tilt) = (pan_deg.to_radians(), tilt_deg.to_radians());
+    let d = Vector3::new(tilt.cos() * pan.cos(), tilt.cos() * pan.sin(), tilt.sin()).cast::<f32>();
+    look_at(eye, eye + d, Vector3::z()).expect("a direction off the vertical")
+}
+
+/// Ann at the origin, her torso facing +x (the group's centre); Bob across the table at 0°,
+/// Cat at 60° and Dev at −60°, 2 m away, all at her height. Her head turns 60 % of the way in
+/// pan: Bob 0°, Cat 36°, Dev −36°, level. She also looks down at the table in front of her
+/// (the eyes 10° left, ahead or 10° right and 30° down; the head 40 % of the way down: pans
+/// −6°, 0°, 6°, tilt −12°) and away, level, at 150° (the head at 90°). Runs of 20 frames at
+/// 20 Hz; every pose scattered ±2° in pan, alternately, and −3°, −1.5°, 0°, 1.5°, 3° in tilt.
+fn ann_looks_down_and_away(table_tilt_deg: f64) -> (Vec<Person>, Vec<Option<usize>>) {
+    let ann = Vector3::new(0.0f32, 0.0, 1.2);
+    let (bob, cat, dev) = (at_deg(2.0, 0.0), at_deg(2.0, 60.0), at_deg(2.0, -60.0));
+    // 1 Bob, 2 Cat, 3 Dev, 4 the table (left, ahead, right in turn), 5 away
+    let runs = [1usize, 4, 2, 1, 5, 3, 4, 1, 2, 4, 3, 5];
+    let table_pan = |k: u64| match (k / 20) as usize % runs.len() {
+        1 => -6.0,
+        6 => 0.0,
+        _ => 6.0,
+    };
+    let n = 20 * runs.len() as u64 * 5;
+    let look = |k: u64| runs[(k / 20) as usize % runs.len()];
+    let ann_poses = (0..n)
+        .map(|k| {
+            let (pan, tilt) = match look(k) {
+                1 => (0.0, 0.0),
+                2 => (36.0, 0.0),
+                3 => (-36.0, 0.0),
+                4 => (table_pan(k), table_tilt_deg),
+                _ => (90.0, 0.0),
+            };
+            let pan_scatter = if k % 2 == 0 { 2.0 } else { -2.0 };
+            let tilt_scatter = [-3.0, -1.5, 0.0, 1.5, 3.0][(k % 5) as usize];
+            HeadPose::new(k * 50 * MS, head_at(ann, pan + pan_scatter, tilt + tilt_scatter))
+        })
+        .collect();
+    let still =
+        |at: Vector3<f32>| (0..n).map(|k| HeadPose::new(k * 50 * MS, head_towards(at, 0.0, ann, 1.0))).collect();
+    let people = vec![
+        Person::new("ann", ann_poses),
+        Person::new("bob", still(bob)),
+        Person::new("cat", still(cat)),
+        Person::new("dev", still(dev)),
+    ];
+    let truth = (0..n).map(|k| (look(k) <= 3).then_some(look(k))).collect();
+    (people, truth)
+}
+
+#[test]
+fn looks_down_in_front_and_level_looks_away_are_both_nobody() {
+    let (people, truth) = ann_looks_down_and_away(-12.0);
+    let with_tilt = MeetingParams { tilt: true, ..params(MeetingMethod::Model) };
+    let result = track_meeting(&people, &[], &with_tilt).unwrap();
+    let frames = &result.people[0].frames;
+    let right = frames.iter().zip(&truth).filter(|(f, t)| f.target == **t).count();
+    assert_eq!(right, frames.len(), "every look at the table and away is nobody, every look at a person theirs");
+    let fit = &result.people[0].fit;
+    // by hand: the looks down are 15 runs of 60, at pans −6°, 0°, 6° (each ±2°): mean 0° about
+    // the world's x, scatter √(24 + 4) = 5.29°; tilt −12°; the looks away are 10 runs,
+    // level, so the level share of `none` is 10 / 25 (a little more: the mixture lends the
+    // part uniform in pan a few per cent of each level look at a person)
+    let front = crate::math::wrap_pi((fit.mean_pan_deg + fit.none_pan_deg).to_radians()).to_degrees();
+    assert!(front.abs() < 0.3, "looks down at {front}° (drawn 0°)");
+    assert!((fit.none_pan_sd_deg - 28f64.sqrt()).abs() < 0.2, "pan scatter {}", fit.none_pan_sd_deg);
+    assert!((fit.none_tilt_deg + 12.0).abs() < 0.2, "tilt {}", fit.none_tilt_deg);
+    assert!((fit.none_level_share - 0.4).abs() < 0.05, "level share {}", fit.none_level_share);
+    assert!((fit.gain - 0.6).abs() < 0.01, "gain {}", fit.gain);
+}
+
+#[test]
+fn looks_down_that_the_tilt_cannot_tell_from_the_person_across_are_not_split_off() {
+    // the head does not tilt towards the table at all: looks down lie on Bob in tilt, and in
+    // pan within his spread, so a part of `none` in front would only split Bob's cluster in
+    // two; it is not kept there (the looks away, a tight cluster at 90°, may take it), and
+    // every look at Bob stays his
+    let (people, truth) = ann_looks_down_and_away(0.0);
+    let with_tilt = MeetingParams { tilt: true, ..params(MeetingMethod::Model) };
+    let result = track_meeting(&people, &[], &with_tilt).unwrap();
+    let fit = &result.people[0].fit;
+    let bob = fit.offset_deg + fit.gain * -fit.mean_pan_deg; // Bob at 0° in the world
+    assert!(
+        fit.none_level_share == 0.0 || (fit.none_pan_deg - bob).abs() > 10.0 * fit.sd_deg,
+        "a part of `none` on Bob: {fit:?}"
+    );
+    let frames = &result.people[0].frames;
+    for (f, t) in frames.iter().zip(&truth) {
+        if *t == Some(1) {
+            assert_eq!(f.target, Some(1));
+        }
+    }
+}
