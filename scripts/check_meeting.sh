@@ -9,7 +9,7 @@
 # about (looks at them are `none`). docs/evaluation.md, "An independent meeting",
 # reports its output; a check, never used to choose a default.
 #
-#   cargo build --release -p attn-cli && ./scripts/check_meeting.sh [OUT_DIR] [FIRST] [LAST]   # ~2 min
+#   cargo build --release -p attn-cli && ./scripts/check_meeting.sh [OUT_DIR] [FIRST] [LAST]   # ~3 min
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-target/meeting_check}

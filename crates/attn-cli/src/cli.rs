@@ -241,7 +241,8 @@ pub struct MeetingArgs {
     #[arg(long, value_enum, default_value_t = MeetingMethodArg::Model)]
     pub method: MeetingMethodArg,
     /// Use the head's tilt beside its pan (`--method model`: a look at nobody, such as at the
-    /// table or notes, tilts the head down).
+    /// table or notes, tilts the head down in front of the person; a look away from everyone
+    /// stays level).
     #[arg(long, value_name = "BOOL", default_value_t = attn_core::meeting::MeetingParams::DEFAULT_TILT, action = clap::ArgAction::Set)]
     pub tilt: bool,
     /// Smooth each person's focus with the sticky HMM.

@@ -144,7 +144,8 @@ struct Data {
     mean_pan: f64,
     names: usize,
     /// ln of the `none` density in pan (uniform over the person's range of pans); with tilt, a
-    /// fitted Gaussian in tilt multiplies it (people look down at the table, at notes).
+    /// fitted Gaussian in tilt multiplies it (people look down at the table, at notes), or it
+    /// is the level part of a two-part `none` ([`ln_none_density`]).
     ln_none: f64,
     tilt: bool,
     /// The direction of the group's centre about the reference, on average (`None` when no
@@ -310,7 +311,9 @@ fn weighted_line(sums: &[f64; 6], lo: f64, old: (f64, f64)) -> (f64, f64, f64) {
 /// [`MeetingMethod::Model`]: EM over the priors, the line `pan = c + g · a` and the scatter,
 /// from several starting lines on pan alone (the best likelihood among the [`plausible`] fits
 /// wins: pan identifies the share); then, with tilt, EM from that fit with the tilt's line and
-/// `none`'s tilt added.
+/// `none`'s tilt added, once with `none` uniform in pan and once in two parts (looks down in
+/// front, level looks away), the second kept when its looks down stand apart from every target
+/// ([`down_separation`]).
 fn fit_linear(data: &Data, fit: &mut PersonFit) {
     let n = data.names;
     // the mean azimuth of the targets in front, for the starting offsets
@@ -389,7 +392,10 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
         // `none` in two parts: looks down in front of the person (Gaussian in pan and tilt)
         // and level looks away (uniform in pan), kept when the looks down stand apart from
         // every target; else `none` is uniform in pan with one Gaussian in tilt
-        best = em_linear(data, m, priors.clone());
+        best = em_linear(data, m, priors);
+        // the two parts start from the one-part fit (its tilt line knows where the targets
+        // below the eyes, a robot at the table, are)
+        let (mut m, priors) = (best.1, best.2.clone());
         m.none_level = START_NONE_LEVEL;
         // the looks down start in front: where the head points at the group's centre
         m.none_pan = m.offset + m.gain * data.rest.unwrap_or(0.0);
@@ -672,7 +678,7 @@ const START_NONE_PAN_SD_DEG: f64 = 20.0;
 const MIN_NONE_PAN_SD_DEG: f64 = 5.0;
 const MAX_NONE_PAN_SD_DEG: f64 = 60.0;
 /// The two-part `none` is kept when its looks down lie at least this far from every target
-/// ([`down_separation`]), chosen on the selection draws (1.0 against 0, 1.5 and 2.0); without
+/// ([`down_separation`]), chosen on the selection draws (1.0 against 0, 0.5, 1.5 and 2.0); without
 /// the rule, in a meeting of two whose tilt tells little, the person across is split in two.
 const MIN_DOWN_SEPARATION: f64 = 1.0;
 

@@ -12,7 +12,9 @@
 //! of the gaze shift and `c` where the head rests. Three methods ([`MeetingMethod`]):
 //! - [`MeetingMethod::Model`]: a mixture whose component means are tied to the targets'
 //!   directions through (`c`, `g`), fitted per person by EM (the means move with the people),
-//!   with a `none` component uniform over the person's range of pans;
+//!   with a `none` component uniform over the person's range of pans (with tilt, in two parts
+//!   when they stand apart from every target: looks down in front, Gaussian in pan and in
+//!   tilt, and level looks away, uniform in pan);
 //! - [`MeetingMethod::Gmm`]: the paper's: a free 1-D GMM over pan (2-D with tilt), one
 //!   component per target, initialised by k-means; components are matched to targets in the
 //!   order of their pans, which an undershoot `c + g · a` with `g > 0` keeps;

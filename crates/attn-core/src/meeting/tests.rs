@@ -467,15 +467,16 @@ fn looks_down_in_front_and_level_looks_away_are_both_nobody() {
 fn looks_down_that_the_tilt_cannot_tell_from_the_person_across_are_not_split_off() {
     // the head does not tilt towards the table at all: looks down lie on Bob in tilt, and in
     // pan within his spread, so a part of `none` in front would only split Bob's cluster in
-    // two; it is not kept there (the looks away, a tight cluster at 90°, may take it), and
-    // every look at Bob stays his
+    // two; it is not kept there, or holds next to nothing (the looks away, a tight cluster at
+    // 90°, may take it), and every look at Bob stays his
     let (people, truth) = ann_looks_down_and_away(0.0);
     let with_tilt = MeetingParams { tilt: true, ..params(MeetingMethod::Model) };
     let result = track_meeting(&people, &[], &with_tilt).unwrap();
     let fit = &result.people[0].fit;
     let bob = fit.offset_deg + fit.gain * -fit.mean_pan_deg; // Bob at 0° in the world
+    let down_share = (1.0 - fit.none_level_share) * fit.priors[4];
     assert!(
-        fit.none_level_share == 0.0 || (fit.none_pan_deg - bob).abs() > 10.0 * fit.sd_deg,
+        fit.none_level_share == 0.0 || (fit.none_pan_deg - bob).abs() > 10.0 * fit.sd_deg || down_share < 0.02,
         "a part of `none` on Bob: {fit:?}"
     );
     let frames = &result.people[0].frames;
