@@ -20,6 +20,20 @@ const MIN_NONE_TILT_SD_DEG: f64 = 3.0;
 /// EM iterations (at most) and the starting gains of [`MeetingMethod::Model`].
 const EM_ITERATIONS: usize = 60;
 const START_GAINS: [f64; 4] = [0.4, 0.6, 0.8, 1.0];
+/// The level share of `none`: its start, and its bounds `[MIN, 1 − MIN]`.
+const START_NONE_LEVEL: f64 = 0.3;
+const MIN_NONE_LEVEL: f64 = 0.01;
+/// The looks down lie at least this far below the head's mean tilt on the targets: the eyes
+/// drop 20° or more to a table, and the head takes a fifth of that or more.
+const NONE_DROP_DEG: f64 = 5.0;
+/// The pan scatter of the looks down: its start (a table's width in front) and bounds.
+const START_NONE_PAN_SD_DEG: f64 = 20.0;
+const MIN_NONE_PAN_SD_DEG: f64 = 5.0;
+const MAX_NONE_PAN_SD_DEG: f64 = 60.0;
+/// The two-part `none` is kept when its looks down lie at least this far from every target
+/// ([`down_separation`]), chosen on the selection draws (1.0 against 0, 0.5, 1.5 and 2.0); without
+/// the rule, in a meeting of two whose tilt tells little, the person across is split in two.
+const MIN_DOWN_SEPARATION: f64 = 1.0;
 /// [`plausible`]: how far beyond the targets' span a torso may face, and how far a head may
 /// point from the eyes' direction there (a tracker's bias), degrees. Set by reasoning, not by
 /// selection: the selection draws never end in an implausible fit, so any value scores alike
@@ -666,21 +680,6 @@ fn level_part(data: &Data, m: &Linear, p: &Prepared, f: &Frame) -> f64 {
     }
     1.0 / (1.0 + (down - level).exp())
 }
-
-/// The level share of `none`: its start, and its bounds `[MIN, 1 − MIN]`.
-const START_NONE_LEVEL: f64 = 0.3;
-const MIN_NONE_LEVEL: f64 = 0.01;
-/// The looks down lie at least this far below the head's mean tilt on the targets: the eyes
-/// drop 20° or more to a table, and the head takes a fifth of that or more.
-const NONE_DROP_DEG: f64 = 5.0;
-/// The pan scatter of the looks down: its start (a table's width in front) and bounds.
-const START_NONE_PAN_SD_DEG: f64 = 20.0;
-const MIN_NONE_PAN_SD_DEG: f64 = 5.0;
-const MAX_NONE_PAN_SD_DEG: f64 = 60.0;
-/// The two-part `none` is kept when its looks down lie at least this far from every target
-/// ([`down_separation`]), chosen on the selection draws (1.0 against 0, 0.5, 1.5 and 2.0); without
-/// the rule, in a meeting of two whose tilt tells little, the person across is split in two.
-const MIN_DOWN_SEPARATION: f64 = 1.0;
 
 /// [`MeetingMethod::Gmm`]: the paper's free mixture over pan (and tilt), k-means initialised,
 /// its components matched to the targets in the order of their pans.
