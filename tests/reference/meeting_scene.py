@@ -98,9 +98,8 @@ def main():
     if args.exhibits:
         centre = np.mean(heads, axis=0)
         for _ in range(int(rng.integers(2, 4))):
-            at = rng.uniform(0, 2 * np.pi)
-            exhibits.append(centre + np.array([rng.uniform(2.5, 4.0) * np.cos(at), rng.uniform(2.5, 4.0) * np.sin(at), 0.0])
-                            + np.array([0.0, 0.0, rng.uniform(1.3, 2.0) - centre[2]]))
+            at, distance, height = rng.uniform(0, 2 * np.pi), rng.uniform(2.5, 4.0), rng.uniform(1.3, 2.0)
+            exhibits.append(np.array([centre[0] + distance * np.cos(at), centre[1] + distance * np.sin(at), height]))
     (args.out / "targets.json").write_text(json.dumps({
         "frame_id": "world",
         "targets": [{"name": "robot", "sphere": {"center": robot.round(4).tolist(), "radius": round(robot_radius, 4)}}],

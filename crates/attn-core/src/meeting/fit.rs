@@ -474,18 +474,10 @@ fn mean_directions(data: &Data) -> Vec<Option<(f64, f64)>> {
 /// The span of the targets' mean azimuths as the person sees them (about the reference), or
 /// `None` with no target.
 fn azimuth_span(data: &Data) -> Option<(f64, f64)> {
-    let mut sums = vec![(0.0f64, 0usize); data.names];
-    for (_, f) in &data.frames {
-        for (j, s) in sums.iter_mut().enumerate() {
-            if let Some((a, _)) = data.target(f, j) {
-                s.0 += a;
-                s.1 += 1;
-            }
-        }
-    }
-    sums.iter()
-        .filter(|s| s.1 > 0)
-        .map(|&(sum, count)| sum / count as f64)
+    mean_directions(data)
+        .iter()
+        .flatten()
+        .map(|&(a, _)| a)
         .fold(None, |span, a| Some(span.map_or((a, a), |(lo, hi): (f64, f64)| (lo.min(a), hi.max(a)))))
 }
 
