@@ -222,6 +222,9 @@ fn ceiling(s: &MeetingScenario) -> (f64, f64) {
 fn summarise(k: &[f64]) -> (f64, f64) {
     let mut sorted = k.to_vec();
     sorted.sort_by(f64::total_cmp);
+    if sorted.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
     let tenth = (sorted.len() / 10).max(1);
     (sorted.iter().sum::<f64>() / sorted.len() as f64, sorted[..tenth].iter().sum::<f64>() / tenth as f64)
 }
@@ -273,15 +276,20 @@ fn main() {
     let chosen = best.unwrap().1;
     println!("\nchosen: {}\n", chosen.name);
     // ATTN_MEETING_PER_DRAW: the chosen configuration's κ and accuracy per draw, with the
-    // draw's people and camera limit (for the diagnosis of one draw)
+    // draw's people and camera limit and the draw's ceiling (for the diagnosis of one draw: a
+    // draw far below its ceiling is a fit gone wrong, one near it a draw head pose cannot tell)
     let per_draw = |draws: &[MeetingScenario], from: u64| {
         if std::env::var("ATTN_MEETING_PER_DRAW").is_err() {
             return;
         }
-        println!("| seed | people | camera limit | κ | accuracy |\n|---|---|---|---|---|");
-        for (i, (s, (k, a))) in draws.iter().zip(score(draws, &chosen)).enumerate() {
+        println!(
+            "| seed | people | camera limit | κ | accuracy | ceiling κ | ceiling accuracy |\n|---|---|---|---|---|---|---|"
+        );
+        let ceilings: Vec<(f64, f64)> = draws.par_iter().map(ceiling).collect();
+        for (i, ((s, (k, a)), (ck, ca))) in draws.iter().zip(score(draws, &chosen)).zip(ceilings).enumerate() {
             let limit = s.conditions.camera_limit_deg;
-            println!("| {} | {} | {limit:.0}° | {k:.3} | {a:.3} |", from + i as u64, s.people.len());
+            let n = s.people.len();
+            println!("| {} | {n} | {limit:.0}° | {k:.3} | {a:.3} | {ck:.3} | {ca:.3} |", from + i as u64);
         }
         println!();
     };

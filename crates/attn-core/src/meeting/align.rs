@@ -16,14 +16,24 @@ pub struct Timeline {
     pub poses: Vec<Vec<Option<Iso3>>>,
     /// `positions[person][frame]`: where the person's head is as a target for the others: the
     /// pose's position, or across a gap of at most [`TARGET_GAP_S`] between two poses (a face
-    /// the tracker lost for a moment, turned away from the camera) the positions either side
-    /// interpolated; `None` beyond (the person has left).
+    /// the tracker lost for a moment, turned away from the camera), or a longer one the tracker
+    /// watched and after which the person is back in place ([`TARGET_STAY_M`]), the positions
+    /// either side interpolated; `None` otherwise (the person has left).
     pub positions: Vec<Vec<Option<Vec3>>>,
 }
 
 /// A person stays a target for the others across a gap in their poses of at most this many
 /// seconds.
 pub const TARGET_GAP_S: f64 = 5.0;
+
+/// A longer gap is bridged when the tracker kept reporting the person without a pose
+/// throughout (rows at most [`WATCHED_ROWS_S`] apart: a face turned from the camera, which the
+/// tracker looked for and did not find) and the poses resume within this distance of where
+/// they stopped, metres: the person stayed in their seat. A person who leaves has no rows
+/// meanwhile, or comes back elsewhere.
+pub const TARGET_STAY_M: f32 = 0.3;
+/// See [`TARGET_STAY_M`].
+pub const WATCHED_ROWS_S: f64 = 1.0;
 
 /// A pose is interpolated between two samples at most this many times the person's median
 /// interval apart (the gap tolerance of [`AttentionLedger`](crate::AttentionLedger)); a longer
@@ -87,14 +97,38 @@ pub fn align(people: &[Person], period_s: Option<f64>) -> Result<Timeline, Meeti
             times.iter().map(|&t| pose_at(&person.poses, t, gap, period_ns)).collect()
         })
         .collect();
-    let positions = poses.iter().map(|p: &Vec<Option<Iso3>>| positions_across_gaps(p, period_ns)).collect();
+    let positions = poses
+        .iter()
+        .zip(people)
+        .map(|(p, person)| positions_across_gaps(p, &person.poses, &times, period_ns))
+        .collect();
     Ok(Timeline { times, period_ns, poses, positions })
 }
 
-/// A person's positions on the timeline, gaps of at most [`TARGET_GAP_S`] bridged.
-fn positions_across_gaps(poses: &[Option<Iso3>], period_ns: u64) -> Vec<Option<Vec3>> {
+/// A person's positions on the timeline, gaps of at most [`TARGET_GAP_S`] bridged, and longer
+/// ones where the person was watched throughout and stayed in place ([`TARGET_STAY_M`]).
+fn positions_across_gaps(
+    poses: &[Option<Iso3>],
+    rows: &[HeadPose],
+    times: &[u64],
+    period_ns: u64,
+) -> Vec<Option<Vec3>> {
     let mut out: Vec<Option<Vec3>> = poses.iter().map(|p| p.map(|iso| iso.translation.vector)).collect();
     let max_gap = (TARGET_GAP_S * 1e9 / period_ns as f64) as usize;
+    let watched_ns = (WATCHED_ROWS_S * 1e9) as u64;
+    // whether the person's rows (with a pose or without) lie at most `watched_ns` apart from
+    // one time to another
+    let watched = |from: u64, to: u64| {
+        let i = rows.partition_point(|r| r.timestamp_ns < from);
+        let mut at = from;
+        for r in rows[i..].iter().take_while(|r| r.timestamp_ns <= to) {
+            if r.timestamp_ns - at > watched_ns {
+                return false;
+            }
+            at = r.timestamp_ns;
+        }
+        to - at <= watched_ns
+    };
     let mut last: Option<usize> = None;
     for f in 0..out.len() {
         if out[f].is_none() {
@@ -102,8 +136,8 @@ fn positions_across_gaps(poses: &[Option<Iso3>], period_ns: u64) -> Vec<Option<V
         }
         if let Some(l) = last
             && f - l > 1
-            && f - l - 1 <= max_gap
             && let (Some(a), Some(b)) = (out[l], out[f])
+            && (f - l - 1 <= max_gap || ((b - a).norm() <= TARGET_STAY_M && watched(times[l], times[f])))
         {
             for g in l + 1..f {
                 let s = (g - l) as f32 / (f - l) as f32;

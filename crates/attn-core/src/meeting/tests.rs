@@ -245,6 +245,44 @@ fn a_face_the_tracker_loses_for_two_seconds_is_still_looked_at() {
 }
 
 #[test]
+fn a_face_lost_for_ten_seconds_stays_a_target_when_watched_and_back_in_place() {
+    // Ann throughout at 20 Hz; Bob from 0 to 12 s, without a pose from 1 s to 11 s: his rows go
+    // on (the tracker looked for his face) or stop (he was gone), and his poses resume where
+    // they stopped or 1 m away
+    let ann =
+        Person::new("ann", (0..240).map(|k| HeadPose::new(k * 50 * MS, Iso3::translation(0.0, 0.0, 1.2))).collect());
+    let bob = |rows_meanwhile: bool, back_y: f32| {
+        let poses = (0..240u64)
+            .filter_map(|k| {
+                let t = k * 50 * MS;
+                let lost = (1_000 * MS..11_000 * MS).contains(&t);
+                let y = if t >= 11_000 * MS { back_y } else { 0.0 };
+                match (lost, rows_meanwhile) {
+                    (false, _) => Some(HeadPose::new(t, Iso3::translation(2.0, y, 1.2))),
+                    (true, true) => Some(HeadPose::no_pose(t)),
+                    (true, false) => None,
+                }
+            })
+            .collect();
+        Person::new("bob", poses)
+    };
+    // frames 20..=219 (1.0–10.95 s) lie in the gap
+    let bridged = |rows_meanwhile: bool, back_y: f32| {
+        let t = align(&[ann.clone(), bob(rows_meanwhile, back_y)], None).unwrap();
+        assert!((20..220).all(|f| t.poses[1][f].is_none()), "no pose for Bob in the gap");
+        (20..220).filter(|&f| t.positions[1][f].is_some()).count()
+    };
+    assert_eq!(bridged(true, 0.0), 200, "watched, and back in his seat: he stayed");
+    assert_eq!(bridged(true, 0.2), 200, "back within 0.3 m");
+    assert_eq!(bridged(true, 1.0), 0, "back 1 m away: he walked");
+    assert_eq!(bridged(false, 0.0), 0, "no rows: he was gone");
+    // a bridged position is interpolated: halfway through a 0.2 m shift, 0.1 m
+    let t = align(&[ann.clone(), bob(true, 0.2)], None).unwrap();
+    let y = t.positions[1][120].unwrap().y;
+    assert!((y - 0.2 * 101.0 / 201.0).abs() < 1e-5, "{y}");
+}
+
+#[test]
 fn clocks_are_aligned_by_interpolation_within_the_gap_limit() {
     // Ann at 20 Hz, Bob at 20 Hz shifted by 25 ms and moving at 1 m/s along y
     let ann =
