@@ -11,6 +11,12 @@ const MIN_SD_DEG: f64 = 1.0;
 const MAX_SD_DEG: f64 = 45.0;
 /// The head's share of a gaze shift is fitted within [`MIN_GAIN`, 1].
 const MIN_GAIN: f64 = 0.3;
+/// With tilt, the head's share of a shift in pitch within [`MIN_TILT_GAIN`, 1]: a head pitches
+/// towards a target below the eyes (a robot or a screen at the table) with some share of the
+/// shift, so a matching that gives a low target's looks to a head held level is a wrong one.
+/// Real heads take 0.63–0.86 (the VR café, `tests/reference/vr_head_share.py`); attn-sim
+/// draws 0.1–0.6. 0.2 was chosen on selection draws 1–60 (against 0, 0.1 and 0.3).
+const MIN_TILT_GAIN: f64 = 0.2;
 /// `none` is uniform over the person's range of pans widened by this on each side, and at
 /// least [`MIN_NONE_RANGE_DEG`] wide.
 const NONE_MARGIN_DEG: f64 = 10.0;
@@ -75,7 +81,8 @@ pub struct PersonFit {
     pub offset_deg: f64,
     /// The head's pan scatter about the predicted pan, degrees.
     pub sd_deg: f64,
-    /// The tilt model's share, offset and scatter (with tilt).
+    /// The tilt model's share (at least 0.2, a head pitches some way towards a target below
+    /// the eyes), offset and scatter (with tilt).
     pub tilt_gain: f64,
     /// See `tilt_gain`.
     pub tilt_offset_deg: f64,
@@ -391,7 +398,7 @@ fn fit_linear(data: &Data, fit: &mut PersonFit) {
         let tilts: Vec<f64> = data.frames.iter().map(|f| f.1.tilt).collect();
         let (upper, lower) = two_means(&tilts);
         let mut m = best.1;
-        m.tilt_gain = 0.0;
+        m.tilt_gain = 0.0; // the M-step bounds it below by MIN_TILT_GAIN
         m.tilt_offset = upper.0;
         m.tilt_sd = upper.1.max(MIN_SD_DEG.to_radians());
         m.none_tilt = lower.0;
@@ -576,7 +583,7 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
         }
         (m.gain, m.offset, m.sd) = weighted_line(&pan, MIN_GAIN, (m.gain, m.offset));
         if data.tilt {
-            (m.tilt_gain, m.tilt_offset, m.tilt_sd) = weighted_line(&tilt, 0.0, (m.tilt_gain, m.tilt_offset));
+            (m.tilt_gain, m.tilt_offset, m.tilt_sd) = weighted_line(&tilt, MIN_TILT_GAIN, (m.tilt_gain, m.tilt_offset));
             if none_tilt[0] > 1e-9 {
                 m.none_tilt = none_tilt[1] / none_tilt[0];
                 let var = (none_tilt[2] / none_tilt[0] - m.none_tilt * m.none_tilt).max(0.0);
