@@ -144,8 +144,10 @@ pub enum Command {
     /// an OpenFace CSV with several faces, the pose topics of an MCAP (every one, or --topic /
     /// --person), or TF frames (--frame). Per person the head's pan is modelled as a share of
     /// the turn to each target (people turn their heads only part of the way), fitted without
-    /// labels. Writes track.csv, visits.csv, summary.json (looking-at matrix, mutual gaze,
-    /// attention received), looking_at.png, timeline.png and viz.mcap into --out.
+    /// labels. A face the tracker lost stays a target for 5 s, or for as long as its rows go
+    /// on without a pose (NaN in a pose table) and it comes back in its seat. Writes
+    /// track.csv, visits.csv, summary.json (looking-at matrix, mutual gaze, attention
+    /// received), looking_at.png, timeline.png and viz.mcap into --out.
     #[command(
         after_help = "Examples:\n  attn meeting --poses meeting.csv --out results/            # timestamp_ns,person,x,y,z,qx,qy,qz,qw\n  attn meeting --poses bag.mcap --person ana=/ana/head_pose --person ben=/ben/head_pose --targets robot.json --out results/\n  attn meeting --poses bag.mcap --frame ana_head --frame ben_head --out results/\n  attn simulate --preset meeting --out sim/ && attn meeting --poses sim/poses.csv --targets sim/targets.json --out sim/out && attn eval --track sim/out/track.csv --labels sim/labels.csv"
     )]
