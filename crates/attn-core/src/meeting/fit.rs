@@ -315,10 +315,12 @@ fn linear_of(fit: &PersonFit) -> Linear {
 fn weighted_line(sums: &[f64; 6], lo: f64, old: (f64, f64)) -> (f64, f64, f64) {
     let [sw, sx, sxx, sy, sxy, syy] = *sums;
     if sw <= 1e-12 {
-        return (old.0, old.1, MAX_SD_DEG.to_radians());
+        return (old.0.clamp(lo, 1.0), old.1, MAX_SD_DEG.to_radians());
     }
     let det = sw * sxx - sx * sx;
-    let gain = if det > 1e-12 { ((sw * sxy - sx * sy) / det).clamp(lo, 1.0) } else { old.0 };
+    // without spread in x the gain is not identified (any gain gives the same predictions,
+    // the offset taking up the rest): the old one, within the bounds
+    let gain = (if det > 1e-12 { (sw * sxy - sx * sy) / det } else { old.0 }).clamp(lo, 1.0);
     let offset = (sy - gain * sx) / sw;
     // Σ w (y − o − g x)², expanded
     let sse = syy - 2.0 * offset * sy - 2.0 * gain * sxy
@@ -560,12 +562,8 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
             // `none`'s share of the frame split between its two parts by their tilt densities
             let down = if data.tilt { w[n] * (1.0 - level_part(data, &m, &prepared, f)) } else { w[n] };
             level += w[n] - down;
-            none_tilt[0] += down;
-            none_tilt[1] += down * f.tilt;
-            none_tilt[2] += down * f.tilt * f.tilt;
-            none_pan[0] += down;
-            none_pan[1] += down * f.pan;
-            none_pan[2] += down * f.pan * f.pan;
+            accumulate(&mut none_tilt, down, f.tilt);
+            accumulate(&mut none_pan, down, f.pan);
             for (j, &wj) in w.iter().enumerate().take(n) {
                 if wj <= 0.0 {
                     continue;
@@ -584,23 +582,20 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
         (m.gain, m.offset, m.sd) = weighted_line(&pan, MIN_GAIN, (m.gain, m.offset));
         if data.tilt {
             (m.tilt_gain, m.tilt_offset, m.tilt_sd) = weighted_line(&tilt, MIN_TILT_GAIN, (m.tilt_gain, m.tilt_offset));
-            if none_tilt[0] > 1e-9 {
-                m.none_tilt = none_tilt[1] / none_tilt[0];
-                let var = (none_tilt[2] / none_tilt[0] - m.none_tilt * m.none_tilt).max(0.0);
-                m.none_tilt_sd = var.sqrt().clamp(MIN_NONE_TILT_SD_DEG.to_radians(), MAX_SD_DEG.to_radians());
-            }
-            if m.none_level > 0.0 && tilt[0] > 1e-9 {
-                // looks at nobody in this part are down (at the table, notes): below the
-                // head's tilt on the targets
-                m.none_tilt = m.none_tilt.min(tilt[3] / tilt[0] - NONE_DROP_DEG.to_radians());
+            if let Some((mean, sd)) = moments(&none_tilt) {
+                m.none_tilt = mean;
+                m.none_tilt_sd = sd.clamp(MIN_NONE_TILT_SD_DEG.to_radians(), MAX_SD_DEG.to_radians());
             }
             if m.none_level > 0.0 {
+                if tilt[0] > 1e-9 {
+                    // looks at nobody in this part are down (at the table, notes): below the
+                    // head's tilt on the targets
+                    m.none_tilt = m.none_tilt.min(tilt[3] / tilt[0] - NONE_DROP_DEG.to_radians());
+                }
                 m.none_level = (level / mass[n].max(1e-12)).clamp(MIN_NONE_LEVEL, 1.0 - MIN_NONE_LEVEL);
-                if none_pan[0] > 1e-9 {
-                    m.none_pan = none_pan[1] / none_pan[0];
-                    let var = (none_pan[2] / none_pan[0] - m.none_pan * m.none_pan).max(0.0);
-                    m.none_pan_sd =
-                        var.sqrt().clamp(MIN_NONE_PAN_SD_DEG.to_radians(), MAX_NONE_PAN_SD_DEG.to_radians());
+                if let Some((mean, sd)) = moments(&none_pan) {
+                    m.none_pan = mean;
+                    m.none_pan_sd = sd.clamp(MIN_NONE_PAN_SD_DEG.to_radians(), MAX_NONE_PAN_SD_DEG.to_radians());
                 }
             }
         }
@@ -615,6 +610,22 @@ fn em_linear(data: &Data, mut m: Linear, mut priors: Vec<f64>) -> (f64, Linear, 
         }
     }
     (ll, m, priors)
+}
+
+/// Adds `x` with weight `w` to the sums `[Σw, Σwx, Σwx²]`.
+fn accumulate(sums: &mut [f64; 3], w: f64, x: f64) {
+    sums[0] += w;
+    sums[1] += w * x;
+    sums[2] += w * x * x;
+}
+
+/// The weighted mean and standard deviation of [`accumulate`]'s sums (`None` without weight).
+fn moments(sums: &[f64; 3]) -> Option<(f64, f64)> {
+    let [sw, sx, sxx] = *sums;
+    (sw > 1e-9).then(|| {
+        let mean = sx / sw;
+        (mean, (sxx / sw - mean * mean).max(0.0).sqrt())
+    })
 }
 
 /// The responsibilities of the targets present and `none` for one frame under the linear
